@@ -1,0 +1,1 @@
+//! Controllers (placeholder until issue 3 lands).

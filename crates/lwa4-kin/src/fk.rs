@@ -1,0 +1,111 @@
+//! Forward kinematics: world poses of every body, joint axes and the tool point.
+//!
+//! Thesis eq. 4.3–4.7 compose one homogeneous transform per link,
+//! `H^(0,n) = H^(0,1) H^(1,2) ⋯ H^(n−1,n)`, and the tool point is
+//! `P = H^(0,7) [0 0 P_e 1]ᵀ` (eq. 4.7). Here the pass runs over the body frames of
+//! [`crate::robot`]: `B_k = B_{k−1} · placement_k · motion_k(q_k)`.
+//!
+//! # Staged use
+//!
+//! [`forward_kinematics`] and [`forward_velocity`] fill the position and velocity stages of
+//! the [`Workspace`]; the `*_from_state` functions of the other modules then reuse them
+//! without recomputing (MuJoCo's `mj_fwdPosition`/`mj_fwdVelocity`). Every convenience
+//! function that takes `q` runs the stages itself.
+
+use crate::error::{Result, check_vec};
+use crate::math::{Iso3, Vec3, axis_angle, iso_from};
+use crate::robot::{JointKind, Robot};
+use crate::spatial::Motion;
+use crate::workspace::Workspace;
+
+/// Position stage: fills `ws.rot`, `ws.pos`, `ws.axis`, `ws.motion` and `ws.tool` for
+/// configuration `q` (length n, finite).
+pub fn forward_kinematics(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
+    ws.check(robot)?;
+    check_vec("q", q, robot.dof())?;
+    forward_kinematics_unchecked(robot, ws, q);
+    Ok(())
+}
+
+/// [`forward_kinematics`] without the argument checks (`q.len()` must be `n`).
+pub(crate) fn forward_kinematics_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    let n = robot.dof();
+    ws.rot[0] = nalgebra::Matrix3::identity();
+    ws.pos[0] = Vec3::zeros();
+    for c in 0..n {
+        let b = c + 1;
+        let joint = &robot.joints[c];
+        // Joint frame in world: B_{k−1} · placement_k.
+        let r_joint = ws.rot[b - 1] * robot.placement_rot[c];
+        let p_joint = ws.pos[b - 1] + ws.rot[b - 1] * robot.placement_trans[c];
+        let z = r_joint * joint.axis;
+        ws.axis[c] = z;
+        match joint.kind {
+            JointKind::Revolute => {
+                ws.rot[b] = r_joint * axis_angle(&joint.axis, q[c]);
+                ws.pos[b] = p_joint;
+                // S = (z, o × z): unit rotation about the line through o along z.
+                ws.motion[c] = Motion { w: z, v: p_joint.cross(&z) };
+            }
+            JointKind::Prismatic => {
+                ws.rot[b] = r_joint;
+                ws.pos[b] = p_joint + z * q[c];
+                ws.motion[c] = Motion { w: Vec3::zeros(), v: z };
+            }
+        }
+    }
+    ws.tool = ws.pos[n] + ws.rot[n] * robot.tool_point_body;
+}
+
+/// Velocity stage: fills `ws.vel` (spatial body velocities) for joint velocities `qd`.
+/// Requires [`forward_kinematics`] to have run for the current `q`.
+///
+/// `v_k = v_{k−1} + S_k q̇_k` (Featherstone eq. 3.34, world coordinates).
+pub fn forward_velocity(robot: &Robot, ws: &mut Workspace, qd: &[f64]) -> Result<()> {
+    ws.check(robot)?;
+    check_vec("qd", qd, robot.dof())?;
+    forward_velocity_unchecked(robot, ws, qd);
+    Ok(())
+}
+
+pub(crate) fn forward_velocity_unchecked(robot: &Robot, ws: &mut Workspace, qd: &[f64]) {
+    ws.vel[0] = Motion::ZERO;
+    for c in 0..robot.dof() {
+        ws.vel[c + 1] = ws.vel[c].add(&ws.motion[c].scaled(qd[c]));
+    }
+}
+
+/// World position of the tool point for configuration `q` (thesis eq. 4.7).
+pub fn tool_position(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
+    forward_kinematics(robot, ws, q)?;
+    Ok(ws.tool)
+}
+
+/// World poses of the base and every link frame `L_k` (n + 1 entries: base first), for
+/// configuration `q`. For the built-in LWA4 these are the thesis's DH frames 0..7.
+pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Iso3]> {
+    forward_kinematics(robot, ws, q)?;
+    Ok(link_poses_from_state(robot, ws))
+}
+
+/// Link frames from the position stage already in `ws` (see [`link_poses`]).
+pub fn link_poses_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w [Iso3] {
+    ws.link_pose[0] = Iso3::identity();
+    for (k, link) in robot.links.iter().enumerate() {
+        let b = k + 1;
+        let r = ws.rot[b] * crate::math::iso_rot(&link.frame);
+        let p = ws.pos[b] + ws.rot[b] * link.frame.translation.vector;
+        ws.link_pose[b] = iso_from(&r, &p);
+    }
+    &ws.link_pose
+}
+
+/// World origin of link frame `L_k` from the position stage (`k = 0` is the base), without
+/// building the whole pose: `O_k` of the thesis.
+#[inline]
+pub fn link_origin_from_state(robot: &Robot, ws: &Workspace, k: usize) -> Vec3 {
+    if k == 0 {
+        return Vec3::zeros();
+    }
+    ws.pos[k] + ws.rot[k] * robot.links[k - 1].frame.translation.vector
+}

@@ -1,0 +1,74 @@
+//! # lwa4-kin: robot model, kinematics and dynamics
+//!
+//! An immutable [`Robot`] (a serial chain: the built-in SCHUNK LWA4, a DH table or a URDF
+//! chain) plus a preallocated [`Workspace`], in the manner of Pinocchio's `Model`/`Data`.
+//! Every algorithm takes `(&Robot, &mut Workspace, inputs…)`, checks its inputs, writes
+//! into the workspace and allocates nothing:
+//!
+//! | quantity | function | thesis |
+//! |---|---|---|
+//! | tool point, link frames | [`tool_position`], [`link_poses`] | eq. 4.3–4.7 |
+//! | 6×n point Jacobian (world-aligned) | [`tool_jacobian`], [`point_jacobian`] | eq. 4.8–4.15 |
+//! | `J̇`, `J̇ q̇` | [`tool_jacobian_dot`], [`tool_jdot_qd`] | eq. 5.3 |
+//! | `τ = M q̈ + C q̇ + G` | [`rnea`], [`bias`], [`gravity`] | eq. 4.34 |
+//! | `M(q)` | [`crba`] | eq. 4.21 |
+//! | `q̈ = M⁻¹(τ − C q̇ − G)` | [`forward_dynamics`] | eq. 5.8 |
+//! | energies | [`kinetic_energy`], [`potential_energy`] | eq. 4.21, 4.23 |
+//! | manipulability and gradients | [`measures`] | eq. 5.27, 5.29, 5.34 |
+//!
+//! ```
+//! use lwa4_kin::{Robot, Workspace, LWA4_Q0};
+//! let robot = Robot::lwa4();
+//! let mut ws = Workspace::new(&robot);
+//! let g = lwa4_kin::gravity(&robot, &mut ws, &LWA4_Q0)?;
+//! assert!((g[1] - 14.2).abs() < 0.1); // N·m on joint 2 (DESIGN §3)
+//! let w = lwa4_kin::manipulability(&robot, &mut ws, &LWA4_Q0)?;
+//! assert!((w - 0.039849).abs() < 1e-6);
+//! # Ok::<(), lwa4_kin::KinError>(())
+//! ```
+//!
+//! Conventions: SI units; Jacobian rows `vx vy vz ωx ωy ωz`; link `k` (1..=n) is moved by
+//! joint `k`, link 0 is the base; see [`robot`] for frames.
+
+#![warn(missing_docs)]
+
+pub mod crba;
+pub mod dh;
+pub mod dynamics;
+pub mod error;
+pub mod fk;
+pub mod inertia;
+pub mod jacobian;
+pub mod lwa4;
+pub mod math;
+pub mod measures;
+pub mod rnea;
+pub mod robot;
+pub mod spatial;
+pub mod urdf;
+pub mod workspace;
+
+pub use crba::{crba, crba_from_state};
+pub use dh::DhRow;
+pub use dynamics::{
+    forward_dynamics, forward_dynamics_from_state, gravity, gravity_dot, gravity_dot_from_state, gravity_from_state,
+    kinetic_energy, potential_energy, potential_energy_from_state,
+};
+pub use error::{KinError, Result};
+pub use fk::{
+    forward_kinematics, forward_velocity, link_origin_from_state, link_poses, link_poses_from_state, tool_position,
+};
+pub use inertia::Inertia;
+pub use jacobian::{
+    point_jacobian, point_jacobian_dot, point_jacobian_dot_from_state, point_jacobian_from_state, tool_jacobian,
+    tool_jacobian_dot, tool_jacobian_dot_from_state, tool_jacobian_from_state, tool_jdot_qd, tool_jdot_qd_from_state,
+};
+pub use lwa4::{LWA4_DH, LWA4_Q0, LWA4_TOOL};
+pub use measures::{
+    compatibility, compatibility_gradient, compatibility_gradient_dot, det_jjt, det_jjt_gradient, det_jjt_gradient_dot,
+    manipulability, manipulability_gradient, manipulability_gradient_dot,
+};
+pub use rnea::{bias, bias_from_state, coriolis, rnea};
+pub use robot::{Joint, JointKind, JointLimits, Link, Robot};
+pub use urdf::UrdfOptions;
+pub use workspace::Workspace;

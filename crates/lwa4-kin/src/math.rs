@@ -1,0 +1,132 @@
+//! One place fixes precision and the small geometric helpers every algorithm shares.
+//!
+//! lwa4 computes in `f64` everywhere. Fixed-size 3-D quantities are nalgebra stack
+//! types; anything sized by the number of joints `n` is a heap matrix allocated once, in
+//! [`crate::Workspace`].
+
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
+
+/// The scalar type of every computation.
+pub type Real = f64;
+/// A 3-vector (position, axis, linear or angular velocity).
+pub type Vec3 = Vector3<Real>;
+/// A 3×3 matrix (rotation or inertia tensor).
+pub type Mat3 = Matrix3<Real>;
+/// A rigid transform (rotation then translation).
+pub type Iso3 = Isometry3<Real>;
+/// A 6×n Jacobian: rows 0..3 linear velocity, rows 3..6 angular velocity.
+pub type Jacobian = Matrix6xX<Real>;
+
+/// Rotation matrix of angle `angle` about the unit axis `axis` (Rodrigues' formula,
+/// thesis eq. 3.6: `R = I + sin φ ũ + (1 − cos φ) ũ²`).
+#[inline]
+pub fn axis_angle(axis: &Vec3, angle: Real) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Mat3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
+}
+
+/// Rotation about x by `a` (used by the standard DH convention).
+#[inline]
+pub fn rot_x(a: Real) -> Mat3 {
+    axis_angle(&Vec3::x(), a)
+}
+
+/// Rotation about z by `a` (used by the standard DH convention).
+#[inline]
+pub fn rot_z(a: Real) -> Mat3 {
+    axis_angle(&Vec3::z(), a)
+}
+
+/// Builds an isometry from a rotation matrix and a translation. The rotation must be
+/// orthonormal (it is re-orthonormalised through a quaternion).
+pub fn iso_from(rot: &Mat3, trans: &Vec3) -> Iso3 {
+    let q = UnitQuaternion::from_matrix(rot);
+    Isometry3::from_parts(Translation3::from(*trans), q)
+}
+
+/// Rotation matrix of an isometry.
+#[inline]
+pub fn iso_rot(iso: &Iso3) -> Mat3 {
+    *iso.rotation.to_rotation_matrix().matrix()
+}
+
+/// Rotation from URDF roll-pitch-yaw angles: `R = Rz(yaw) Ry(pitch) Rx(roll)`
+/// (fixed axes x, y, z; thesis §3.1.3 uses the same sequence).
+pub fn rpy_to_mat(roll: Real, pitch: Real, yaw: Real) -> Mat3 {
+    axis_angle(&Vec3::z(), yaw) * axis_angle(&Vec3::y(), pitch) * axis_angle(&Vec3::x(), roll)
+}
+
+/// Roll-pitch-yaw angles of a rotation matrix, inverse of [`rpy_to_mat`].
+pub fn mat_to_rpy(r: &Mat3) -> (Real, Real, Real) {
+    let pitch = (-r[(2, 0)]).atan2((r[(0, 0)].powi(2) + r[(1, 0)].powi(2)).sqrt());
+    if (r[(0, 0)].abs() + r[(1, 0)].abs()) < 1e-12 {
+        // Gimbal lock: yaw and roll are not separable; put it all into roll.
+        let roll = if pitch > 0.0 { r[(0, 1)].atan2(r[(1, 1)]) } else { -(r[(0, 1)].atan2(r[(1, 1)])) };
+        (roll, pitch, 0.0)
+    } else {
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        let roll = r[(2, 1)].atan2(r[(2, 2)]);
+        (roll, pitch, yaw)
+    }
+}
+
+/// Linear part (rows 0..3) of column `c` of a 6×n Jacobian.
+#[inline]
+pub fn lin_col(j: &Jacobian, c: usize) -> Vec3 {
+    Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)])
+}
+
+/// Angular part (rows 3..6) of column `c` of a 6×n Jacobian.
+#[inline]
+pub fn ang_col(j: &Jacobian, c: usize) -> Vec3 {
+    Vec3::new(j[(3, c)], j[(4, c)], j[(5, c)])
+}
+
+/// Writes a linear and an angular 3-vector into column `c` of a 6×n Jacobian.
+#[inline]
+pub fn set_col(j: &mut Jacobian, c: usize, lin: &Vec3, ang: &Vec3) {
+    j[(0, c)] = lin.x;
+    j[(1, c)] = lin.y;
+    j[(2, c)] = lin.z;
+    j[(3, c)] = ang.x;
+    j[(4, c)] = ang.y;
+    j[(5, c)] = ang.z;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rpy_round_trip() {
+        for &(r, p, y) in &[(0.1, -0.4, 2.0), (-1.5, 0.3, -3.0), (0.0, 0.0, 0.0)] {
+            let m = rpy_to_mat(r, p, y);
+            let (r2, p2, y2) = mat_to_rpy(&m);
+            assert!((rpy_to_mat(r2, p2, y2) - m).norm() < 1e-12);
+        }
+        let m = rpy_to_mat(0.3, std::f64::consts::FRAC_PI_2, 0.2);
+        let (r2, p2, y2) = mat_to_rpy(&m);
+        assert!((rpy_to_mat(r2, p2, y2) - m).norm() < 1e-9);
+    }
+
+    #[test]
+    fn rodrigues_is_a_rotation() {
+        let a = Vec3::new(1.0, 2.0, -0.5).normalize();
+        let r = axis_angle(&a, 0.7);
+        assert!((r * r.transpose() - Mat3::identity()).norm() < 1e-14);
+        assert!((r * a - a).norm() < 1e-14);
+        assert!((r.determinant() - 1.0).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,103 @@
+//! Recursive Newton–Euler inverse dynamics, `τ = RNEA(q, q̇, q̈)`.
+//!
+//! Featherstone, *Rigid Body Dynamics Algorithms* (2008), §5.3, in world coordinates. It
+//! evaluates the left side of thesis eq. 4.34 / 5.8 without friction or disturbance,
+//! `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)`, in O(n):
+//!
+//! - forward pass, base to tip: `v_k = v_{k−1} + S_k q̇_k`,
+//!   `a_k = a_{k−1} + S_k q̈_k + v_k × S_k q̇_k`, with gravity as a base acceleration
+//!   `a_0 = (0, −g)`; body force `f_k = I_k a_k + v_k ×* I_k v_k`;
+//! - backward pass, tip to base: `τ_k = S_kᵀ f_k`, `f_{k−1} += f_k`.
+
+use nalgebra::DVector;
+
+use crate::error::{Result, check_vec};
+use crate::fk::forward_kinematics_unchecked;
+use crate::robot::Robot;
+use crate::spatial::{Force, Motion, SpatialInertia};
+use crate::workspace::Workspace;
+
+/// Fills `ws.inertia` with every body's spatial inertia about the world origin, from the
+/// position stage.
+pub fn world_inertias_from_state(robot: &Robot, ws: &mut Workspace) {
+    for (k, link) in robot.links.iter().enumerate() {
+        let b = k + 1;
+        let i = &link.inertia_body;
+        let r = &ws.rot[b];
+        let c = ws.pos[b] + r * i.com;
+        let ic = r * i.inertia * r.transpose();
+        ws.inertia[b] = SpatialInertia::from_com(i.mass, &c, &ic);
+    }
+}
+
+/// Forward pass (velocities, accelerations, body forces) and backward pass (joint
+/// torques) over the position stage in `ws`. `gravity` switches the base acceleration.
+pub(crate) fn rnea_from_state(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd: Option<&[f64]>, gravity: bool) {
+    let n = robot.dof();
+    world_inertias_from_state(robot, ws);
+    // RneaForwardStep
+    ws.vel[0] = Motion::ZERO;
+    ws.acc[0] =
+        Motion { w: nalgebra::Vector3::zeros(), v: if gravity { -robot.gravity } else { nalgebra::Vector3::zeros() } };
+    for c in 0..n {
+        let b = c + 1;
+        let s = ws.motion[c];
+        let sqd = s.scaled(qd[c]);
+        ws.vel[b] = ws.vel[b - 1].add(&sqd);
+        let mut a = ws.acc[b - 1].add(&ws.vel[b].cross_motion(&sqd));
+        if let Some(qdd) = qdd {
+            a = a.add(&s.scaled(qdd[c]));
+        }
+        ws.acc[b] = a;
+        let iv = ws.inertia[b].apply(&ws.vel[b]);
+        let mut f = ws.inertia[b].apply(&a);
+        f.add_assign(&ws.vel[b].cross_force(&iv));
+        ws.force[b] = f;
+    }
+    // RneaBackwardStep
+    ws.force[0] = Force::ZERO;
+    for c in (0..n).rev() {
+        let b = c + 1;
+        ws.tau[c] = ws.motion[c].dot(&ws.force[b]);
+        let f = ws.force[b];
+        ws.force[b - 1].add_assign(&f);
+    }
+}
+
+/// Inverse dynamics: joint torques `τ` that produce accelerations `qdd` at `(q, qd)`,
+/// gravity included (thesis eq. 4.34). Result in `ws.tau`.
+pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("q", q, robot.dof())?;
+    check_vec("qd", qd, robot.dof())?;
+    check_vec("qdd", qdd, robot.dof())?;
+    forward_kinematics_unchecked(robot, ws, q);
+    rnea_from_state(robot, ws, qd, Some(qdd), true);
+    Ok(&ws.tau)
+}
+
+/// Nonlinear effects `C(q, q̇) q̇ + G(q)` = `RNEA(q, q̇, 0)`. Result in `ws.tau`.
+pub fn bias<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("q", q, robot.dof())?;
+    check_vec("qd", qd, robot.dof())?;
+    forward_kinematics_unchecked(robot, ws, q);
+    rnea_from_state(robot, ws, qd, None, true);
+    Ok(&ws.tau)
+}
+
+/// [`bias`] from the position stage in `ws` (`qd` of length n). Result in `ws.tau`.
+pub fn bias_from_state<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64]) -> &'w DVector<f64> {
+    rnea_from_state(robot, ws, qd, None, true);
+    &ws.tau
+}
+
+/// Coriolis and centrifugal torques `C(q, q̇) q̇` alone (no gravity). Result in `ws.tau`.
+pub fn coriolis<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("q", q, robot.dof())?;
+    check_vec("qd", qd, robot.dof())?;
+    forward_kinematics_unchecked(robot, ws, q);
+    rnea_from_state(robot, ws, qd, None, false);
+    Ok(&ws.tau)
+}

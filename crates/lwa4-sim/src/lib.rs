@@ -1,0 +1,1 @@
+//! Simulation (placeholder until issue 4 lands).

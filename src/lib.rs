@@ -1,0 +1,27 @@
+//! # lwa4
+//!
+//! Self-motion (null-space) control of kinematically redundant serial arms, with the
+//! SCHUNK LWA4 7-DOF arm built in.
+//!
+//! This facade re-exports the three library crates:
+//!
+//! - [`kin`] (`lwa4-kin`): robot model (DH table, URDF, the built-in LWA4), forward
+//!   kinematics, point Jacobians and their time derivatives, recursive Newton–Euler
+//!   dynamics, the composite-rigid-body mass matrix, forward dynamics and the
+//!   manipulability measures with analytic gradients;
+//! - [`ctrl`] (`lwa4-ctrl`): trajectories, the computed-torque main task (thesis eq. 5.9)
+//!   and the null-space subtask controller (eqs. 5.13–5.14) with every objective;
+//! - [`sim`] (`lwa4-sim`): the closed-loop simulation, the thesis experiments, MCAP
+//!   recordings and plots.
+//!
+//! ```
+//! use lwa4::kin::{Robot, Workspace};
+//! let robot = Robot::lwa4();
+//! let mut ws = Workspace::new(&robot);
+//! let p = lwa4::kin::tool_position(&robot, &mut ws, &[0.0; 7]).unwrap();
+//! assert!((p.z - 1.020948).abs() < 1e-12);
+//! ```
+
+pub use lwa4_ctrl as ctrl;
+pub use lwa4_kin as kin;
+pub use lwa4_sim as sim;
