@@ -1,1 +1,8 @@
-//! Simulation (placeholder until issue 4 lands).
+//! # lwa4-sim: closed-loop simulation of the thesis experiments
+//!
+//! Work in progress (issue 4): the recorded [`series::Series`] type is defined first so
+//! outputs can be written against it.
+
+#![warn(missing_docs)]
+
+pub mod series;

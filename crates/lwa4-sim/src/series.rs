@@ -1,0 +1,110 @@
+//! Recorded time series of one closed-loop run.
+//!
+//! A [`Series`] is what the run loop records at every sample (never in inner integrator
+//! stages) and what every output reads: metrics, MCAP recordings, plots, the Python `Run`.
+//! Multi-column signals are [`Trace`]s: `len` rows of `width` values, row-major, so a
+//! trace converts to an `(N, width)` numpy array without copying element by element.
+
+use serde::{Deserialize, Serialize};
+
+/// `len` samples of a `width`-wide signal, row-major.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Values per sample.
+    pub width: usize,
+    /// `len × width` values, sample after sample.
+    pub data: Vec<f64>,
+}
+
+impl Trace {
+    /// An empty trace of `width` columns with room for `capacity` samples.
+    pub fn with_capacity(width: usize, capacity: usize) -> Trace {
+        Trace {
+            width,
+            data: Vec::with_capacity(width * capacity),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.data.len().checked_div(self.width).unwrap_or(0)
+    }
+
+    /// True when no sample is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Appends one sample (`row.len()` must be `width`; extra values are ignored and
+    /// missing ones padded with NaN so the trace stays rectangular).
+    pub fn push(&mut self, row: &[f64]) {
+        for i in 0..self.width {
+            self.data.push(row.get(i).copied().unwrap_or(f64::NAN));
+        }
+    }
+
+    /// Sample `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[i * self.width..(i + 1) * self.width]
+    }
+
+    /// Column `j` over all samples.
+    pub fn column(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
+        self.data.iter().skip(j).step_by(self.width.max(1)).copied()
+    }
+
+    /// Euclidean norm of every sample.
+    pub fn row_norms(&self) -> Vec<f64> {
+        (0..self.len()).map(|i| self.row(i).iter().map(|v| v * v).sum::<f64>().sqrt()).collect()
+    }
+}
+
+/// Time series of one run. All traces have one row per entry of `t`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Joint positions q, rad (width n).
+    pub q: Trace,
+    /// Joint velocities q̇, rad/s (width n).
+    pub qd: Trace,
+    /// Control torques τ, N·m (width n).
+    pub tau: Trace,
+    /// Tool position x, m (width 3).
+    pub x: Trace,
+    /// Desired tool position x_d, m (width 3).
+    pub x_d: Trace,
+    /// Tracking error e = x_d − x, m (width 3).
+    pub e: Trace,
+    /// Subtask error ė_N (thesis eq. 5.13), rad/s (width n).
+    pub e_n: Trace,
+    /// Manipulability √det(J Jᵀ) (thesis eq. 5.27).
+    pub manipulability: Vec<f64>,
+    /// Task-compatibility index uᵀ J Jᵀ u for the scenario's direction u (eq. 5.34).
+    pub impact_index: Vec<f64>,
+    /// Objective value f(q, t) (NaN where the objective defines none).
+    pub objective: Vec<f64>,
+    /// Signed clearance of every link/obstacle pair, m (width = pairs; empty without
+    /// obstacles). Labels in `clearance_labels`.
+    pub clearance: Trace,
+    /// `"<segment>/<obstacle>"` label of each clearance column.
+    pub clearance_labels: Vec<String>,
+    /// World link frames, base first: per frame `x y z qx qy qz qw` (width 7(n+1)).
+    pub frames: Trace,
+    /// Obstacle centres, m: per obstacle `x y z` (width 3·obstacles).
+    pub obstacles: Trace,
+    /// Obstacle radii, m (constant over the run).
+    pub obstacle_radii: Vec<f64>,
+}
+
+impl Series {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
