@@ -19,10 +19,7 @@ pub struct Trace {
 impl Trace {
     /// An empty trace of `width` columns with room for `capacity` samples.
     pub fn with_capacity(width: usize, capacity: usize) -> Trace {
-        Trace {
-            width,
-            data: Vec::with_capacity(width * capacity),
-        }
+        Trace { width, data: Vec::with_capacity(width * capacity) }
     }
 
     /// Number of samples.
@@ -98,6 +95,30 @@ pub struct Series {
 }
 
 impl Series {
+    /// An empty series for `dof` joints, `obstacles` obstacles and the clearance columns
+    /// `clearance_labels`, with room for `capacity` samples (recording then allocates nothing).
+    pub fn with_capacity(dof: usize, obstacles: usize, clearance_labels: Vec<String>, capacity: usize) -> Series {
+        let n = dof;
+        Series {
+            t: Vec::with_capacity(capacity),
+            q: Trace::with_capacity(n, capacity),
+            qd: Trace::with_capacity(n, capacity),
+            tau: Trace::with_capacity(n, capacity),
+            x: Trace::with_capacity(3, capacity),
+            x_d: Trace::with_capacity(3, capacity),
+            e: Trace::with_capacity(3, capacity),
+            e_n: Trace::with_capacity(n, capacity),
+            manipulability: Vec::with_capacity(capacity),
+            impact_index: Vec::with_capacity(capacity),
+            objective: Vec::with_capacity(capacity),
+            clearance: Trace::with_capacity(clearance_labels.len(), capacity),
+            clearance_labels,
+            frames: Trace::with_capacity(7 * (n + 1), capacity),
+            obstacles: Trace::with_capacity(3 * obstacles, capacity),
+            obstacle_radii: Vec::new(),
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -107,4 +128,56 @@ impl Series {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+}
+
+/// A link segment drawn as a capsule (thesis §5.5.4: the arm as line segments).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentInfo {
+    /// Label, e.g. `"O2-O3"` (used in `Series::clearance_labels`).
+    pub name: String,
+    /// Index into the frames of `Series::frames` (0 = base) where the segment starts.
+    pub start_frame: usize,
+    /// Frame where it ends, or `None` for the tool point (`Series::x`).
+    pub end_frame: Option<usize>,
+    /// Capsule radius, m (0 in the thesis's runs: links are lines).
+    pub radius: f64,
+}
+
+/// Everything about a run that is not a time series: what was simulated and how.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// Scenario name (`impact_max`, or the name in a user's scenario file).
+    pub scenario: String,
+    /// One-line description of the experiment.
+    pub description: String,
+    /// Robot name.
+    pub robot: String,
+    /// Number of joints n.
+    pub dof: usize,
+    /// Joint names, in chain order (labels of the `q`, `qd`, `tau`, `e_n` columns).
+    pub joint_names: Vec<String>,
+    /// Frame names of `Series::frames`: the base first, then link 1..n.
+    pub frame_names: Vec<String>,
+    /// The link segments (capsules) of obstacle avoidance and clearance.
+    pub segments: Vec<SegmentInfo>,
+    /// Obstacle names, in the order of `Series::obstacles`.
+    pub obstacle_names: Vec<String>,
+    /// Unit direction u of the impact index uᵀJJᵀu recorded in `Series::impact_index`.
+    pub impact_direction: [f64; 3],
+    /// Human-readable subtask and objective, e.g. `"impact force maximisation, k = 30"`.
+    pub subtask: String,
+    /// Integrator name (`rk3`, `rk4`, `bs23`).
+    pub integrator: String,
+    /// Integration step (initial step for `bs23`), s.
+    pub dt: f64,
+    /// Control evaluation: `"continuous"` or `"zoh <period> s"`.
+    pub control: String,
+    /// Time between recorded samples, s.
+    pub record_interval: f64,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Integration steps taken (accepted).
+    pub steps: usize,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
 }
