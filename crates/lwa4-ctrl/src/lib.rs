@@ -1,1 +1,60 @@
-//! Controllers (placeholder until issue 3 lands).
+//! # lwa4-ctrl: null-space (self-motion) control of redundant arms
+//!
+//! Thesis chapter 5 as a library: a computed-torque controller that tracks a tool-position
+//! trajectory (the **main task**, eq. 5.9) and, in the null space of the 3×n position
+//! Jacobian, tracks the gradient of an objective (the **subtask**, eqs. 5.13–5.14).
+//!
+//! | concern | module | thesis |
+//! |---|---|---|
+//! | desired trajectories `x_d, ẋ_d, ẍ_d` | [`trajectory`] | Fig. 6.3, DESIGN §5 |
+//! | pseudo-inverse policies (exact, damped, SVD) | [`pinv`] | eq. 5.7 |
+//! | task acceleration `J⁺(ẍ_d + K_v ė + K_p e − J̇q̇)` | [`main_task`] | eq. 5.9–5.12 |
+//! | `ė_N`, `θ̇_N`, `θ̈_N`, `J̇⁺` | [`subtask`] | eq. 5.13–5.25 |
+//! | objectives `g`, `ġ` | [`objective`] | §5.5 |
+//! | obstacles, link segments, distances | [`obstacle`] | eq. 5.41–5.48 |
+//! | the controller, one allocation-free step | [`controller`] | eq. 5.9 |
+//! | the controller as serde data | [`spec`] | — |
+//!
+//! ```
+//! use std::sync::Arc;
+//! use lwa4_ctrl::{Controller, ControllerConfig, ReferenceTrajectory};
+//! use lwa4_kin::{Robot, LWA4_Q0};
+//! let robot = Robot::lwa4();
+//! let traj = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0)?);
+//! let mut ctrl = Controller::new(&robot, traj, None, ControllerConfig::thesis(7))?; // free self-motion
+//! let out = ctrl.step(1.0, &LWA4_Q0, &[0.0; 7])?;
+//! assert!(out.tau.iter().all(|t| t.is_finite()));
+//! # Ok::<(), lwa4_ctrl::CtrlError>(())
+//! ```
+//!
+//! Conventions: SI units, world frame, `J` the position rows (0..3) of
+//! `lwa4_kin`'s world-aligned tool Jacobian and `J̇` its classical time derivative.
+
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod error;
+pub mod main_task;
+pub mod objective;
+pub mod obstacle;
+mod ops;
+pub mod pinv;
+pub mod spec;
+pub mod subtask;
+pub mod trajectory;
+
+pub use controller::{BiasModel, Controller, ControllerConfig, Gains, StepOutput};
+pub use error::{CtrlError, Result};
+pub use objective::{
+    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObjectiveState, ObstacleAvoidance,
+    PotentialEnergy, SingularityAvoidance, Sum, evaluate_at,
+};
+pub use obstacle::{LinkSegment, ObstacleMotion, ObstacleScene, PairGeometry, Sphere, link_segments};
+pub use pinv::{PinvPolicy, PinvWeights};
+pub use spec::{
+    ControllerSpec, GainValue, GainsSpec, MotionSpec, ObjectiveSpec, SceneSpec, SphereSpec, TrajectorySpec,
+    WeightedObjectiveSpec,
+};
+pub use trajectory::{
+    ConstantTarget, CubicSpline3, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, Setpoint, Trajectory,
+};

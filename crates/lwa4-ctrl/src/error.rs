@@ -1,0 +1,120 @@
+//! The one error type of `lwa4-ctrl`.
+//!
+//! Every fallible call returns [`CtrlError`]; nothing in this crate panics on user input.
+//! Kinematics errors (wrong lengths, NaN in `q`, a workspace for another robot) arrive
+//! wrapped as [`CtrlError::Kin`].
+
+use lwa4_kin::KinError;
+use thiserror::Error;
+
+/// Errors of controller construction and of the control step.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum CtrlError {
+    /// An error of the kinematics/dynamics layer (wrong length, NaN in `q`/`q̇`, ...).
+    #[error(transparent)]
+    Kin(#[from] KinError),
+    /// A parameter is out of its domain: a negative or NaN gain, a zero direction `u`, a
+    /// negative radius, an influence distance not beyond the safety distance, ...
+    #[error("invalid parameter {what}: {reason}")]
+    InvalidParameter {
+        /// Which parameter.
+        what: &'static str,
+        /// Why, and what is accepted.
+        reason: String,
+    },
+    /// An input vector has the wrong length.
+    #[error("{what}: expected length {expected}, got {got}")]
+    DimensionMismatch {
+        /// Which argument.
+        what: &'static str,
+        /// The size needed.
+        expected: usize,
+        /// The size passed.
+        got: usize,
+    },
+    /// An input contains NaN or an infinity.
+    #[error("{what}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+        /// Index of the first offending element.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// `J Jᵀ` is (numerically) singular, so the exact pseudo-inverse `Jᵀ(J Jᵀ)⁻¹` (thesis
+    /// eq. 5.7) does not exist. Recover by choosing the damped or SVD policy
+    /// ([`crate::PinvPolicy`]), which stay bounded at singularities.
+    #[error(
+        "singular configuration: J Jᵀ is singular (σ_min = {sigma_min:e}); the exact pseudo-inverse is undefined here, use the damped or svd policy"
+    )]
+    Singular {
+        /// Smallest singular value of the 3×n position Jacobian.
+        sigma_min: f64,
+    },
+    /// An objective was evaluated before [`crate::Objective::prepare`] bound it to this
+    /// robot (or it was prepared for a robot with another number of joints).
+    #[error("objective '{objective}' is not prepared for this robot: call prepare(&robot) first")]
+    NotPrepared {
+        /// The objective's name.
+        objective: &'static str,
+    },
+    /// The robot's geometry does not allow the requested construction (e.g. a link segment
+    /// whose endpoints are not fixed in one body).
+    #[error("geometry: {0}")]
+    Geometry(String),
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, CtrlError>;
+
+/// Checks that `v` has `expected` elements, all finite.
+pub(crate) fn check_vec(what: &'static str, v: &[f64], expected: usize) -> Result<()> {
+    if v.len() != expected {
+        return Err(CtrlError::DimensionMismatch { what, expected, got: v.len() });
+    }
+    check_finite(what, v)
+}
+
+/// Checks that every element of `v` is finite.
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(CtrlError::NonFinite { what, index, value: v[index] }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that a scalar parameter is finite and `≥ 0`.
+pub(crate) fn check_nonneg(what: &'static str, v: f64) -> Result<()> {
+    if !v.is_finite() || v < 0.0 {
+        return Err(CtrlError::InvalidParameter { what, reason: format!("must be finite and ≥ 0, got {v}") });
+    }
+    Ok(())
+}
+
+/// Checks that a scalar parameter is finite and `> 0`.
+pub(crate) fn check_pos(what: &'static str, v: f64) -> Result<()> {
+    if !v.is_finite() || v <= 0.0 {
+        return Err(CtrlError::InvalidParameter { what, reason: format!("must be finite and > 0, got {v}") });
+    }
+    Ok(())
+}
+
+/// Checks that a scalar parameter is finite.
+pub(crate) fn check_scalar(what: &'static str, v: f64) -> Result<()> {
+    if !v.is_finite() {
+        return Err(CtrlError::InvalidParameter { what, reason: format!("must be finite, got {v}") });
+    }
+    Ok(())
+}
+
+/// Returns `u / |u|`, or an error when `u` is zero or not finite.
+pub(crate) fn unit(what: &'static str, u: &lwa4_kin::math::Vec3) -> Result<lwa4_kin::math::Vec3> {
+    check_finite(what, u.as_slice())?;
+    let n = u.norm();
+    if n < 1e-12 {
+        return Err(CtrlError::InvalidParameter { what, reason: "direction must be non-zero".into() });
+    }
+    Ok(u / n)
+}

@@ -1,0 +1,198 @@
+//! Subtask objectives: the gradient `g(q, t)` the null-space controller tracks, with `ġ`.
+//!
+//! Thesis eq. 5.26: `g = ∇f = ∂f/∂q` (or its negative) of an objective function `f(q)`;
+//! the subtask controller ([`crate::subtask`]) drives the null-space velocity to `P g`.
+//! It also needs `ġ = (∂g/∂q) q̇ + ∂g/∂t`, which every objective here computes
+//! analytically (tested against central differences along `(q̇, 1)` in `(q, t)`).
+//!
+//! | objective | file | `f(q)` | `g` |
+//! |---|---|---|---|
+//! | [`JointMotion`] (§5.5.1) | `joint_motion.rs` | 0 | 0 |
+//! | [`SingularityAvoidance`] (§5.5.2) | `singularity.rs` | `k det(J Jᵀ)` (eq. 5.29) | `+∇f` |
+//! | [`ImpactForce`] maximise (§5.5.3.1) | `impact.rs` | `k uᵀ J Jᵀ u` (eq. 5.34) | `−∇f` |
+//! | [`ImpactForce`] minimise (§5.5.3.2) | `impact.rs` | `k uᵀ J Jᵀ u` | `+∇f` |
+//! | [`ObstacleAvoidance`] (§5.5.4) | `obstacle.rs` | — (NaN) | `Σ J_cᵀ v_c` (eq. 5.41–5.48) |
+//! | [`JointLimits`] (ch. 7) | `joint_limits.rs` | `−k Σ((q_i − q̄_i)/(q_max,i − q_min,i))²` | `+∇f` |
+//! | [`PotentialEnergy`] (ch. 7) | `potential_energy.rs` | `−k P(q)` | `−k G(q)` |
+//! | [`Sum`] | `mod.rs` | `Σ w_i f_i` | `Σ w_i g_i` |
+//!
+//! # Contract
+//!
+//! [`Objective::evaluate`] is called by the controller after the position and velocity
+//! stages of the kinematics and the tool Jacobian and its derivative are in the workspace
+//! (`ws.pos`, `ws.rot`, `ws.motion`, `ws.vel`, `ws.tool`, `ws.jacobian`,
+//! `ws.jacobian_dot`, for the state passed). It must not change those fields (it may use
+//! `ws.point_jacobian`, `ws.point_jacobian_dot`, `ws.gravity`, `ws.grad`, `ws.grad_dot`
+//! as scratch) and must not allocate. [`evaluate_at`] runs the stages first, for one-off
+//! use.
+
+mod impact;
+mod joint_limits;
+mod joint_motion;
+mod obstacle;
+mod potential_energy;
+mod singularity;
+
+pub use impact::{ImpactForce, ImpactMode};
+pub use joint_limits::JointLimits;
+pub use joint_motion::JointMotion;
+pub use obstacle::{EscapeLaw, ObstacleAvoidance};
+pub use potential_energy::PotentialEnergy;
+pub use singularity::SingularityAvoidance;
+
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
+
+use crate::error::{CtrlError, Result, check_vec};
+use crate::obstacle::ObstacleScene;
+
+/// The state an objective is evaluated at.
+#[derive(Debug, Clone, Copy)]
+pub struct ObjectiveState<'a> {
+    /// Time, s (moving obstacles depend on it).
+    pub t: f64,
+    /// Joint positions, n.
+    pub q: &'a [f64],
+    /// Joint velocities, n.
+    pub qd: &'a [f64],
+}
+
+/// A subtask objective (thesis §5.5). See the [module docs](self) for the contract.
+pub trait Objective: Send + std::fmt::Debug {
+    /// A short snake_case name (`"singularity"`, `"obstacles"`, ...).
+    fn name(&self) -> &'static str;
+
+    /// Binds the objective to a robot: validates it against the robot and allocates any
+    /// scratch. Called once by [`crate::Controller::new`] (and by [`evaluate_at`] when
+    /// needed); must be called before [`Objective::evaluate`].
+    fn prepare(&mut self, robot: &Robot) -> Result<()>;
+
+    /// Writes `g` and `ġ` (length n) and returns `f` (`NaN` where the thesis defines no
+    /// objective function, e.g. obstacle avoidance).
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64>;
+
+    /// A boxed copy (so controllers can be cloned).
+    fn boxed_clone(&self) -> Box<dyn Objective>;
+
+    /// The obstacle scene whose clearances this objective computes, if any (the
+    /// controller reports them when no separate clearance monitor is set).
+    fn clearance_scene(&self) -> Option<&ObstacleScene> {
+        None
+    }
+}
+
+impl Clone for Box<dyn Objective> {
+    fn clone(&self) -> Self {
+        self.boxed_clone()
+    }
+}
+
+/// Runs the kinematic stages for `(q, q̇)` (forward kinematics, velocities, tool `J`, `J̇`)
+/// and evaluates `objective` (preparing it for `robot` first). Returns `f`; `g` and `ġ`
+/// are written to `g`, `g_dot` (length n). Checks every input.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_at(
+    objective: &mut dyn Objective,
+    robot: &Robot,
+    ws: &mut Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    g: &mut DVector<f64>,
+    g_dot: &mut DVector<f64>,
+) -> Result<f64> {
+    let n = robot.dof();
+    crate::error::check_finite("t", &[t])?;
+    check_vec("q", q, n)?;
+    check_vec("qd", qd, n)?;
+    if g.len() != n || g_dot.len() != n {
+        return Err(CtrlError::DimensionMismatch {
+            what: "gradient buffer",
+            expected: n,
+            got: g.len().min(g_dot.len()),
+        });
+    }
+    objective.prepare(robot)?;
+    lwa4_kin::forward_kinematics(robot, ws, q)?;
+    lwa4_kin::forward_velocity(robot, ws, qd)?;
+    lwa4_kin::tool_jacobian_from_state(robot, ws);
+    lwa4_kin::tool_jacobian_dot_from_state(robot, ws);
+    objective.evaluate(robot, ws, &ObjectiveState { t, q, qd }, g, g_dot)
+}
+
+/// A weighted sum of objectives: `f = Σ w_i f_i`, `g = Σ w_i g_i`, `ġ = Σ w_i ġ_i`
+/// (DESIGN §4: "objectives combine as a weighted sum"). `f` is NaN when any term's is.
+#[derive(Debug, Clone)]
+pub struct Sum {
+    terms: Vec<(f64, Box<dyn Objective>)>,
+    g: DVector<f64>,
+    g_dot: DVector<f64>,
+}
+
+impl Sum {
+    /// The sum of `(weight, objective)` terms. Weights must be finite (any sign); the list
+    /// must not be empty.
+    pub fn new(terms: Vec<(f64, Box<dyn Objective>)>) -> Result<Sum> {
+        if terms.is_empty() {
+            return Err(CtrlError::InvalidParameter { what: "sum", reason: "needs at least one term".into() });
+        }
+        for (w, _) in &terms {
+            crate::error::check_scalar("sum weight", *w)?;
+        }
+        Ok(Sum { terms, g: DVector::zeros(0), g_dot: DVector::zeros(0) })
+    }
+
+    /// The terms.
+    pub fn terms(&self) -> &[(f64, Box<dyn Objective>)] {
+        &self.terms
+    }
+}
+
+impl Objective for Sum {
+    fn name(&self) -> &'static str {
+        "sum"
+    }
+
+    fn prepare(&mut self, robot: &Robot) -> Result<()> {
+        for (_, o) in &mut self.terms {
+            o.prepare(robot)?;
+        }
+        self.g = DVector::zeros(robot.dof());
+        self.g_dot = DVector::zeros(robot.dof());
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        g.fill(0.0);
+        g_dot.fill(0.0);
+        let mut f = 0.0;
+        for (w, o) in &mut self.terms {
+            f += *w * o.evaluate(robot, ws, state, &mut self.g, &mut self.g_dot)?;
+            g.axpy(*w, &self.g, 1.0);
+            g_dot.axpy(*w, &self.g_dot, 1.0);
+        }
+        Ok(f)
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Objective> {
+        Box::new(self.clone())
+    }
+
+    fn clearance_scene(&self) -> Option<&ObstacleScene> {
+        self.terms.iter().find_map(|(_, o)| o.clearance_scene())
+    }
+}

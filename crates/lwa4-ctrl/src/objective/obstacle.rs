@@ -1,0 +1,209 @@
+//! Static and moving obstacle avoidance (thesis §5.5.4).
+//!
+//! The gradient is the Jacobian-transpose escape velocity of thesis eq. 5.48:
+//!
+//! `g = q̇_c = Σ_i J_ciᵀ v_ci`, `v_ci = Σ_j v_cij` (eq. 5.47), `v_cij = s(d_ij) u_ij`,
+//!
+//! with `d_ij`, `u_ij` and the critical point `X_cij` of link i and obstacle j from
+//! [`crate::obstacle`] (eqs. 5.42–5.46, `u` pointing from the obstacle to the link) and
+//! `J_ci` the 3×n position Jacobian of the critical point (on the link's body). Each
+//! obstacle has its own critical point on a link, so the sum is evaluated as
+//! `Σ_ij J(X_cij)ᵀ v_cij` (eqs. 5.47–5.48 write one `J_ci` per link, which is the same
+//! thing with one obstacle and is ambiguous with several).
+//!
+//! Escape laws `s(d)` ([`EscapeLaw`]):
+//!
+//! - **thesis** (eq. 5.41): `s = v_m e^(−d)` (the equation's typeset `e^(−d u)` is
+//!   `e^(−d)·u`, the text says so). With radii the signed distance can be negative; the
+//!   exponent is clamped, `s = v_m e^(−max(d, 0))`, so the escape is at most `v_m` when a
+//!   link and an obstacle intersect. With all radii zero `d ≥ 0` and this is eq. 5.41
+//!   exactly. Note `s > 0` at every distance, the thesis's own remark (§6.3.5).
+//! - **surface of influence** (thesis §5.5.4 and ch. 7 ask for it): 0 beyond the
+//!   `influence` distance, `v_m` inside the `safety` distance, and in between
+//!   `s = v_m h(x)`, `x = (d_inf − d)/(d_inf − d_safe)`, `h(x) = 10x³ − 15x⁴ + 6x⁵`,
+//!   which is C² (value, slope and curvature continuous at both ends).
+//!
+//! `f` is undefined (the thesis gives no objective function for this `g`): `NaN`.
+//!
+//! # `ġ`
+//!
+//! `ġ = Σ_ij (J̇_cijᵀ v_cij + J_cijᵀ v̇_cij)`, with `J̇_cij` the derivative of the point
+//! Jacobian of a point sliding over the link with the critical point's own velocity
+//! ([`lwa4_kin::point_jacobian_dot_from_state`]), `v̇ = s′(d) ḋ u + s u̇`, and `ḋ`, `u̇`
+//! including the obstacle's velocity (the `∂g/∂t` part).
+
+use lwa4_kin::math::Vec3;
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use super::{Objective, ObjectiveState};
+use crate::error::{CtrlError, Result, check_nonneg};
+use crate::obstacle::{ObstacleScene, PairGeometry, Sphere};
+
+/// The escape-speed law `s(d)` of the obstacle objective. See the module docs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum EscapeLaw {
+    /// Thesis eq. 5.41: `s = v_m e^(−max(d, 0))`.
+    #[default]
+    Thesis,
+    /// Surface of influence: 0 for `d ≥ influence`, `v_m` for `d ≤ safety`, C² between.
+    Soi {
+        /// Influence distance, m (> `safety`).
+        influence: f64,
+        /// Safety distance, m (≥ 0).
+        safety: f64,
+    },
+}
+
+impl EscapeLaw {
+    /// Checks the parameters: `0 ≤ safety < influence`, finite.
+    pub fn validate(&self) -> Result<()> {
+        if let EscapeLaw::Soi { influence, safety } = *self {
+            check_nonneg("soi safety distance", safety)?;
+            if !influence.is_finite() || influence <= safety {
+                return Err(CtrlError::InvalidParameter {
+                    what: "soi influence distance",
+                    reason: format!("must be finite and greater than the safety distance {safety}, got {influence}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `(s(d), ds/dd)` for maximum speed `vm`.
+    #[inline]
+    pub fn speed(&self, vm: f64, d: f64) -> (f64, f64) {
+        match *self {
+            EscapeLaw::Thesis => {
+                if d > 0.0 {
+                    let s = vm * (-d).exp();
+                    (s, -s)
+                } else {
+                    (vm, 0.0)
+                }
+            }
+            EscapeLaw::Soi { influence, safety } => {
+                if d >= influence {
+                    (0.0, 0.0)
+                } else if d <= safety {
+                    (vm, 0.0)
+                } else {
+                    let w = influence - safety;
+                    let x = (influence - d) / w;
+                    let x2 = x * x;
+                    let h = x2 * x * (10.0 - 15.0 * x + 6.0 * x2);
+                    let dh = 30.0 * x2 * (1.0 - 2.0 * x + x2);
+                    (vm * h, -vm * dh / w)
+                }
+            }
+        }
+    }
+}
+
+/// Obstacle avoidance: `g = Σ J_cᵀ v_c` (thesis eqs. 5.41–5.48).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObstacleAvoidance {
+    spheres: Vec<Sphere>,
+    link_radius: f64,
+    vm: f64,
+    law: EscapeLaw,
+    scene: Option<ObstacleScene>,
+}
+
+impl ObstacleAvoidance {
+    /// Obstacles `spheres`, link capsule radius (m, ≥ 0), maximum escape speed `vm`
+    /// (finite, ≥ 0; the thesis uses 50 and 30, §6.3.5) and the escape law.
+    pub fn new(spheres: Vec<Sphere>, link_radius: f64, vm: f64, law: EscapeLaw) -> Result<ObstacleAvoidance> {
+        check_nonneg("link radius", link_radius)?;
+        check_nonneg("obstacle vm", vm)?;
+        law.validate()?;
+        Ok(ObstacleAvoidance { spheres, link_radius, vm, law, scene: None })
+    }
+
+    /// The obstacles.
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.spheres
+    }
+
+    /// Link capsule radius, m.
+    pub fn link_radius(&self) -> f64 {
+        self.link_radius
+    }
+
+    /// Maximum escape speed `v_m`.
+    pub fn vm(&self) -> f64 {
+        self.vm
+    }
+
+    /// The escape law.
+    pub fn law(&self) -> EscapeLaw {
+        self.law
+    }
+
+    /// The escape velocity `v_cij = s(d) u` of one pair and its derivative.
+    #[inline]
+    pub fn escape_velocity(&self, p: &PairGeometry) -> (Vec3, Vec3) {
+        let (s, ds) = self.law.speed(self.vm, p.distance);
+        (p.u * s, p.u * (ds * p.distance_dot) + p.u_dot * s)
+    }
+}
+
+impl Objective for ObstacleAvoidance {
+    fn name(&self) -> &'static str {
+        "obstacles"
+    }
+
+    fn prepare(&mut self, robot: &Robot) -> Result<()> {
+        self.scene = Some(ObstacleScene::new(robot, self.spheres.clone(), self.link_radius)?);
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        let n = robot.dof();
+        let Some(scene) = self.scene.as_mut().filter(|s| s.dof() == n) else {
+            return Err(CtrlError::NotPrepared { objective: "obstacles" });
+        };
+        scene.update(ws, state.t);
+        g.fill(0.0);
+        g_dot.fill(0.0);
+        let (vm, law) = (self.vm, self.law);
+        for p in scene.pairs() {
+            let (s, ds) = law.speed(vm, p.distance);
+            if s == 0.0 && ds == 0.0 {
+                continue;
+            }
+            let v = p.u * s;
+            let v_dot = p.u * (ds * p.distance_dot) + p.u_dot * s;
+            // g += J_cᵀ v (eq. 5.48), ġ += J_cᵀ v̇
+            let jc = lwa4_kin::point_jacobian_from_state(ws, p.link, &p.critical);
+            for c in 0..n {
+                let col = Vec3::new(jc[(0, c)], jc[(1, c)], jc[(2, c)]);
+                g[c] += col.dot(&v);
+                g_dot[c] += col.dot(&v_dot);
+            }
+            // ġ += J̇_cᵀ v, the critical point sliding with its own velocity
+            let jcd = lwa4_kin::point_jacobian_dot_from_state(ws, p.link, &p.critical, &p.critical_dot);
+            for c in 0..n {
+                g_dot[c] += jcd[(0, c)] * v.x + jcd[(1, c)] * v.y + jcd[(2, c)] * v.z;
+            }
+        }
+        Ok(f64::NAN)
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Objective> {
+        Box::new(self.clone())
+    }
+
+    fn clearance_scene(&self) -> Option<&ObstacleScene> {
+        self.scene.as_ref()
+    }
+}

@@ -1,0 +1,444 @@
+//! The controller described by data: a serde value a scenario file carries.
+//!
+//! [`ControllerSpec`] names every choice of the controller — gains, pseudo-inverse policy,
+//! `N_c` model, objective (weighted sums included), obstacles and their motion, the
+//! trajectory — and [`ControllerSpec::build`] turns it into a [`Controller`] for a robot
+//! and start configuration. Every field has the thesis's default, so `{}` is the thesis's
+//! free-motion controller on the reference trajectory. In JSON:
+//!
+//! ```json
+//! {
+//!   "gains": { "kp": 100, "kv": 100, "kn": 100 },
+//!   "pinv": { "type": "damped", "threshold": 0.04, "max_damping": 0.04 },
+//!   "model": "gravity",
+//!   "objective": { "type": "sum", "terms": [
+//!     { "weight": 1.0, "objective": { "type": "singularity", "k": 50 } },
+//!     { "weight": 1.0, "objective": { "type": "obstacles", "vm": 30,
+//!        "spheres": [ { "motion": { "type": "static", "position": [0.15, 0.15, 0.55] } } ] } }
+//!   ] },
+//!   "trajectory": { "type": "reference" }
+//! }
+//! ```
+//!
+//! Vectors are JSON arrays `[x, y, z]`; a gain is a number (all axes/joints alike) or an
+//! array (one per axis/joint).
+
+use std::sync::Arc;
+
+use lwa4_kin::Robot;
+use lwa4_kin::math::Vec3;
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{BiasModel, Controller, ControllerConfig, Gains};
+use crate::error::{CtrlError, Result};
+use crate::objective::{
+    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObstacleAvoidance, PotentialEnergy,
+    SingularityAvoidance, Sum,
+};
+use crate::obstacle::{ObstacleMotion, Sphere};
+use crate::pinv::PinvPolicy;
+use crate::trajectory::{
+    ConstantTarget, CubicSpline3, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, Trajectory,
+};
+
+/// A gain: one number for every axis/joint, or one per axis/joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GainValue {
+    /// The same gain everywhere.
+    Scalar(f64),
+    /// One gain per axis (3) or joint (n).
+    Vector(Vec<f64>),
+}
+
+impl GainValue {
+    fn expand(&self, what: &'static str, len: usize) -> Result<Vec<f64>> {
+        match self {
+            GainValue::Scalar(x) => Ok(vec![*x; len]),
+            GainValue::Vector(v) if v.len() == len => Ok(v.clone()),
+            GainValue::Vector(v) => Err(CtrlError::DimensionMismatch { what, expected: len, got: v.len() }),
+        }
+    }
+}
+
+fn hundred() -> GainValue {
+    GainValue::Scalar(100.0)
+}
+
+/// Gains of eq. 5.9 and 5.14 (default: the thesis's 100, §6.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainsSpec {
+    /// `K_p` (3 or scalar).
+    #[serde(default = "hundred")]
+    pub kp: GainValue,
+    /// `K_v` (3 or scalar).
+    #[serde(default = "hundred")]
+    pub kv: GainValue,
+    /// `K_N` (n or scalar).
+    #[serde(default = "hundred")]
+    pub kn: GainValue,
+}
+
+impl Default for GainsSpec {
+    fn default() -> Self {
+        GainsSpec { kp: hundred(), kv: hundred(), kn: hundred() }
+    }
+}
+
+impl GainsSpec {
+    /// The gains for an `n`-joint robot (validated).
+    pub fn build(&self, n: usize) -> Result<Gains> {
+        let kp = self.kp.expand("kp", 3)?;
+        let kv = self.kv.expand("kv", 3)?;
+        let kn = self.kn.expand("kn", n)?;
+        let g = Gains { kp: Vec3::from_column_slice(&kp), kv: Vec3::from_column_slice(&kv), kn: DVector::from_vec(kn) };
+        g.validate(n)?;
+        Ok(g)
+    }
+}
+
+/// How an obstacle moves (see [`ObstacleMotion`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MotionSpec {
+    /// At rest.
+    Static {
+        /// Centre, m.
+        position: Vec3,
+    },
+    /// `p = start + velocity · t`.
+    Linear {
+        /// Centre at t = 0, m.
+        start: Vec3,
+        /// m/s.
+        velocity: Vec3,
+    },
+    /// `start` rotated about the axis through `center` at `angular_velocity`.
+    Circular {
+        /// A point on the axis, m.
+        center: Vec3,
+        /// Axis direction.
+        axis: Vec3,
+        /// Centre at t = 0, m.
+        start: Vec3,
+        /// rad/s.
+        angular_velocity: f64,
+    },
+    /// Through samples (clamped cubic spline).
+    Samples {
+        /// Sample times, s (strictly increasing).
+        times: Vec<f64>,
+        /// Centres, m.
+        points: Vec<Vec3>,
+    },
+}
+
+impl MotionSpec {
+    /// The motion.
+    pub fn build(&self) -> Result<ObstacleMotion> {
+        let m = match self {
+            MotionSpec::Static { position } => ObstacleMotion::Static { position: *position },
+            MotionSpec::Linear { start, velocity } => ObstacleMotion::Linear { start: *start, velocity: *velocity },
+            MotionSpec::Circular { center, axis, start, angular_velocity } => ObstacleMotion::Circular {
+                center: *center,
+                axis: *axis,
+                start: *start,
+                angular_velocity: *angular_velocity,
+            },
+            MotionSpec::Samples { times, points } => ObstacleMotion::Samples(CubicSpline3::new(times, points)?),
+        };
+        m.validated()
+    }
+}
+
+/// A spherical obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    /// Radius, m (default 0: the thesis's point obstacle).
+    #[serde(default)]
+    pub radius: f64,
+    /// Its motion.
+    pub motion: MotionSpec,
+}
+
+impl SphereSpec {
+    /// A static sphere.
+    pub fn fixed(position: Vec3, radius: f64) -> SphereSpec {
+        SphereSpec { radius, motion: MotionSpec::Static { position } }
+    }
+
+    /// The sphere.
+    pub fn build(&self) -> Result<Sphere> {
+        Sphere::new(self.radius, self.motion.build()?)
+    }
+}
+
+/// A set of obstacles and the link capsule radius (for a clearance monitor).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// The obstacles.
+    pub spheres: Vec<SphereSpec>,
+    /// Link capsule radius, m (default 0: the thesis's lines).
+    #[serde(default)]
+    pub link_radius: f64,
+}
+
+impl SceneSpec {
+    /// The spheres.
+    pub fn build_spheres(&self) -> Result<Vec<Sphere>> {
+        self.spheres.iter().map(SphereSpec::build).collect()
+    }
+}
+
+fn fifty() -> f64 {
+    50.0
+}
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+fn x_axis() -> Vec3 {
+    Vec3::x()
+}
+
+/// A subtask objective (see [`crate::objective`]); defaults are the thesis's values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObjectiveSpec {
+    /// §5.5.1 (`k` is inert, see [`JointMotion`]; default 50 as §6.3.2).
+    JointMotion {
+        /// Recorded, no effect.
+        #[serde(default = "fifty")]
+        k: f64,
+    },
+    /// §5.5.2, `f = k det(J Jᵀ)` (default k = 50, §6.3.3).
+    Singularity {
+        /// Gain.
+        #[serde(default = "fifty")]
+        k: f64,
+    },
+    /// §5.5.3, `f = k uᵀ J Jᵀ u`, maximise (`g = −∇f`) or minimise the impact force.
+    ImpactForce {
+        /// Gain (the thesis: 30 to maximise, 100 to minimise).
+        k: f64,
+        /// Direction (default (1, 0, 0), §6.3.4).
+        #[serde(default = "x_axis")]
+        u: Vec3,
+        /// True: maximise the impact force (§5.5.3.1); false: minimise (§5.5.3.2).
+        #[serde(default = "yes")]
+        maximize: bool,
+    },
+    /// §5.5.4, obstacle avoidance.
+    Obstacles {
+        /// The obstacles.
+        spheres: Vec<SphereSpec>,
+        /// Maximum escape speed `v_m`.
+        vm: f64,
+        /// Escape law (default: the thesis's eq. 5.41).
+        #[serde(default)]
+        law: EscapeLaw,
+        /// Link capsule radius, m (default 0).
+        #[serde(default)]
+        link_radius: f64,
+    },
+    /// Joint-limit avoidance (default k = 1).
+    JointLimits {
+        /// Gain.
+        #[serde(default = "one")]
+        k: f64,
+    },
+    /// Potential-energy minimisation (default k = 1).
+    PotentialEnergy {
+        /// Gain.
+        #[serde(default = "one")]
+        k: f64,
+    },
+    /// A weighted sum.
+    Sum {
+        /// The terms.
+        terms: Vec<WeightedObjectiveSpec>,
+    },
+}
+
+/// One term of [`ObjectiveSpec::Sum`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeightedObjectiveSpec {
+    /// Weight (default 1).
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// The objective.
+    pub objective: ObjectiveSpec,
+}
+
+impl ObjectiveSpec {
+    /// The objective (validated; [`Objective::prepare`] is left to the controller).
+    pub fn build(&self) -> Result<Box<dyn Objective>> {
+        Ok(match self {
+            ObjectiveSpec::JointMotion { k } => Box::new(JointMotion::new(*k)?),
+            ObjectiveSpec::Singularity { k } => Box::new(SingularityAvoidance::new(*k)?),
+            ObjectiveSpec::ImpactForce { k, u, maximize } => {
+                Box::new(ImpactForce::new(*k, *u, if *maximize { ImpactMode::Maximize } else { ImpactMode::Minimize })?)
+            }
+            ObjectiveSpec::Obstacles { spheres, vm, law, link_radius } => {
+                let spheres = spheres.iter().map(SphereSpec::build).collect::<Result<Vec<_>>>()?;
+                Box::new(ObstacleAvoidance::new(spheres, *link_radius, *vm, *law)?)
+            }
+            ObjectiveSpec::JointLimits { k } => Box::new(JointLimits::new(*k)?),
+            ObjectiveSpec::PotentialEnergy { k } => Box::new(PotentialEnergy::new(*k)?),
+            ObjectiveSpec::Sum { terms } => {
+                let t = terms.iter().map(|w| Ok((w.weight, w.objective.build()?))).collect::<Result<Vec<_>>>()?;
+                Box::new(Sum::new(t)?)
+            }
+        })
+    }
+
+    /// The obstacles of this objective (of the first obstacle term of a sum), if any.
+    pub fn scene(&self) -> Option<SceneSpec> {
+        match self {
+            ObjectiveSpec::Obstacles { spheres, link_radius, .. } => {
+                Some(SceneSpec { spheres: spheres.clone(), link_radius: *link_radius })
+            }
+            ObjectiveSpec::Sum { terms } => terms.iter().find_map(|t| t.objective.scene()),
+            _ => None,
+        }
+    }
+}
+
+/// The desired tool trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectorySpec {
+    /// DESIGN §5, from the tool point at `q0`.
+    #[default]
+    Reference,
+    /// A fixed point (default: the tool point at `q0`).
+    Constant {
+        /// The point, m.
+        #[serde(default)]
+        point: Option<Vec3>,
+    },
+    /// A path of segments; every point (`to`, `center`) is an offset from `origin`
+    /// (default: the tool point at `q0`), and the path starts at `origin` at `t = 0`.
+    Path {
+        /// Origin, m.
+        #[serde(default)]
+        origin: Option<Vec3>,
+        /// The segments, points relative to `origin`.
+        segments: Vec<PathSegment>,
+    },
+    /// Through samples (absolute points).
+    Samples {
+        /// Times, s (strictly increasing).
+        times: Vec<f64>,
+        /// Points, m.
+        points: Vec<Vec3>,
+    },
+}
+
+impl TrajectorySpec {
+    /// The trajectory for `robot` starting at `q0`.
+    pub fn build(&self, robot: &Robot, q0: &[f64]) -> Result<Arc<dyn Trajectory>> {
+        let p0 = || -> Result<Vec3> {
+            let mut ws = lwa4_kin::Workspace::new(robot);
+            Ok(lwa4_kin::tool_position(robot, &mut ws, q0)?)
+        };
+        Ok(match self {
+            TrajectorySpec::Reference => Arc::new(ReferenceTrajectory::new(p0()?)?),
+            TrajectorySpec::Constant { point } => Arc::new(ConstantTarget::new(match point {
+                Some(p) => *p,
+                None => p0()?,
+            })?),
+            TrajectorySpec::Path { origin, segments } => {
+                let o = match origin {
+                    Some(o) => *o,
+                    None => p0()?,
+                };
+                let abs: Vec<PathSegment> = segments
+                    .iter()
+                    .map(|s| match *s {
+                        PathSegment::Line { to, duration } => PathSegment::Line { to: o + to, duration },
+                        PathSegment::Arc { center, axis, angle, duration } => {
+                            PathSegment::Arc { center: o + center, axis, angle, duration }
+                        }
+                        h @ PathSegment::Hold { .. } => h,
+                    })
+                    .collect();
+                Arc::new(Path::new(o, 0.0, &abs)?)
+            }
+            TrajectorySpec::Samples { times, points } => Arc::new(SampledTrajectory::new(times, points)?),
+        })
+    }
+}
+
+fn default_u() -> Vec3 {
+    Vec3::x()
+}
+
+/// The whole controller as data. See the [module docs](self).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// Gains (default 100, 100, 100).
+    #[serde(default)]
+    pub gains: GainsSpec,
+    /// Pseudo-inverse policy (default exact).
+    #[serde(default)]
+    pub pinv: PinvPolicy,
+    /// `N_c` model (default gravity).
+    #[serde(default)]
+    pub model: BiasModel,
+    /// Subtask objective (default none: free self-motion).
+    #[serde(default)]
+    pub objective: Option<ObjectiveSpec>,
+    /// Trajectory (default the reference).
+    #[serde(default)]
+    pub trajectory: TrajectorySpec,
+    /// Direction of the `uᵀ J Jᵀ u` diagnostic (default (1, 0, 0)).
+    #[serde(default = "default_u")]
+    pub compatibility_direction: Vec3,
+    /// Obstacles to report clearances against when the objective has none of its own (or
+    /// others than its own); default: the objective's.
+    #[serde(default)]
+    pub clearance: Option<SceneSpec>,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        ControllerSpec {
+            gains: GainsSpec::default(),
+            pinv: PinvPolicy::Exact,
+            model: BiasModel::Gravity,
+            objective: None,
+            trajectory: TrajectorySpec::Reference,
+            compatibility_direction: default_u(),
+            clearance: None,
+        }
+    }
+}
+
+impl ControllerSpec {
+    /// Builds the controller for `robot` starting at `q0` (the trajectory's start).
+    pub fn build(&self, robot: &Robot, q0: &[f64]) -> Result<Controller> {
+        crate::error::check_vec("q0", q0, robot.dof())?;
+        let config = ControllerConfig {
+            gains: self.gains.build(robot.dof())?,
+            pinv: self.pinv,
+            model: self.model,
+            compatibility_direction: self.compatibility_direction,
+        };
+        let trajectory = self.trajectory.build(robot, q0)?;
+        let objective = self.objective.as_ref().map(ObjectiveSpec::build).transpose()?;
+        let mut c = Controller::new(robot, trajectory, objective, config)?;
+        if let Some(scene) = &self.clearance {
+            c.set_clearance_monitor(scene.build_spheres()?, scene.link_radius)?;
+        }
+        Ok(c)
+    }
+}

@@ -1,0 +1,228 @@
+//! # Outputs a person looks at: MCAP recordings and thesis-style plots
+//!
+//! Everything here reads a finished [`Series`] plus a [`RunInfo`] (names, link capsules,
+//! desired path) and writes files; nothing touches the simulation's hot loop.
+//!
+//! - [`write_mcap`]: an MCAP file for [Foxglove](https://foxglove.dev), written with the
+//!   official Foxglove SDK (`foxglove` crate), which carries Foxglove's well-known protobuf
+//!   schemas and writes through the `mcap` crate. Topics:
+//!   - `/tf` — `foxglove.FrameTransforms`: `world → base → link1 → … → linkN → tool`, one
+//!     message per sample, stamped with the simulation time;
+//!   - `/scene` — `foxglove.SceneUpdate`, one per sample: the arm (a stick figure through
+//!     every frame origin, the link capsules as cylinders with spherical caps, lines where
+//!     the radius is 0) and the obstacle spheres (moving ones move);
+//!   - `/scene/path` — `foxglove.SceneUpdate`, once at the start: the desired tool path and,
+//!     for moving obstacles, the path of their centres;
+//!   - `/scene/trace` — `foxglove.SceneUpdate`, a few times per second: the tool trace so far;
+//!   - `/signals` — JSON, one message per sample with a JSON schema (`lwa4.Signals`), so the
+//!     Plot panel offers every field (`/signals.e_mm[0]`, `/signals.manipulability`, …).
+//!
+//!   Log times are the simulation times in nanoseconds (a run starts at the Unix epoch).
+//! - [`write_plots`]: PNG figures in the style of the thesis's chapter 6 (tracking error per
+//!   axis, joint velocities, torques T1…Tn, manipulability, objective, subtask error norm,
+//!   clearance, arm snapshots each second from two views), drawn with `plotters` and a
+//!   DejaVu Sans font embedded in the binary, so no system font is needed.
+//! - [`plot_comparison`]: one quantity of several runs on one axis (thesis Figs. 6.10, 6.15).
+//!
+//! With the cargo feature `live`, `live::LiveView` streams the same topics to the Foxglove
+//! app over the SDK's websocket server while a simulation runs.
+
+mod font;
+mod geometry;
+mod info;
+#[cfg(feature = "live")]
+pub mod live;
+mod mcap;
+mod plots;
+mod scene;
+
+use std::path::PathBuf;
+
+use crate::series::Series;
+
+pub use self::info::{LinkSegment, RunInfo, SegmentEnd};
+pub use self::mcap::{McapSummary, write_mcap};
+pub use self::plots::{Quantity, plot_comparison, write_plots};
+
+/// Errors of the output writers.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimOutputError {
+    /// A file or directory could not be created or written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The Foxglove SDK's MCAP writer failed.
+    #[error("cannot write the MCAP recording {path}: {source}")]
+    Mcap {
+        /// The recording.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: foxglove::FoxgloveError,
+    },
+    /// Drawing a plot failed.
+    #[error("cannot draw the plot {path}: {message}")]
+    Plot {
+        /// The PNG file.
+        path: PathBuf,
+        /// What the plotting backend reported.
+        message: String,
+    },
+    /// A recorded signal has a row count different from the number of samples.
+    #[error("series: `{what}` has {found} samples, expected {expected} (one per entry of `t`) or none")]
+    Length {
+        /// The field of [`Series`].
+        what: &'static str,
+        /// `Series::t.len()`.
+        expected: usize,
+        /// Its row count.
+        found: usize,
+    },
+    /// The series or the run info is inconsistent in another way (widths, indices, times).
+    #[error("series: {0}")]
+    Shape(String),
+    /// The live view's websocket server could not start (feature `live`).
+    #[cfg(feature = "live")]
+    #[error("cannot start the Foxglove websocket server: {source}")]
+    Live {
+        /// The underlying error.
+        #[source]
+        source: foxglove::FoxgloveError,
+    },
+    /// The embedded font could not be registered with the plotting library.
+    #[error("the embedded DejaVu Sans font could not be loaded")]
+    Font,
+}
+
+/// The sizes of a checked series: every output validates first, then indexes freely.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shape {
+    /// Samples.
+    pub len: usize,
+    /// Joints (0 when no joint signal is recorded).
+    pub joints: usize,
+    /// Recorded frames (base + links), 0 when `frames` is empty.
+    pub frames: usize,
+    /// Obstacles.
+    pub obstacles: usize,
+}
+
+/// Checks that every recorded signal has one row per sample (or none), that the widths
+/// agree, that times are finite, non-negative and non-decreasing, and that the run info's
+/// segments name recorded frames.
+pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputError> {
+    let len = series.t.len();
+    let rows = |what: &'static str, found: usize| -> Result<(), SimOutputError> {
+        if found == 0 || found == len { Ok(()) } else { Err(SimOutputError::Length { what, expected: len, found }) }
+    };
+    for (what, trace) in [
+        ("q", &series.q),
+        ("qd", &series.qd),
+        ("tau", &series.tau),
+        ("x", &series.x),
+        ("x_d", &series.x_d),
+        ("e", &series.e),
+        ("e_n", &series.e_n),
+        ("clearance", &series.clearance),
+        ("frames", &series.frames),
+        ("obstacles", &series.obstacles),
+    ] {
+        if trace.width == 0 && !trace.data.is_empty() {
+            return Err(SimOutputError::Shape(format!("`{what}` has data but width 0")));
+        }
+        if trace.width != 0 && trace.data.len() % trace.width != 0 {
+            return Err(SimOutputError::Shape(format!(
+                "`{what}` holds {} values, not a multiple of its width {}",
+                trace.data.len(),
+                trace.width
+            )));
+        }
+        rows(what, trace.len())?;
+    }
+    rows("manipulability", series.manipulability.len())?;
+    rows("impact_index", series.impact_index.len())?;
+    rows("objective", series.objective.len())?;
+    for (what, trace) in [("x", &series.x), ("x_d", &series.x_d), ("e", &series.e)] {
+        if !trace.is_empty() && trace.width != 3 {
+            return Err(SimOutputError::Shape(format!("`{what}` must be 3 wide, is {}", trace.width)));
+        }
+    }
+    let mut joints = 0;
+    for (what, trace) in [("q", &series.q), ("qd", &series.qd), ("tau", &series.tau), ("e_n", &series.e_n)] {
+        if trace.is_empty() {
+            continue;
+        }
+        if joints == 0 {
+            joints = trace.width;
+        } else if trace.width != joints {
+            return Err(SimOutputError::Shape(format!(
+                "`{what}` is {} wide but another joint signal is {joints} wide",
+                trace.width
+            )));
+        }
+    }
+    let frames = if series.frames.is_empty() {
+        0
+    } else if series.frames.width % 7 == 0 {
+        series.frames.width / 7
+    } else {
+        return Err(SimOutputError::Shape(format!(
+            "`frames` width {} is not 7 per frame (x y z qx qy qz qw)",
+            series.frames.width
+        )));
+    };
+    let obstacles = series.obstacle_radii.len();
+    if !series.obstacles.is_empty() && series.obstacles.width != 3 * obstacles {
+        return Err(SimOutputError::Shape(format!(
+            "`obstacles` is {} wide but {obstacles} obstacle radii are given (3 per obstacle)",
+            series.obstacles.width
+        )));
+    }
+    if let Some(r) = series.obstacle_radii.iter().find(|r| !(r.is_finite() && **r >= 0.0)) {
+        return Err(SimOutputError::Shape(format!("obstacle radius {r} is not a finite, non-negative length")));
+    }
+    if !series.clearance.is_empty()
+        && !series.clearance_labels.is_empty()
+        && series.clearance_labels.len() != series.clearance.width
+    {
+        return Err(SimOutputError::Shape(format!(
+            "{} clearance labels for {} clearance columns",
+            series.clearance_labels.len(),
+            series.clearance.width
+        )));
+    }
+    let mut previous = 0.0;
+    for (i, &t) in series.t.iter().enumerate() {
+        if !(t.is_finite() && t >= previous) {
+            return Err(SimOutputError::Shape(format!(
+                "t[{i}] = {t}: sample times must be finite, non-negative and non-decreasing"
+            )));
+        }
+        previous = t;
+    }
+    for segment in &info.segments {
+        for end in [segment.from, segment.to] {
+            if let SegmentEnd::Frame(k) = end {
+                if k >= frames && frames > 0 {
+                    return Err(SimOutputError::Shape(format!(
+                        "segment `{}` names frame {k}, but {frames} frames are recorded",
+                        segment.label
+                    )));
+                }
+            }
+        }
+        if !(segment.radius.is_finite() && segment.radius >= 0.0) {
+            return Err(SimOutputError::Shape(format!(
+                "segment `{}` radius {} is not a finite, non-negative length",
+                segment.label, segment.radius
+            )));
+        }
+    }
+    Ok(Shape { len, joints, frames, obstacles })
+}

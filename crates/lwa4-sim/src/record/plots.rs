@@ -1,0 +1,752 @@
+//! Thesis-style PNG figures of a run (chapter 6's plots: error per axis in mm, joint
+//! velocities, torques T1…Tn, manipulability, objective, subtask error norm, the arm each
+//! second), drawn with `plotters` on its bitmap backend and the embedded DejaVu Sans font.
+//!
+//! Every figure is titled, its axes carry units, and multi-line figures have a legend beside
+//! the plot (never over the data). Ranges come from the finite values only: NaN and ±∞ leave
+//! a gap in the line, a constant signal gets a small band around its value, a figure with no
+//! finite value at all is not drawn. Long series are reduced to the minimum and maximum per
+//! pixel column before drawing, which keeps every peak.
+
+use std::error::Error;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor;
+
+use super::font::ensure_fonts;
+use super::geometry::{end_point, obstacle_centre, row3, stick, tool};
+use super::{RunInfo, Shape, SimOutputError, check};
+use crate::series::{Series, Trace};
+
+/// Figure size of the time plots, px.
+const SIZE: (u32, u32) = (1200, 680);
+/// Width of the legend strip on the right, px.
+const LEGEND_W: u32 = 150;
+/// Reduce a line to this many (min, max) pairs before drawing.
+const BUCKETS: usize = 1500;
+const FONT: &str = "sans-serif";
+
+/// MATLAB's line colours (the thesis's figures), then a few more.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(0, 114, 189),
+    RGBColor(217, 83, 25),
+    RGBColor(237, 177, 32),
+    RGBColor(126, 47, 142),
+    RGBColor(119, 172, 48),
+    RGBColor(77, 190, 238),
+    RGBColor(162, 20, 47),
+    RGBColor(0, 0, 0),
+    RGBColor(128, 128, 128),
+    RGBColor(255, 0, 255),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A quantity that [`plot_comparison`] draws for several runs on one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Quantity {
+    /// Manipulability √det(J Jᵀ) (thesis eq. 5.27; Fig. 6.15 compares free motion with
+    /// singularity avoidance).
+    Manipulability,
+    /// Joint velocity norm ‖q̇‖, rad/s (Fig. 6.10: free motion vs joint-motion minimisation).
+    JointSpeedNorm,
+    /// Tracking error norm ‖e‖, mm.
+    TrackingErrorNorm,
+    /// Subtask error norm ‖ė_N‖, rad/s.
+    SubtaskErrorNorm,
+    /// Task-compatibility index uᵀ J Jᵀ u (eq. 5.34).
+    ImpactIndex,
+    /// Objective f(q, t).
+    Objective,
+    /// Minimum link/obstacle clearance, m.
+    MinClearance,
+    /// Torque norm ‖τ‖, N·m.
+    TorqueNorm,
+}
+
+impl Quantity {
+    /// Axis label with unit.
+    pub fn axis_label(self) -> &'static str {
+        match self {
+            Quantity::Manipulability => "manipulability √det(JJᵀ)",
+            Quantity::JointSpeedNorm => "‖q̇‖ (rad/s)",
+            Quantity::TrackingErrorNorm => "‖e‖ (mm)",
+            Quantity::SubtaskErrorNorm => "‖ė_N‖ (rad/s)",
+            Quantity::ImpactIndex => "uᵀJJᵀu (m²)",
+            Quantity::Objective => "objective f(q, t)",
+            Quantity::MinClearance => "minimum clearance (m)",
+            Quantity::TorqueNorm => "‖τ‖ (N·m)",
+        }
+    }
+
+    /// The quantity's values per sample of `series` (empty when not recorded).
+    pub fn values(self, series: &Series) -> Vec<f64> {
+        match self {
+            Quantity::Manipulability => series.manipulability.clone(),
+            Quantity::JointSpeedNorm => series.qd.row_norms(),
+            Quantity::TrackingErrorNorm => series.e.row_norms().into_iter().map(|v| 1e3 * v).collect(),
+            Quantity::SubtaskErrorNorm => series.e_n.row_norms(),
+            Quantity::ImpactIndex => series.impact_index.clone(),
+            Quantity::Objective => series.objective.clone(),
+            Quantity::MinClearance => min_clearance(series),
+            Quantity::TorqueNorm => series.tau.row_norms(),
+        }
+    }
+}
+
+/// Minimum over the clearance columns per sample, NaN entries skipped.
+fn min_clearance(series: &Series) -> Vec<f64> {
+    (0..series.clearance.len())
+        .map(|i| series.clearance.row(i).iter().copied().filter(|v| !v.is_nan()).fold(f64::NAN, f64::min))
+        .collect()
+}
+
+/// One line of a time plot.
+struct Line {
+    label: String,
+    t: Vec<f64>,
+    y: Vec<f64>,
+    color: RGBColor,
+    width: u32,
+}
+
+/// A time plot.
+struct Figure {
+    title: String,
+    y_desc: String,
+    lines: Vec<Line>,
+    /// Horizontal reference lines (value, label).
+    refs: Vec<(f64, String)>,
+}
+
+impl Figure {
+    fn new(title: String, y_desc: impl Into<String>) -> Figure {
+        Figure { title, y_desc: y_desc.into(), lines: Vec::new(), refs: Vec::new() }
+    }
+
+    fn line(&mut self, label: impl Into<String>, t: &[f64], y: Vec<f64>) {
+        let color = color(self.lines.len());
+        self.lines.push(Line { label: label.into(), t: t.to_vec(), y, color, width: 2 });
+    }
+
+    /// Lines of every column of a trace, scaled by `scale`, labelled `label(j)`.
+    fn trace(&mut self, t: &[f64], trace: &Trace, scale: f64, label: impl Fn(usize) -> String) {
+        for j in 0..trace.width {
+            self.line(label(j), t, trace.column(j).map(|v| scale * v).collect());
+        }
+    }
+
+    fn has_finite(&self) -> bool {
+        self.lines.iter().any(|l| l.y.iter().zip(&l.t).any(|(y, t)| y.is_finite() && t.is_finite()))
+    }
+}
+
+/// Writes the figures of one run into `dir` (created if missing) and returns their paths.
+///
+/// Files: `tracking_error.png`, `joint_positions.png`, `joint_velocities.png`,
+/// `joint_speed_norm.png`, `torques.png`, `manipulability.png`, `impact_index.png`,
+/// `objective.png`, `subtask_error.png`, `clearance.png` (with obstacles) and
+/// `snapshots.png` (the arm each second, front, side and top views). A figure whose signal
+/// is not recorded or has no finite value is skipped; an empty series writes nothing.
+///
+/// # Errors
+/// [`SimOutputError::Length`]/[`SimOutputError::Shape`] for an inconsistent series or run
+/// info, [`SimOutputError::Io`] when `dir` cannot be created, [`SimOutputError::Plot`] when
+/// drawing or encoding fails, [`SimOutputError::Font`] if the embedded font is unusable.
+pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<PathBuf>, SimOutputError> {
+    let shape = check(series, info)?;
+    ensure_fonts()?;
+    std::fs::create_dir_all(dir).map_err(|source| SimOutputError::Io { path: dir.to_path_buf(), source })?;
+    let title = info.display_title();
+    let suffix = if title.is_empty() { String::new() } else { format!(" — {title}") };
+    let t = &series.t;
+    let mut figures: Vec<(&str, Figure)> = Vec::new();
+
+    let mut f = Figure::new(format!("End-effector position error{suffix}"), "error e = x_d − x (mm)");
+    f.trace(t, &series.e, 1e3, |j| ["e_x", "e_y", "e_z"].get(j).map_or(format!("e{j}"), |s| s.to_string()));
+    figures.push(("tracking_error", f));
+
+    let mut f = Figure::new(format!("Joint positions{suffix}"), "joint position q (rad)");
+    f.trace(t, &series.q, 1.0, |j| format!("q{}", j + 1));
+    figures.push(("joint_positions", f));
+
+    let mut f = Figure::new(format!("Joint velocities{suffix}"), "joint velocity q̇ (rad/s)");
+    f.trace(t, &series.qd, 1.0, |j| format!("q̇{}", j + 1));
+    figures.push(("joint_velocities", f));
+
+    let mut f = Figure::new(format!("Joint velocities vector norm{suffix}"), "‖q̇‖ (rad/s)");
+    if !series.qd.is_empty() {
+        f.line("‖q̇‖", t, series.qd.row_norms());
+    }
+    figures.push(("joint_speed_norm", f));
+
+    let mut f = Figure::new(format!("Controller output torque signals{suffix}"), "torque τ (N·m)");
+    f.trace(t, &series.tau, 1.0, |j| format!("T{}", j + 1));
+    figures.push(("torques", f));
+
+    let mut f = Figure::new(format!("Manipulability measure{suffix}"), "manipulability √det(JJᵀ)");
+    if !series.manipulability.is_empty() {
+        f.line("√det(JJᵀ)", t, series.manipulability.clone());
+    }
+    figures.push(("manipulability", f));
+
+    let u = info.impact_direction.map_or(String::new(), |u| format!(", u = ({}, {}, {})", u[0], u[1], u[2]));
+    let mut f = Figure::new(format!("Task-compatibility index uᵀJJᵀu{u}{suffix}"), "uᵀJJᵀu (m²)");
+    if !series.impact_index.is_empty() {
+        f.line("uᵀJJᵀu", t, series.impact_index.clone());
+    }
+    figures.push(("impact_index", f));
+
+    let what = if info.objective_label.is_empty() { "f(q, t)".to_string() } else { info.objective_label.clone() };
+    let unit = if info.objective_unit.is_empty() { String::new() } else { format!(" ({})", info.objective_unit) };
+    let mut f = Figure::new(format!("Objective function magnitude{suffix}"), format!("{what}{unit}"));
+    if !series.objective.is_empty() {
+        f.line(what.clone(), t, series.objective.clone());
+    }
+    figures.push(("objective", f));
+
+    let mut f = Figure::new(format!("Subtask error signal norm{suffix}"), "‖ė_N‖ (rad/s)");
+    if !series.e_n.is_empty() {
+        f.line("‖ė_N‖", t, series.e_n.row_norms());
+    }
+    figures.push(("subtask_error", f));
+
+    let mut f = Figure::new(format!("Link–obstacle clearance{suffix}"), "signed clearance (m)");
+    f.trace(t, &series.clearance, 1.0, |j| {
+        series.clearance_labels.get(j).cloned().unwrap_or_else(|| format!("pair {}", j + 1))
+    });
+    if f.has_finite() {
+        f.refs.push((0.0, "contact".to_string()));
+    }
+    figures.push(("clearance", f));
+
+    let mut written = Vec::new();
+    for (name, figure) in figures {
+        if figure.has_finite() {
+            let path = dir.join(format!("{name}.png"));
+            draw(&path, |root| draw_time_plot(root, &figure))?;
+            written.push(path);
+        }
+    }
+    if shape.len > 0 && (shape.frames > 0 || !series.x.is_empty()) {
+        let path = dir.join("snapshots.png");
+        if draw_snapshots_file(&path, series, info, &shape)? {
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// Draws one quantity of several runs on one axis (e.g. thesis Fig. 6.15: manipulability of
+/// free motion and singularity avoidance; Fig. 6.10: ‖q̇‖ of free motion and joint-motion
+/// minimisation) and writes it to `path` as PNG. `runs` pairs a legend label with a series.
+///
+/// # Errors
+/// [`SimOutputError::Shape`] when `runs` is empty or no run has a finite value of the
+/// quantity, the errors of [`write_plots`] otherwise.
+pub fn plot_comparison(
+    runs: &[(&str, &Series)],
+    quantity: Quantity,
+    title: &str,
+    path: &Path,
+) -> Result<(), SimOutputError> {
+    let mut figure = Figure::new(title.to_string(), quantity.axis_label());
+    for (label, series) in runs {
+        check(series, &RunInfo::default())?;
+        let values = quantity.values(series);
+        if values.len() == series.t.len() {
+            figure.line(*label, &series.t, values);
+        }
+    }
+    if !figure.has_finite() {
+        return Err(SimOutputError::Shape(format!("no run has a finite value of {quantity:?} to compare")));
+    }
+    ensure_fonts()?;
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|source| SimOutputError::Io { path: parent.to_path_buf(), source })?;
+    }
+    draw(path, |root| draw_time_plot(root, &figure))
+}
+
+type DrawResult = Result<(), Box<dyn Error>>;
+
+/// Opens a PNG of `SIZE`, runs `body`, encodes it.
+fn draw(
+    path: &Path,
+    body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+) -> Result<(), SimOutputError> {
+    draw_sized(path, SIZE, body)
+}
+
+fn draw_sized(
+    path: &Path,
+    size: (u32, u32),
+    body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+) -> Result<(), SimOutputError> {
+    let plot_error = |e: Box<dyn Error>| SimOutputError::Plot { path: path.to_path_buf(), message: e.to_string() };
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(e.into()))?;
+    body(&root).map_err(plot_error)?;
+    root.present().map_err(|e| plot_error(e.into()))?;
+    Ok(())
+}
+
+/// A robust axis range from finite values: padded by 5 %, a band around a constant.
+fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return None;
+    }
+    let span = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if span <= 1e-9 * scale || span == 0.0 {
+        let pad = if scale > 0.0 { 0.05 * scale } else { 1.0 };
+        return Some((lo - pad, hi + pad));
+    }
+    let pad = 0.05 * span;
+    let (a, b) = (lo - pad, hi + pad);
+    // Spans too large for f64 arithmetic: clamp instead of producing ±∞.
+    if a.is_finite() && b.is_finite() { Some((a, b)) } else { Some((lo, hi)) }
+}
+
+/// Tick label formatter for an axis spanning `span`: enough decimals to tell ticks apart,
+/// scientific notation for very small or very large magnitudes.
+fn tick_format(span: f64, magnitude: f64) -> impl Fn(&f64) -> String {
+    let step = span / 8.0;
+    let scientific = magnitude >= 1e5 || (magnitude > 0.0 && magnitude < 1e-3) || step < 1e-4;
+    let decimals = if step > 0.0 { (-step.log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
+    move |v: &f64| {
+        if *v == 0.0 {
+            "0".to_string()
+        } else if scientific {
+            format!("{v:.2e}")
+        } else {
+            format!("{v:.decimals$}")
+        }
+    }
+}
+
+/// Splits `(t, y)` into runs of finite points and reduces each run to at most [`BUCKETS`]
+/// (min, max) pairs in time order.
+fn finite_runs(t: &[f64], y: &[f64], t_range: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for (&ti, &yi) in t.iter().zip(y) {
+        if ti.is_finite() && yi.is_finite() {
+            current.push((ti, yi));
+        } else if !current.is_empty() {
+            runs.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        runs.push(current);
+    }
+    let span = (t_range.1 - t_range.0).max(f64::MIN_POSITIVE);
+    runs.into_iter()
+        .map(|run| {
+            if run.len() <= 2 * BUCKETS {
+                return run;
+            }
+            let mut out = Vec::with_capacity(2 * BUCKETS + 2);
+            let mut k = 0;
+            while k < run.len() {
+                let bucket = ((run[k].0 - t_range.0) / span * BUCKETS as f64) as i64;
+                let mut end = k;
+                let (mut lo, mut hi) = (k, k);
+                while end < run.len() && ((run[end].0 - t_range.0) / span * BUCKETS as f64) as i64 == bucket {
+                    if run[end].1 < run[lo].1 {
+                        lo = end;
+                    }
+                    if run[end].1 > run[hi].1 {
+                        hi = end;
+                    }
+                    end += 1;
+                }
+                let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+                out.push(run[a]);
+                if b != a {
+                    out.push(run[b]);
+                }
+                k = end;
+            }
+            out
+        })
+        .collect()
+}
+
+fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) -> DrawResult {
+    let multi = fig.lines.len() > 1;
+    let (w, _) = root.dim_in_pixel();
+    let (area, legend) = if multi { root.split_horizontally(w - LEGEND_W) } else { (root.clone(), root.clone()) };
+    let t_range = range(fig.lines.iter().flat_map(|l| l.t.iter().copied())).unwrap_or((0.0, 1.0));
+    let y_values = fig.lines.iter().flat_map(|l| l.y.iter().zip(&l.t).filter(|(_, t)| t.is_finite()).map(|(y, _)| *y));
+    let refs = fig.refs.iter().map(|r| r.0);
+    let (y0, y1) = range(y_values.chain(refs)).unwrap_or((-1.0, 1.0));
+    // Time axis from the first to the last sample, without padding.
+    let (t0, t1) = {
+        let lo =
+            fig.lines.iter().flat_map(|l| l.t.iter().copied()).filter(|t| t.is_finite()).fold(f64::INFINITY, f64::min);
+        let hi = fig
+            .lines
+            .iter()
+            .flat_map(|l| l.t.iter().copied())
+            .filter(|t| t.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
+        if lo < hi {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo - 0.5, lo + 0.5)
+        } else {
+            t_range
+        }
+    };
+    let y_fmt = tick_format(y1 - y0, y0.abs().max(y1.abs()));
+    let x_fmt = tick_format(t1 - t0, t0.abs().max(t1.abs()));
+    let mut chart = ChartBuilder::on(&area)
+        .caption(&fig.title, (FONT, 28).into_font().style(FontStyle::Bold))
+        .margin(18)
+        .margin_right(if multi { 8 } else { 28 })
+        .x_label_area_size(64)
+        .y_label_area_size(110)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(fig.y_desc.as_str())
+        .label_style((FONT, 19))
+        .axis_desc_style((FONT, 22))
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .x_labels(12)
+        .y_labels(9)
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
+        .axis_style(BLACK.stroke_width(1))
+        .draw()?;
+    for (value, _) in &fig.refs {
+        chart.draw_series(LineSeries::new([(t0, *value), (t1, *value)], BLACK.mix(0.6).stroke_width(1)))?;
+    }
+    for line in &fig.lines {
+        for run in finite_runs(&line.t, &line.y, (t0, t1)) {
+            if run.len() == 1 {
+                chart.draw_series(std::iter::once(Circle::new(run[0], 2, line.color.filled())))?;
+            } else {
+                chart.draw_series(LineSeries::new(run, line.color.stroke_width(line.width)))?;
+            }
+        }
+    }
+    if multi {
+        draw_legend(&legend, fig.lines.iter().map(|l| (l.label.as_str(), l.color)), 70)?;
+    } else if let Some(line) = fig.lines.first() {
+        // One line: its label in the upper-right corner of the plot, on a white box.
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(line.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], line.color.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FONT, 19))
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// A legend in its own strip: a line sample and the label per entry, from `top` px down.
+fn draw_legend<'a>(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    entries: impl Iterator<Item = (&'a str, RGBColor)>,
+    top: i32,
+) -> DrawResult {
+    let style = TextStyle::from((FONT, 20).into_font())
+        .pos(text_anchor::Pos::new(text_anchor::HPos::Left, text_anchor::VPos::Center));
+    for (k, (label, color)) in entries.enumerate() {
+        let y = top + 30 * k as i32;
+        area.draw(&PathElement::new(vec![(4, y), (34, y)], color.stroke_width(3)))?;
+        area.draw(&Text::new(label.to_string(), (42, y), style.clone()))?;
+    }
+    Ok(())
+}
+
+/// The three projections of the snapshot figure: (title, horizontal axis, vertical axis).
+const VIEWS: [(&str, usize, usize); 3] =
+    [("front view (y–z)", 1, 2), ("side view (x–z)", 0, 2), ("top view (x–y)", 0, 1)];
+const AXES: [&str; 3] = ["x (m)", "y (m)", "z (m)"];
+
+/// Sample indices of the snapshots: one per second from the first sample (at most 41; for
+/// runs under 2 s, five evenly spaced), always including the last sample.
+fn snapshot_indices(t: &[f64]) -> Vec<usize> {
+    let (Some(&t0), Some(&t1)) = (t.first(), t.last()) else { return Vec::new() };
+    let duration = t1 - t0;
+    let step = if duration < 2.0 { (duration / 4.0).max(f64::MIN_POSITIVE) } else { (duration / 40.0).ceil().max(1.0) };
+    let mut out = Vec::new();
+    let mut k = 0usize;
+    let mut i = 0usize;
+    loop {
+        let target = t0 + k as f64 * step;
+        if target > t1 + 1e-9 || k > 64 {
+            break;
+        }
+        while i + 1 < t.len() && (t[i + 1] - target).abs() <= (t[i] - target).abs() {
+            i += 1;
+        }
+        if out.last() != Some(&i) {
+            out.push(i);
+        }
+        k += 1;
+    }
+    if out.last() != Some(&(t.len() - 1)) {
+        out.push(t.len() - 1);
+    }
+    out
+}
+
+/// Snapshot colour at fraction `s` ∈ [0, 1] of the run: viridis, dark (start) to green.
+fn snapshot_color(s: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 4] =
+        [(68.0, 1.0, 84.0), (49.0, 104.0, 142.0), (53.0, 183.0, 121.0), (170.0, 210.0, 40.0)];
+    let s = s.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
+    let k = (s.floor() as usize).min(STOPS.len() - 2);
+    let f = s - k as f64;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let lerp = |x: f64, y: f64| (x + f * (y - x)).round() as u8;
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// Draws `snapshots.png`; false when there is no finite point to draw.
+fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Shape) -> Result<bool, SimOutputError> {
+    let indices = snapshot_indices(&series.t);
+    // Everything drawn, to fix one metric scale per view.
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    let mut sticks: Vec<(usize, Vec<[f64; 3]>)> = Vec::new();
+    for &i in &indices {
+        let mut s = Vec::new();
+        stick(series, shape.frames, i, &mut s);
+        points.extend_from_slice(&s);
+        sticks.push((i, s));
+    }
+    let desired: Vec<[f64; 3]> = if info.desired_path.is_empty() {
+        (0..series.x_d.len()).filter_map(|i| row3(&series.x_d, i)).collect()
+    } else {
+        info.desired_path.iter().copied().filter(|p| p.iter().all(|v| v.is_finite())).collect()
+    };
+    let trace: Vec<[f64; 3]> = (0..shape.len).filter_map(|i| tool(series, i)).collect();
+    points.extend_from_slice(&desired);
+    points.extend_from_slice(&trace);
+    // Obstacles at the snapshot times (all of them when they move).
+    let mut obstacles: Vec<(usize, usize, [f64; 3])> = Vec::new();
+    for j in 0..shape.obstacles {
+        let first = (0..shape.len).find_map(|i| obstacle_centre(series, i, j));
+        let moves = (0..shape.len).filter_map(|i| obstacle_centre(series, i, j)).any(|c| Some(c) != first);
+        if moves {
+            obstacles.extend(indices.iter().filter_map(|&i| obstacle_centre(series, i, j).map(|c| (j, i, c))));
+        } else if let Some(c) = first {
+            obstacles.push((j, usize::MAX, c));
+        }
+    }
+    let mut bounds: Vec<[f64; 3]> = points.clone();
+    for &(j, _, c) in &obstacles {
+        let r = series.obstacle_radii[j];
+        bounds.push([c[0] - r, c[1] - r, c[2] - r]);
+        bounds.push([c[0] + r, c[1] + r, c[2] + r]);
+    }
+    if bounds.is_empty() {
+        return Ok(false);
+    }
+    ensure_fonts()?;
+    let t0 = series.t[0];
+    let t1 = series.t[shape.len - 1];
+    let frac = |i: usize| if t1 > t0 { (series.t[i] - t0) / (t1 - t0) } else { 1.0 };
+    let title = info.display_title();
+    let caption = if title.is_empty() {
+        "Robot arm motion during simulation".to_string()
+    } else {
+        format!("Robot arm motion during simulation — {title}")
+    };
+    draw_sized(path, (1950, 780), |root| {
+        let root = root.titled(&caption, (FONT, 30).into_font().style(FontStyle::Bold))?;
+        let (w, _) = root.dim_in_pixel();
+        let (views, legend) = root.split_horizontally(w - 175);
+        let panels = views.split_evenly((1, 3));
+        // One metric scale (px per m) shared by the three views.
+        let (pw, ph) = panels[0].dim_in_pixel();
+        let plot_w = pw as f64 - 2.0 * 12.0 - 80.0;
+        let plot_h = ph as f64 - 2.0 * 12.0 - 60.0 - 34.0;
+        let span = |a: usize| {
+            let (lo, hi) = range(bounds.iter().map(|p| p[a])).unwrap_or((-1.0, 1.0));
+            (lo, hi)
+        };
+        let spans = [span(0), span(1), span(2)];
+        let scale = VIEWS
+            .iter()
+            .map(|&(_, h, v)| {
+                let sw = spans[h].1 - spans[h].0;
+                let sv = spans[v].1 - spans[v].0;
+                (plot_w / sw).min(plot_h / sv)
+            })
+            .fold(f64::INFINITY, f64::min);
+        for (panel, &(name, h, v)) in panels.iter().zip(VIEWS.iter()) {
+            let centre = |a: usize, px: f64| {
+                let c = 0.5 * (spans[a].0 + spans[a].1);
+                let half = 0.5 * px / scale;
+                (c - half, c + half)
+            };
+            let (x0, x1) = centre(h, plot_w);
+            let (y0, y1) = centre(v, plot_h);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, (FONT, 24))
+                .margin(12)
+                .x_label_area_size(60)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x0..x1, y0..y1)?;
+            let x_fmt = tick_format(x1 - x0, x0.abs().max(x1.abs()));
+            let y_fmt = tick_format(y1 - y0, y0.abs().max(y1.abs()));
+            chart
+                .configure_mesh()
+                .x_desc(AXES[h])
+                .y_desc(AXES[v])
+                .label_style((FONT, 17))
+                .axis_desc_style((FONT, 20))
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt)
+                .x_labels(7)
+                .y_labels(8)
+                .bold_line_style(RGBColor(220, 220, 220))
+                .light_line_style(RGBColor(243, 243, 243))
+                .draw()?;
+            let project = |p: &[f64; 3]| (p[h], p[v]);
+            // Obstacles: circles of their radius (a marker for a point obstacle).
+            for &(j, i, c) in &obstacles {
+                let r = series.obstacle_radii[j];
+                let col = if i == usize::MAX { RGBColor(200, 30, 30) } else { blend(RGBColor(200, 30, 30), frac(i)) };
+                let centre = project(&c);
+                if r > 0.0 {
+                    let ring: Vec<(f64, f64)> = (0..=72)
+                        .map(|k| {
+                            let a = k as f64 / 72.0 * std::f64::consts::TAU;
+                            (centre.0 + r * a.cos(), centre.1 + r * a.sin())
+                        })
+                        .collect();
+                    chart.draw_series(std::iter::once(Polygon::new(ring.clone(), col.mix(0.12))))?;
+                    chart.draw_series(LineSeries::new(ring, col.stroke_width(2)))?;
+                }
+                chart.draw_series(std::iter::once(Cross::new(centre, 7, col.stroke_width(3))))?;
+            }
+            if desired.len() >= 2 {
+                chart
+                    .draw_series(LineSeries::new(desired.iter().map(project), RGBColor(0, 90, 230).stroke_width(3)))?;
+            }
+            if trace.len() >= 2 {
+                chart.draw_series(LineSeries::new(
+                    trace.iter().map(project),
+                    RGBColor(230, 90, 20).mix(0.9).stroke_width(1),
+                ))?;
+            }
+            for (i, s) in &sticks {
+                let col = snapshot_color(frac(*i));
+                if s.len() >= 2 {
+                    chart.draw_series(LineSeries::new(s.iter().map(project), col.stroke_width(2)))?;
+                }
+                chart.draw_series(s.iter().map(|p| Circle::new(project(p), 3, col.filled())))?;
+            }
+            // Link capsules of the last snapshot, as thick translucent strokes.
+            if let Some(&(i, _)) = sticks.last() {
+                for seg in info.segments.iter().filter(|s| s.radius > 0.0) {
+                    if let (Some(a), Some(b)) = (end_point(series, i, seg.from), end_point(series, i, seg.to)) {
+                        let px = (2.0 * seg.radius * scale).round().max(1.0) as u32;
+                        chart.draw_series(LineSeries::new(
+                            [project(&a), project(&b)],
+                            RGBColor(255, 140, 30).mix(0.35).stroke_width(px),
+                        ))?;
+                    }
+                }
+            }
+        }
+        let mut entries: Vec<(String, RGBColor)> = Vec::new();
+        if let (Some((first, _)), Some((last, _))) = (sticks.first(), sticks.last()) {
+            entries.push((format!("arm, t = {:.0} s", series.t[*first]), snapshot_color(0.0)));
+            if sticks.len() > 2 {
+                let mid = sticks[sticks.len() / 2].0;
+                entries.push((format!("arm, t = {:.0} s", series.t[mid]), snapshot_color(frac(mid))));
+            }
+            entries.push((format!("arm, t = {:.0} s", series.t[*last]), snapshot_color(1.0)));
+        }
+        if desired.len() >= 2 {
+            entries.push(("desired path".to_string(), RGBColor(0, 90, 230)));
+        }
+        if trace.len() >= 2 {
+            entries.push(("tool trace".to_string(), RGBColor(230, 90, 20)));
+        }
+        if !obstacles.is_empty() {
+            entries.push(("obstacle".to_string(), RGBColor(200, 30, 30)));
+        }
+        draw_legend(&legend, entries.iter().map(|(l, c)| (l.as_str(), *c)), 110)?;
+        Ok(())
+    })?;
+    Ok(true)
+}
+
+/// Lightens `c` towards white at the start of the run (s = 0) and keeps it at the end.
+fn blend(c: RGBColor, s: f64) -> RGBColor {
+    let f = 0.35 + 0.65 * s.clamp(0.0, 1.0);
+    let mix = |x: u8| (255.0 - f * (255.0 - x as f64)).round() as u8;
+    RGBColor(mix(c.0), mix(c.1), mix(c.2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_ignores_non_finite_and_widens_constants() {
+        assert_eq!(range([f64::NAN, f64::INFINITY].into_iter()), None);
+        let (a, b) = range([2.0, 2.0, f64::NAN].into_iter()).unwrap();
+        assert!(a < 2.0 && b > 2.0);
+        let (a, b) = range([0.0, 0.0].into_iter()).unwrap();
+        assert_eq!((a, b), (-1.0, 1.0));
+        let (a, b) = range([-1.0, 3.0, f64::NEG_INFINITY].into_iter()).unwrap();
+        assert!((a + 1.2).abs() < 1e-12 && (b - 3.2).abs() < 1e-12);
+        let (a, b) = range([-f64::MAX, f64::MAX].into_iter()).unwrap();
+        assert!(a.is_finite() && b.is_finite() && a < b);
+    }
+
+    #[test]
+    fn finite_runs_split_at_gaps_and_keep_extremes() {
+        let t: Vec<f64> = (0..10).map(f64::from).collect();
+        let mut y = vec![1.0; 10];
+        y[4] = f64::NAN;
+        let runs = finite_runs(&t, &y, (0.0, 9.0));
+        assert_eq!(runs.iter().map(Vec::len).collect::<Vec<_>>(), vec![4, 5]);
+        let n = 100_000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let mut y = vec![0.0; n];
+        y[31_337] = 5.0;
+        y[77_777] = -3.0;
+        let runs = finite_runs(&t, &y, (0.0, (n - 1) as f64));
+        assert!(runs[0].len() <= 2 * BUCKETS + 2);
+        assert!(runs[0].contains(&(31_337.0, 5.0)) && runs[0].contains(&(77_777.0, -3.0)));
+        assert!(runs[0].windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+
+    #[test]
+    fn snapshots_one_per_second_including_the_last() {
+        let t: Vec<f64> = (0..=2000).map(|i| i as f64 * 0.01).collect();
+        let idx = snapshot_indices(&t);
+        assert_eq!(idx.len(), 21);
+        assert_eq!(idx[1], 100);
+        assert_eq!(*idx.last().unwrap(), 2000);
+        assert_eq!(snapshot_indices(&[0.0]), vec![0]);
+        assert!(snapshot_indices(&[]).is_empty());
+    }
+}
