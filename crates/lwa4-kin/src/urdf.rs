@@ -28,6 +28,12 @@
 //! link whose origin is the tool point, with numbers printed to round-trip exactly. For a
 //! DH robot with `a_k ≠ 0` the URDF link frames are the body frames, `Tx(−a_k)` from the DH
 //! frames; kinematics and dynamics are the same.
+//!
+//! The output is plain URDF 1.0 that urdfdom (ROS, Pinocchio) also reads: every moving
+//! joint has a `<limit>` with `effort` and `velocity` (`0` where the robot has none, the
+//! URDF 1.0 convention, which the loader reads back as "no limit"). The tool link is named
+//! after [`Robot::tool_name`], unless that is already a link of the chain (a URDF whose tip
+//! is moved by the last joint): then it is `<tool_name>_tool`.
 
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
@@ -89,7 +95,9 @@ impl Robot {
 
     /// Writes the robot as URDF text (see the [module docs](crate::urdf)).
     pub fn to_urdf(&self) -> String {
-        let f = |v: f64| format!("{v:?}");
+        // `{:?}` prints the shortest text that parses back to the same f64; `+ 0.0` turns
+        // −0 into 0.
+        let f = |v: f64| format!("{:?}", v + 0.0);
         let v3 = |v: &Vec3| format!("{} {} {}", f(v.x), f(v.y), f(v.z));
         let rpy = |iso: &Iso3| {
             let (r, p, y) = mat_to_rpy(&iso_rot(iso));
@@ -118,19 +126,16 @@ impl Robot {
                 rpy(&j.placement)
             );
             let _ = writeln!(s, "    <axis xyz=\"{}\"/>", v3(&j.axis));
+            // URDF 1.0 needs effort and velocity on every <limit> (urdf-rs and urdfdom reject
+            // a limit without them); 0 stands for "none".
+            let none_is_zero = |v: f64| if v.is_finite() { v } else { 0.0 };
             let mut attrs = String::new();
             if lim.has_position_limits() {
                 let _ = write!(attrs, " lower=\"{}\" upper=\"{}\"", f(lim.lower), f(lim.upper));
             }
-            if lim.effort.is_finite() {
-                let _ = write!(attrs, " effort=\"{}\"", f(lim.effort));
-            }
-            if lim.velocity.is_finite() {
-                let _ = write!(attrs, " velocity=\"{}\"", f(lim.velocity));
-            }
-            if !attrs.is_empty() {
-                let _ = writeln!(s, "    <limit{attrs}/>");
-            }
+            let _ = write!(attrs, " effort=\"{}\"", f(none_is_zero(lim.effort)));
+            let _ = write!(attrs, " velocity=\"{}\"", f(none_is_zero(lim.velocity)));
+            let _ = writeln!(s, "    <limit{attrs}/>");
             let _ = writeln!(s, "  </joint>");
             let i = &l.inertia_body;
             let _ = writeln!(s, "  <link name=\"{}\">", xml_escape(&l.name));
@@ -155,12 +160,22 @@ impl Robot {
             parent = l.name.clone();
         }
         let tool = iso_from(&iso_rot(&self.tool_frame), &self.tool_point_body);
-        let _ = writeln!(s, "  <joint name=\"{}_joint\" type=\"fixed\">", xml_escape(&self.tool_name));
+        // Names of their own for the tool link and its joint (the tip of a URDF may be the
+        // last moving link itself).
+        let mut tool_link = self.tool_name.clone();
+        while tool_link == self.base_name || self.links.iter().any(|l| l.name == tool_link) {
+            tool_link.push_str("_tool");
+        }
+        let mut tool_joint = format!("{tool_link}_joint");
+        while self.joints.iter().any(|j| j.name == tool_joint) {
+            tool_joint.push_str("_fixed");
+        }
+        let _ = writeln!(s, "  <joint name=\"{}\" type=\"fixed\">", xml_escape(&tool_joint));
         let _ = writeln!(s, "    <parent link=\"{}\"/>", xml_escape(&parent));
-        let _ = writeln!(s, "    <child link=\"{}\"/>", xml_escape(&self.tool_name));
+        let _ = writeln!(s, "    <child link=\"{}\"/>", xml_escape(&tool_link));
         let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"{}\"/>", v3(&tool.translation.vector), rpy(&tool));
         let _ = writeln!(s, "  </joint>");
-        let _ = writeln!(s, "  <link name=\"{}\"/>", xml_escape(&self.tool_name));
+        let _ = writeln!(s, "  <link name=\"{}\"/>", xml_escape(&tool_link));
         let _ = writeln!(s, "</robot>");
         s
     }
