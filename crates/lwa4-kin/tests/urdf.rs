@@ -1,0 +1,359 @@
+//! URDF loading and writing (`urdf.rs`).
+//!
+//! - Round trips: `Robot::to_urdf()` reloaded gives the same tool point, link poses, `J`,
+//!   `J̇`, `M`, `G` and RNEA to 1e-12 at random states, for the built-in arm, random DH
+//!   robots (prismatic joints, a ≠ 0, θ offsets) and random URDF trees.
+//! - `models/lwa4.urdf` is exactly `Robot::lwa4().to_urdf()` and loads to the same numbers.
+//! - The real SCHUNK LWA4D description (`../shared/models/lwa4d/lwa4d.urdf`) loads with its
+//!   names and limits, and, with the lengths of the thesis, matches the DH model under the
+//!   joint-sign map of its README.
+//! - Loader options and rules: base and tip choice, inertia merging, limits.
+//!
+//! Random URDF trees are loaded and compared with reference models in the other test files
+//! (`fk.rs`, `jacobian.rs`, `dynamics.rs`) through `common::zoo`.
+
+mod common;
+
+use common::*;
+use lwa4_kin::math::Vec3;
+use lwa4_kin::*;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+
+/// Asserts that two robots compute the same kinematics and dynamics at random states, to
+/// `tol` relative. `same_link_frames`: compare link poses too.
+fn assert_same_robot(a: &Robot, b: &Robot, rng: &mut Gen, states: usize, tol: f64, same_link_frames: bool, what: &str) {
+    assert_eq!(a.dof(), b.dof(), "{what}: dof");
+    let mut wa = Workspace::new(a);
+    let mut wb = Workspace::new(b);
+    for _ in 0..states {
+        let (q, qd, qdd) = state(rng, a);
+        let pa = tool_position(a, &mut wa, &q).unwrap();
+        let pb = tool_position(b, &mut wb, &q).unwrap();
+        assert!((pa - pb).norm() <= tol * (1.0 + pa.norm()), "{what}: tool {pa} vs {pb}");
+        if same_link_frames {
+            let la = link_poses(a, &mut wa, &q).unwrap().to_vec();
+            let lb = link_poses(b, &mut wb, &q).unwrap().to_vec();
+            for (k, (x, y)) in la.iter().zip(&lb).enumerate() {
+                let dp = (x.translation.vector - y.translation.vector).norm();
+                let dr = x.rotation.angle_to(&y.rotation);
+                assert!(dp <= tol && dr <= tol, "{what}: link {k}: {dp:e} m, {dr:e} rad");
+            }
+        }
+        let ja = dm_jac(tool_jacobian(a, &mut wa, &q).unwrap());
+        let jb = dm_jac(tool_jacobian(b, &mut wb, &q).unwrap());
+        assert_close(&ja, &jb, tol, tol, &format!("{what}: J"));
+        let ja = dm_jac(tool_jacobian_dot(a, &mut wa, &q, &qd).unwrap());
+        let jb = dm_jac(tool_jacobian_dot(b, &mut wb, &q, &qd).unwrap());
+        assert_close(&ja, &jb, tol, tol, &format!("{what}: J̇"));
+        let ma = crba(a, &mut wa, &q).unwrap().clone();
+        let mb = crba(b, &mut wb, &q).unwrap().clone();
+        assert_close(&ma, &mb, tol, tol * 1e-2, &format!("{what}: M"));
+        let ga = dm_vec(gravity(a, &mut wa, &q).unwrap());
+        let gb = dm_vec(gravity(b, &mut wb, &q).unwrap());
+        assert_close(&ga, &gb, tol, tol, &format!("{what}: G"));
+        let ta = dm_vec(rnea(a, &mut wa, &q, &qd, &qdd).unwrap());
+        let tb = dm_vec(rnea(b, &mut wb, &q, &qd, &qdd).unwrap());
+        assert_close(&ta, &tb, tol, tol, &format!("{what}: RNEA"));
+    }
+}
+
+fn reload(robot: &Robot) -> Robot {
+    let xml = robot.to_urdf();
+    Robot::from_urdf_str(&xml, &UrdfOptions::default()).unwrap_or_else(|e| panic!("{e}\n{xml}"))
+}
+
+/// The built-in arm survives `to_urdf` → `from_urdf_str` with every number, name and limit.
+#[test]
+fn lwa4_round_trip() {
+    let r = Robot::lwa4();
+    let back = reload(&r);
+    let mut rng = Gen::new(1);
+    assert_same_robot(&r, &back, &mut rng, 50, 1e-12, true, "lwa4 round trip");
+    assert_eq!(back.name(), "lwa4");
+    assert_eq!(back.base_name(), "base");
+    assert_eq!(back.tool_name(), "tool");
+    assert_eq!(back.joint_names(), r.joint_names());
+    assert_eq!(back.link_names(), r.link_names());
+    assert_eq!(back.limits(), r.limits());
+    assert!((back.total_mass() - r.total_mass()).abs() < 1e-14);
+    for k in 1..=7 {
+        let (a, b) = (r.inertia(k).unwrap(), back.inertia(k).unwrap());
+        assert!((a.com - b.com).norm() < 1e-15 && (a.inertia - b.inertia).norm() < 1e-15 && a.mass == b.mass);
+    }
+}
+
+/// `models/lwa4.urdf` is the generated file, and loads to the built-in numbers.
+#[test]
+fn committed_model_is_the_generated_one() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/lwa4.urdf");
+    let text = std::fs::read_to_string(&path).expect("models/lwa4.urdf exists");
+    assert!(
+        text == Robot::lwa4().to_urdf(),
+        "models/lwa4.urdf differs from Robot::lwa4().to_urdf(); regenerate it with \
+         `cargo run -p lwa4-kin --example write_urdf`"
+    );
+    let loaded = Robot::from_urdf_file(&path, &UrdfOptions::default()).unwrap();
+    let mut rng = Gen::new(2);
+    assert_same_robot(&Robot::lwa4(), &loaded, &mut rng, 50, 1e-12, true, "models/lwa4.urdf");
+    // Plain URDF 1.0 that Pinocchio's parser (urdfdom) accepts: every moving joint has a
+    // <limit> with effort and velocity, and there is one fixed `tool` link at the tool point.
+    assert_every_moving_joint_has_effort_and_velocity(&text);
+    assert!(text.contains("<link name=\"tool\"/>"));
+    assert!(text.contains("<joint name=\"tool_joint\" type=\"fixed\">"));
+    let q0 = loaded.tool_point_body();
+    assert!((q0 - Vec3::new(0.0, 0.0, LWA4_TOOL)).norm() < 1e-15);
+}
+
+/// Every `<joint>` of a moving type carries `<limit ... effort=".." velocity=".."/>`.
+fn assert_every_moving_joint_has_effort_and_velocity(xml: &str) {
+    let mut moving = 0;
+    for block in xml.split("<joint ").skip(1) {
+        let block = &block[..block.find("</joint>").expect("closed joint")];
+        if block.contains("type=\"fixed\"") {
+            continue;
+        }
+        moving += 1;
+        let limit = block.split("<limit").nth(1).unwrap_or_else(|| panic!("joint without <limit>: {block}"));
+        let limit = &limit[..limit.find("/>").unwrap()];
+        assert!(limit.contains("effort=\"") && limit.contains("velocity=\""), "incomplete <limit>: {block}");
+    }
+    assert!(moving > 0);
+}
+
+proptest! {
+    #![proptest_config(cases(24))]
+
+    /// Random DH robots (prismatic joints, a ≠ 0, θ offsets, random inertias and partial
+    /// limits) survive the round trip. Their URDF link frames are the body frames, which for
+    /// a ≠ 0 sit `Tx(−a)` from the DH frames, so link poses are compared through that offset.
+    #[test]
+    fn dh_round_trip(seed in any::<u64>()) {
+        let mut rng = Gen::new(seed);
+        let n = 1 + rng.below(8);
+        let (mut robot, _) = random_dh(&mut rng, n, 0.3, false);
+        // Limits of every kind: none, position only, speed/effort only, all.
+        for c in 0..n {
+            let l = match rng.below(4) {
+                0 => JointLimits::UNLIMITED,
+                1 => JointLimits { lower: -1.0, upper: 2.0, ..JointLimits::UNLIMITED },
+                2 => JointLimits { velocity: 3.0, effort: 40.0, ..JointLimits::UNLIMITED },
+                _ => JointLimits { lower: -0.5, upper: 0.25, velocity: 1.5, effort: 7.0 },
+            };
+            robot.set_limits(c, l).unwrap();
+        }
+        let back = reload(&robot);
+        assert_same_robot(&robot, &back, &mut rng, 5, 1e-12, false, "DH round trip");
+        prop_assert_eq!(back.limits(), robot.limits());
+        let mut wa = Workspace::new(&robot);
+        let mut wb = Workspace::new(&back);
+        let q = rng.q(&robot);
+        let la = link_poses(&robot, &mut wa, &q).unwrap().to_vec();
+        let lb = link_poses(&back, &mut wb, &q).unwrap().to_vec();
+        for k in 1..=n {
+            let body = la[k] * robot.links()[k - 1].frame.inverse();
+            prop_assert!((body.translation.vector - lb[k].translation.vector).norm() < 1e-12);
+            prop_assert!(body.rotation.angle_to(&lb[k].rotation) < 1e-12);
+        }
+    }
+
+    /// Random URDF trees (fixed joints mid-chain and at the end, merged side links,
+    /// continuous and prismatic joints, arbitrary axes) survive the round trip, link frames
+    /// included.
+    #[test]
+    fn urdf_round_trip(seed in any::<u64>()) {
+        let mut rng = Gen::new(seed);
+        let n = 1 + rng.below(12);
+        let fixed_end = rng.coin(0.5);
+        let (robot, _, _) = random_urdf_robot(&mut rng, n, 0.3, fixed_end);
+        let back = reload(&robot);
+        assert_same_robot(&robot, &back, &mut rng, 5, 1e-12, true, "URDF round trip");
+        prop_assert_eq!(back.joint_names(), robot.joint_names());
+        prop_assert_eq!(back.limits(), robot.limits());
+    }
+}
+
+/// The random URDF trees load as their reference models say (also covered by the zoo), and
+/// the loader merges fixed side links: the robot's total mass is the mass of every link that
+/// moves with the chain.
+#[test]
+fn merged_masses_of_random_trees() {
+    let mut rng = Gen::new(77);
+    for n in [1, 6, 7, 12] {
+        let (tree, base, tip) = random_urdf(&mut rng, n, 0.3, true);
+        let reference = tree.reference(tree.link(&base), tree.link(&tip), Vec3::zeros());
+        let robot =
+            Robot::from_urdf_str(&tree.to_urdf(), &UrdfOptions { tip: Some(tip.clone()), ..Default::default() })
+                .unwrap();
+        let moving: f64 = reference.bodies.iter().filter(|b| b.moved_by > 0).map(|b| b.inertia.mass).sum();
+        assert!((robot.total_mass() - moving).abs() < 1e-12, "n = {n}");
+        assert_eq!(robot.dof(), n);
+        assert_eq!(robot.tool_name(), tip);
+        // Without a tip, the moving side branch makes the tree ambiguous.
+        let err = Robot::from_urdf_str(&tree.to_urdf(), &UrdfOptions::default()).unwrap_err();
+        assert!(
+            matches!(&err, KinError::AmbiguousTip { candidates } if candidates.contains("branch") && candidates.contains(&tip)),
+            "{err}"
+        );
+    }
+}
+
+fn lwa4d_path() -> std::path::PathBuf {
+    shared("models/lwa4d/lwa4d.urdf")
+}
+
+/// The real LWA4D URDF: 7 joints with the README's names and limits, the chain from `world`
+/// to `arm_ee_link`, and the README's heights at q = 0.
+#[test]
+fn lwa4d_loads_with_names_and_limits() {
+    let r = Robot::from_urdf_file(lwa4d_path(), &UrdfOptions::default()).unwrap();
+    assert_eq!(r.dof(), 7);
+    assert_eq!(r.name(), "lwa4d");
+    assert_eq!(r.base_name(), "world");
+    assert_eq!(r.tool_name(), "arm_ee_link");
+    let names: Vec<String> = (1..=7).map(|k| format!("arm_{k}_joint")).collect();
+    assert_eq!(r.joint_names(), names);
+    let links: Vec<String> =
+        std::iter::once("world".to_string()).chain((1..=7).map(|k| format!("arm_{k}_link"))).collect();
+    assert_eq!(r.link_names(), links);
+    let pos = [3.121592653589793, 2.12, 3.121592653589793, 2.16, 3.121592653589793, 2.07, 2.94];
+    let vel = [0.43633, 0.43633, 0.4189, 0.4189, 0.43633, 1.2566, 1.2566];
+    let eff = [216.0, 216.0, 81.5, 81.5, 20.7, 15.0, 15.0];
+    for (c, l) in r.limits().iter().enumerate() {
+        assert_eq!((l.lower, l.upper, l.velocity, l.effort), (-pos[c], pos[c], vel[c], eff[c]), "joint {c}");
+    }
+    // Placeholder inertials (0.01 kg per link): arm_base_link does not move; arm_ee_link is
+    // merged into arm_7_link.
+    assert!((r.total_mass() - 0.08).abs() < 1e-15);
+    assert!((r.inertia(7).unwrap().mass - 0.02).abs() < 1e-15);
+    let mut ws = Workspace::new(&r);
+    let poses = link_poses(&r, &mut ws, &[0.0; 7]).unwrap().to_vec();
+    for (k, z) in [(2, 0.24), (3, 0.24), (4, 0.568), (5, 0.568), (6, 0.891), (7, 0.891)] {
+        assert!((poses[k].translation.vector - Vec3::new(0.0, 0.0, z)).norm() < 1e-12, "joint {k}");
+    }
+    let p = tool_position(&r, &mut ws, &[0.0; 7]).unwrap();
+    assert!((p - Vec3::new(0.0, 0.0, 0.9734)).norm() < 1e-12, "{p}");
+}
+
+/// README check: with the thesis lengths (0.240 → 0.3, 0.323 → 0.317248, tool 0.0757 along z
+/// of arm_7_link) and `q_urdf = S q_dh`, `S = diag(+1, −1, +1, −1, +1, −1, +1)`, the URDF
+/// gives the DH model's tool point, frame-7 rotation and Jacobian (`J_urdf(S q) S = J_dh(q)`),
+/// to 1e-12 (the README reports 1e-15).
+#[test]
+fn lwa4d_with_thesis_lengths_is_the_dh_model() {
+    let text = std::fs::read_to_string(lwa4d_path()).unwrap();
+    assert_eq!(text.matches("xyz=\"0 0 0.240\"").count(), 1);
+    assert_eq!(text.matches("xyz=\"0 0 0.323\"").count(), 1);
+    let text =
+        text.replace("xyz=\"0 0 0.240\"", "xyz=\"0 0 0.3\"").replace("xyz=\"0 0 0.323\"", "xyz=\"0 0 0.317248\"");
+    let opts =
+        UrdfOptions { tip: Some("arm_7_link".into()), tool_offset: Vec3::new(0.0, 0.0, 0.0757), ..Default::default() };
+    let urdf = Robot::from_urdf_str(&text, &opts).unwrap();
+    let dh = Robot::lwa4();
+    let s = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0];
+    let mut wu = Workspace::new(&urdf);
+    let mut wd = Workspace::new(&dh);
+    let mut rng = Gen::new(4);
+    let mut worst: f64 = 0.0;
+    for _ in 0..1000 {
+        let q = rng.q(&dh);
+        let qu: Vec<f64> = q.iter().zip(&s).map(|(a, b)| a * b).collect();
+        let pd = tool_position(&dh, &mut wd, &q).unwrap();
+        let pu = tool_position(&urdf, &mut wu, &qu).unwrap();
+        worst = worst.max((pd - pu).norm());
+        let rd = link_poses(&dh, &mut wd, &q).unwrap()[7].rotation;
+        let ru = link_poses(&urdf, &mut wu, &qu).unwrap()[7].rotation;
+        worst = worst.max(rd.angle_to(&ru));
+        let jd = dm_jac(tool_jacobian(&dh, &mut wd, &q).unwrap());
+        let ju = dm_jac(tool_jacobian(&urdf, &mut wu, &qu).unwrap())
+            * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&s));
+        worst = worst.max(max_abs(&(jd - ju)));
+    }
+    assert!(worst < 1e-12, "worst difference {worst:e}");
+}
+
+/// Choosing base and tip: a sub-chain `arm_3_link → arm_6_link` has 3 joints, its base is the
+/// world, and its tool point is the full arm's `arm_6_link` origin seen from `arm_3_link`.
+#[test]
+fn base_and_tip_select_a_sub_chain() {
+    let full = Robot::from_urdf_file(lwa4d_path(), &UrdfOptions::default()).unwrap();
+    let opts = UrdfOptions {
+        base: Some("arm_3_link".into()),
+        tip: Some("arm_6_link".into()),
+        tool_offset: Vec3::new(0.01, 0.02, 0.03),
+    };
+    let sub = Robot::from_urdf_file(lwa4d_path(), &opts).unwrap();
+    assert_eq!(sub.dof(), 3);
+    assert_eq!(sub.joint_names(), ["arm_4_joint", "arm_5_joint", "arm_6_joint"]);
+    assert_eq!(sub.base_name(), "arm_3_link");
+    let mut wf = Workspace::new(&full);
+    let mut wsub = Workspace::new(&sub);
+    let mut rng = Gen::new(9);
+    for _ in 0..20 {
+        let q = rng.q(&full);
+        let poses = link_poses(&full, &mut wf, &q).unwrap().to_vec();
+        let expect = poses[3].inverse() * poses[6].transform_point(&Vec3::new(0.01, 0.02, 0.03).into());
+        let p = tool_position(&sub, &mut wsub, &q[3..6]).unwrap();
+        assert!((p - expect.coords).norm() < 1e-12);
+    }
+}
+
+/// Joint limit rules of the loader: continuous joints and revolute joints with
+/// `lower == upper` have no position limits; zero velocity or effort means no limit.
+#[test]
+fn limit_rules() {
+    let xml = r#"<robot name="r">
+      <link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <link name="c"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <link name="d"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <joint name="j1" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="5" velocity="2"/></joint>
+      <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 2"/><limit effort="0" velocity="0"/></joint>
+      <joint name="j3" type="prismatic"><parent link="c"/><child link="d"/><limit lower="-0.1" upper="0.2" effort="30" velocity="0.5"/></joint>
+    </robot>"#;
+    let r = Robot::from_urdf_str(xml, &UrdfOptions::default()).unwrap();
+    let l = r.limits();
+    assert_eq!(l[0], JointLimits { velocity: 2.0, effort: 5.0, ..JointLimits::UNLIMITED });
+    assert_eq!(l[1], JointLimits::UNLIMITED);
+    assert_eq!(l[2], JointLimits { lower: -0.1, upper: 0.2, velocity: 0.5, effort: 30.0 });
+    assert_eq!(r.joints()[1].axis, Vec3::z(), "axis normalised");
+    // Default URDF axis is x.
+    assert_eq!(r.joints()[2].axis, Vec3::x());
+    assert_eq!(r.joints()[2].kind, JointKind::Prismatic);
+    // And the writer keeps them: continuous stays continuous, unlimited stays unlimited.
+    let back = reload(&r);
+    assert_eq!(back.limits(), l);
+}
+
+/// Names with XML metacharacters are escaped by the writer and read back unchanged.
+#[test]
+fn names_are_escaped() {
+    let xml = r#"<robot name="a&amp;b">
+      <link name="base &lt;0&gt;"/>
+      <link name="l&quot;1"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <joint name="j&amp;1" type="revolute"><parent link="base &lt;0&gt;"/><child link="l&quot;1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    </robot>"#;
+    let r = Robot::from_urdf_str(xml, &UrdfOptions::default()).unwrap();
+    assert_eq!(r.name(), "a&b");
+    assert_eq!(r.joint_names(), ["j&1"]);
+    assert_eq!(r.link_names(), ["base <0>", "l\"1"]);
+    let back = reload(&r);
+    assert_eq!(back.name(), "a&b");
+    assert_eq!(back.joint_names(), r.joint_names());
+    assert_eq!(back.link_names(), r.link_names());
+}
+
+/// A tip link that is itself moved by the last joint (no fixed tool link in the URDF): the
+/// writer must still produce a valid file (the tool link needs a name of its own).
+#[test]
+fn tip_on_the_last_moving_link_round_trips() {
+    let xml = r#"<robot name="r">
+      <link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0 1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    </robot>"#;
+    let opts = UrdfOptions { tool_offset: Vec3::new(0.5, 0.0, 0.0), ..Default::default() };
+    let r = Robot::from_urdf_str(xml, &opts).unwrap();
+    assert_eq!(r.tool_name(), "b");
+    let back = reload(&r);
+    let mut rng = Gen::new(5);
+    assert_same_robot(&r, &back, &mut rng, 5, 1e-12, true, "tip = last link");
+}
