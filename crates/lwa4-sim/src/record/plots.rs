@@ -74,13 +74,13 @@ impl Quantity {
     pub fn axis_label(self) -> &'static str {
         match self {
             Quantity::Manipulability => "manipulability √det(JJᵀ)",
-            Quantity::JointSpeedNorm => "‖q̇‖ (rad/s)",
-            Quantity::TrackingErrorNorm => "‖e‖ (mm)",
-            Quantity::SubtaskErrorNorm => "‖ė_N‖ (rad/s)",
+            Quantity::JointSpeedNorm => "joint velocity norm (rad/s)",
+            Quantity::TrackingErrorNorm => "tracking error norm ‖e‖ (mm)",
+            Quantity::SubtaskErrorNorm => "subtask error norm (rad/s)",
             Quantity::ImpactIndex => "uᵀJJᵀu (m²)",
             Quantity::Objective => "objective f(q, t)",
             Quantity::MinClearance => "minimum clearance (m)",
-            Quantity::TorqueNorm => "‖τ‖ (N·m)",
+            Quantity::TorqueNorm => "torque norm ‖τ‖ (N·m)",
         }
     }
 
@@ -168,18 +168,18 @@ pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<Pa
     let mut figures: Vec<(&str, Figure)> = Vec::new();
 
     let mut f = Figure::new(format!("End-effector position error{suffix}"), "error e = x_d − x (mm)");
-    f.trace(t, &series.e, 1e3, |j| ["e_x", "e_y", "e_z"].get(j).map_or(format!("e{j}"), |s| s.to_string()));
+    f.trace(t, &series.e, 1e3, |j| ["x", "y", "z"].get(j).map_or(format!("e{j}"), |s| format!("{s} axis")));
     figures.push(("tracking_error", f));
 
     let mut f = Figure::new(format!("Joint positions{suffix}"), "joint position q (rad)");
     f.trace(t, &series.q, 1.0, |j| format!("q{}", j + 1));
     figures.push(("joint_positions", f));
 
-    let mut f = Figure::new(format!("Joint velocities{suffix}"), "joint velocity q̇ (rad/s)");
+    let mut f = Figure::new(format!("Joint velocities{suffix}"), "joint velocity (rad/s)");
     f.trace(t, &series.qd, 1.0, |j| format!("q̇{}", j + 1));
     figures.push(("joint_velocities", f));
 
-    let mut f = Figure::new(format!("Joint velocities vector norm{suffix}"), "‖q̇‖ (rad/s)");
+    let mut f = Figure::new(format!("Joint velocities vector norm{suffix}"), "joint velocity norm (rad/s)");
     if !series.qd.is_empty() {
         f.line("‖q̇‖", t, series.qd.row_norms());
     }
@@ -210,7 +210,7 @@ pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<Pa
     }
     figures.push(("objective", f));
 
-    let mut f = Figure::new(format!("Subtask error signal norm{suffix}"), "‖ė_N‖ (rad/s)");
+    let mut f = Figure::new(format!("Subtask error signal norm ‖ė_N‖{suffix}"), "subtask error norm (rad/s)");
     if !series.e_n.is_empty() {
         f.line("‖ė_N‖", t, series.e_n.row_norms());
     }
@@ -325,7 +325,7 @@ fn tick_format(span: f64, magnitude: f64) -> impl Fn(&f64) -> String {
     let scientific = magnitude >= 1e5 || (magnitude > 0.0 && magnitude < 1e-3) || step < 1e-4;
     let decimals = if step > 0.0 { (-step.log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
     move |v: &f64| {
-        if *v == 0.0 {
+        if v.abs() <= 1e-9 * step.abs() {
             "0".to_string()
         } else if scientific {
             format!("{v:.2e}")
@@ -386,7 +386,8 @@ fn finite_runs(t: &[f64], y: &[f64], t_range: (f64, f64)) -> Vec<Vec<(f64, f64)>
 fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) -> DrawResult {
     let multi = fig.lines.len() > 1;
     let (w, _) = root.dim_in_pixel();
-    let (area, legend) = if multi { root.split_horizontally(w - LEGEND_W) } else { (root.clone(), root.clone()) };
+    let legend_w = if multi { legend_width(root, fig.lines.iter().map(|l| l.label.as_str()))? } else { 0 };
+    let (area, legend) = root.split_horizontally(w - legend_w);
     let t_range = range(fig.lines.iter().flat_map(|l| l.t.iter().copied())).unwrap_or((0.0, 1.0));
     let y_values = fig.lines.iter().flat_map(|l| l.y.iter().zip(&l.t).filter(|(_, t)| t.is_finite()).map(|(y, _)| *y));
     let refs = fig.refs.iter().map(|r| r.0);
@@ -446,19 +447,53 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
     }
     if multi {
         draw_legend(&legend, fig.lines.iter().map(|l| (l.label.as_str(), l.color)), 70)?;
-    } else if let Some(line) = fig.lines.first() {
-        // One line: its label in the upper-right corner of the plot, on a white box.
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(line.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], line.color.stroke_width(3)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 19))
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()?;
+    }
+    Ok(())
+}
+
+fn legend_style() -> TextStyle<'static> {
+    TextStyle::from((FONT, 20).into_font())
+        .pos(text_anchor::Pos::new(text_anchor::HPos::Left, text_anchor::VPos::Center))
+}
+
+/// Width of a legend strip for `labels`: line sample, gap, the longest label, a margin;
+/// at most a third of the figure.
+fn legend_width<'a>(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    labels: impl Iterator<Item = &'a str>,
+) -> Result<u32, Box<dyn Error>> {
+    let style = legend_style();
+    let mut widest = 0;
+    for label in labels {
+        let plain: String = label.chars().filter(|c| *c != COMBINING_DOT).collect();
+        widest = widest.max(area.estimate_text_size(&plain, &style)?.0);
+    }
+    Ok((widest + 62).clamp(LEGEND_W / 2, area.dim_in_pixel().0 / 3))
+}
+
+/// U+0307, the combining dot above of q̇.
+const COMBINING_DOT: char = '\u{307}';
+
+/// Draws `text` with its left edge at `pos`, vertically centred. plotters' `ab_glyph`
+/// renderer places every glyph at the pen position, so a combining dot (q̇) would land
+/// beside its letter: the text is drawn without it and a dot above (U+02D9) is centred
+/// over the letter it belongs to.
+fn draw_label(area: &DrawingArea<BitMapBackend<'_>, Shift>, text: &str, pos: (i32, i32)) -> DrawResult {
+    let style = legend_style();
+    let plain: String = text.chars().filter(|c| *c != COMBINING_DOT).collect();
+    area.draw(&Text::new(plain, pos, style.clone()))?;
+    let mut before = String::new();
+    for c in text.chars() {
+        if c == COMBINING_DOT {
+            let Some(base) = before.chars().last() else { continue };
+            let with = area.estimate_text_size(&before, &style)?.0 as i32;
+            let base_w = area.estimate_text_size(&base.to_string(), &style)?.0 as i32;
+            // The renderer drops side bearings: the dot's ink starts at the pen, ~2 px wide.
+            let x = pos.0 + with - base_w / 2 - 1;
+            area.draw(&Text::new("\u{2d9}".to_string(), (x, pos.1 - 1), style.clone()))?;
+        } else {
+            before.push(c);
+        }
     }
     Ok(())
 }
@@ -469,12 +504,10 @@ fn draw_legend<'a>(
     entries: impl Iterator<Item = (&'a str, RGBColor)>,
     top: i32,
 ) -> DrawResult {
-    let style = TextStyle::from((FONT, 20).into_font())
-        .pos(text_anchor::Pos::new(text_anchor::HPos::Left, text_anchor::VPos::Center));
     for (k, (label, color)) in entries.enumerate() {
         let y = top + 30 * k as i32;
         area.draw(&PathElement::new(vec![(4, y), (34, y)], color.stroke_width(3)))?;
-        area.draw(&Text::new(label.to_string(), (42, y), style.clone()))?;
+        draw_label(area, label, (42, y))?;
     }
     Ok(())
 }
@@ -574,10 +607,32 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
     } else {
         format!("Robot arm motion during simulation — {title}")
     };
+    let mut entries: Vec<(String, RGBColor)> = Vec::new();
+    if let (Some((first, _)), Some((last, _))) = (sticks.first(), sticks.last()) {
+        entries.push((format!("arm, t = {:.0} s", series.t[*first]), snapshot_color(0.0)));
+        if sticks.len() > 2 {
+            let mid = sticks[sticks.len() / 2].0;
+            entries.push((format!("arm, t = {:.0} s", series.t[mid]), snapshot_color(frac(mid))));
+        }
+        entries.push((format!("arm, t = {:.0} s", series.t[*last]), snapshot_color(1.0)));
+    }
+    if desired.len() >= 2 {
+        entries.push(("desired path".to_string(), RGBColor(0, 90, 230)));
+    }
+    if trace.len() >= 2 {
+        entries.push(("tool trace".to_string(), RGBColor(230, 90, 20)));
+    }
+    if !obstacles.is_empty() {
+        entries.push(("obstacle".to_string(), RGBColor(200, 30, 30)));
+    }
+    if segments_drawn(info) {
+        entries.push(("link capsules (last)".to_string(), RGBColor(255, 185, 120)));
+    }
     draw_sized(path, (1950, 780), |root| {
         let root = root.titled(&caption, (FONT, 30).into_font().style(FontStyle::Bold))?;
         let (w, _) = root.dim_in_pixel();
-        let (views, legend) = root.split_horizontally(w - 175);
+        let legend_w = legend_width(&root, entries.iter().map(|(l, _)| l.as_str()))?;
+        let (views, legend) = root.split_horizontally(w - legend_w);
         let panels = views.split_evenly((1, 3));
         // One metric scale (px per m) shared by the three views.
         let (pw, ph) = panels[0].dim_in_pixel();
@@ -673,28 +728,15 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
                 }
             }
         }
-        let mut entries: Vec<(String, RGBColor)> = Vec::new();
-        if let (Some((first, _)), Some((last, _))) = (sticks.first(), sticks.last()) {
-            entries.push((format!("arm, t = {:.0} s", series.t[*first]), snapshot_color(0.0)));
-            if sticks.len() > 2 {
-                let mid = sticks[sticks.len() / 2].0;
-                entries.push((format!("arm, t = {:.0} s", series.t[mid]), snapshot_color(frac(mid))));
-            }
-            entries.push((format!("arm, t = {:.0} s", series.t[*last]), snapshot_color(1.0)));
-        }
-        if desired.len() >= 2 {
-            entries.push(("desired path".to_string(), RGBColor(0, 90, 230)));
-        }
-        if trace.len() >= 2 {
-            entries.push(("tool trace".to_string(), RGBColor(230, 90, 20)));
-        }
-        if !obstacles.is_empty() {
-            entries.push(("obstacle".to_string(), RGBColor(200, 30, 30)));
-        }
         draw_legend(&legend, entries.iter().map(|(l, c)| (l.as_str(), *c)), 110)?;
         Ok(())
     })?;
     Ok(true)
+}
+
+/// True when the snapshot figure draws link capsules (segments of positive radius).
+fn segments_drawn(info: &RunInfo) -> bool {
+    info.segments.iter().any(|s| s.radius > 0.0)
 }
 
 /// Lightens `c` towards white at the start of the run (s = 0) and keeps it at the end.

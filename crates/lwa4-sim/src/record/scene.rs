@@ -40,8 +40,10 @@ pub const WORLD: &str = "world";
 
 /// At most this many tool-trace messages per recorded run.
 pub(crate) const TRACE_MESSAGES: usize = 100;
-/// At most this many points in one line strip of the static scene or the trace.
+/// At most about this many points in one line strip of the static scene.
 const MAX_LINE_POINTS: usize = 1000;
+/// At most about this many points in one tool-trace message (it is sent up to 100 times).
+const MAX_TRACE_POINTS: usize = 500;
 
 /// The channels of one recording, on one context.
 pub(crate) struct Topics {
@@ -115,14 +117,14 @@ impl SceneLogger {
             info.desired_path.iter().copied().filter(|p| p.iter().all(|v| v.is_finite())).collect()
         };
         if desired.len() >= 2 {
-            entities.push(line_entity("desired_path", ts, decimate(&desired), 0.004, DESIRED));
+            entities.push(line_entity("desired_path", ts, decimate(&desired, MAX_LINE_POINTS), 0.004, DESIRED));
         }
         for j in 0..self.shape.obstacles {
             let centres: Vec<[f64; 3]> = (0..series.len()).filter_map(|i| obstacle_centre(series, i, j)).collect();
             let moves = centres.windows(2).any(|w| norm(sub(w[1], w[0])) > 1e-12);
             if moves {
                 let id = format!("obstacle_path/{}", info.obstacle_name(j));
-                entities.push(line_entity(&id, ts, decimate(&centres), 0.002, OBSTACLE_PATH));
+                entities.push(line_entity(&id, ts, decimate(&centres, MAX_LINE_POINTS), 0.002, OBSTACLE_PATH));
             }
         }
         self.topics.path.log_with_time(&SceneUpdate { deletions: vec![], entities }, time_ns);
@@ -150,7 +152,7 @@ impl SceneLogger {
         if !series.x.is_empty() && (i % self.trace_stride == 0 || i + 1 == series.len()) {
             let trace: Vec<[f64; 3]> = (0..=i).filter_map(|k| tool(series, k)).collect();
             let entities = if trace.len() >= 2 {
-                vec![line_entity("tool_trace", ts, decimate(&trace), 0.003, TRACE)]
+                vec![line_entity("tool_trace", ts, decimate(&trace, MAX_TRACE_POINTS), 0.003, TRACE)]
             } else {
                 vec![]
             };
@@ -198,8 +200,9 @@ impl SceneLogger {
         if self.points.len() >= 2 {
             arm.lines.push(line(&self.points, 0.008, STICK));
         }
-        for p in &self.points {
-            arm.spheres.push(sphere(*p, 0.03, JOINT));
+        // The tool point; the joints show as the frames' axes of `/tf`.
+        if let Some(x) = tool(series, i) {
+            arm.spheres.push(sphere(x, 0.025, TOOL_MARK));
         }
         for segment in &info.segments {
             let (Some(a), Some(b)) = (end_point(series, i, segment.from), end_point(series, i, segment.to)) else {
@@ -424,9 +427,9 @@ fn line_entity(id: &str, ts: Timestamp, points: Vec<[f64; 3]>, thickness: f64, c
     e
 }
 
-/// At most [`MAX_LINE_POINTS`] points, evenly strided, always keeping the last one.
-fn decimate(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let stride = points.len().div_ceil(MAX_LINE_POINTS).max(1);
+/// At most about `max` points, evenly strided, always keeping the last one.
+fn decimate(points: &[[f64; 3]], max: usize) -> Vec<[f64; 3]> {
+    let stride = points.len().div_ceil(max.max(1)).max(1);
     let mut out: Vec<[f64; 3]> = points.iter().step_by(stride).copied().collect();
     if let Some(last) = points.last() {
         if out.last() != Some(last) {
@@ -440,7 +443,7 @@ const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
     Color { r, g, b, a }
 }
 const STICK: Color = rgba(0.25, 0.25, 0.28, 1.0);
-const JOINT: Color = rgba(0.1, 0.1, 0.12, 1.0);
+const TOOL_MARK: Color = rgba(0.1, 0.1, 0.12, 1.0);
 const LINK: Color = rgba(1.0, 0.55, 0.1, 0.55);
 const LINK_LINE: Color = rgba(1.0, 0.55, 0.1, 1.0);
 const OBSTACLE: Color = rgba(0.85, 0.1, 0.1, 0.45);
