@@ -5,7 +5,8 @@
 //!
 //! - thesis eq. 5.4 / 5.22: the null-space velocity `θ̇_N = P q̇`;
 //! - thesis eq. 5.13 in the form of eq. 5.22: `ė_N = P g − θ̇_N = P (g − q̇)`;
-//! - thesis eq. 5.14: `θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N ė_N`,
+//! - thesis eq. 5.14: `θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N ė_N`, evaluated as
+//!   `θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + P K_N ė_N` (see the deviation below),
 //!
 //! with `J̇⁺ = J̇ᵀ W − J⁺ (J̇ Jᵀ + J J̇ᵀ) W` ([`crate::pinv`]; for the exact policy
 //! `W = (J Jᵀ)⁻¹`, DESIGN §4) and `ġ = (∂g/∂q) q̇ + ∂g/∂t`. `J̇` is the classical time
@@ -14,6 +15,14 @@
 //!
 //! Thesis eqs. 5.15–5.17: for full-rank `J` and the exact policy, `J θ̈_N = 0`, so the
 //! subtask does not disturb the main task (tested to 1e-10 at random configurations).
+//!
+//! Deviation: the feedback term is projected, `P K_N ė_N` instead of eq. 5.14's
+//! `K_N ė_N`. For the thesis's `K_N = k I` (§6.3: diag{100, …, 100}) the two are equal,
+//! since `ė_N = P(g − q̇)` and `P² = P`. For a non-uniform diagonal `K_N` the thesis's
+//! eq. 5.17, `J K_N ė_N = 0`, is false (`K_N` does not commute with `P`), and the
+//! unprojected term would disturb the main task; the projected one keeps `J θ̈_N = 0` and
+//! leaves the Lyapunov argument of eq. 5.21 unchanged (`ė_Nᵀ P K_N ė_N = ė_Nᵀ K_N ė_N`
+//! because `P ė_N = ė_N`, `P = Pᵀ`). The tests check both facts.
 //!
 //! Everything is evaluated through 3-vectors, never forming `J⁺` or `P`:
 //! with `y = W J g`, `J⁺ J g = Jᵀ y`, `J⁺ J̇ J⁺ J g = Jᵀ W J̇ Jᵀ y`,
@@ -78,8 +87,8 @@ pub fn subtask_acceleration(
         out.e_n_dot[c] = g[c] - out.theta_n_dot[c];
     }
     jt_mul_add(j, &y, -1.0, out.e_n_dot);
-    // θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N ė_N  (eq. 5.14)
-    //   P ġ = ġ − Jᵀ W J ġ
+    // θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + P K_N ė_N  (eq. 5.14, feedback projected)
+    //   P ġ = ġ − Jᵀ W J ġ,  P K_N ė_N = K_N ė_N − Jᵀ W J K_N ė_N
     //   J⁺ J̇ J⁺ J g = Jᵀ W J̇ (Jᵀ y)
     //   J̇⁺ J g = J̇ᵀ y − Jᵀ W Ȧ y
     let t = out.theta_n_ddot;
@@ -97,7 +106,15 @@ pub fn subtask_acceleration(
         jd_jty.z += jd[(2, c)] * jty;
     }
     let jgd = j_mul(j, g_dot.as_slice());
-    // Everything of the form Jᵀ (W z): −W J ġ − W J̇ Jᵀ y + W Ȧ y
-    let z = w * (a_dot * y - jgd - jd_jty);
+    // J K_N ė_N
+    let mut jke = lwa4_kin::math::Vec3::zeros();
+    for c in 0..n {
+        let ke = kn[c] * out.e_n_dot[c];
+        jke.x += j[(0, c)] * ke;
+        jke.y += j[(1, c)] * ke;
+        jke.z += j[(2, c)] * ke;
+    }
+    // Everything of the form Jᵀ (W z): −W J ġ − W J̇ Jᵀ y + W Ȧ y − W J K_N ė_N
+    let z = w * (a_dot * y - jgd - jd_jty - jke);
     jt_mul_add(j, &z, 1.0, t);
 }

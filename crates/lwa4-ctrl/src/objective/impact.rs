@@ -73,10 +73,11 @@ impl Objective for ImpactForce {
         &mut self,
         robot: &Robot,
         ws: &mut Workspace,
-        _state: &ObjectiveState<'_>,
+        state: &ObjectiveState<'_>,
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let c = lwa4_kin::measures::compatibility_terms(
             robot,
             &ws.jacobian,

@@ -62,11 +62,12 @@ impl Objective for JointLimits {
     fn evaluate(
         &mut self,
         robot: &Robot,
-        _ws: &mut Workspace,
+        ws: &mut Workspace,
         state: &ObjectiveState<'_>,
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         if self.mid.len() != robot.dof() {
             return Err(CtrlError::NotPrepared { objective: self.name() });
         }

@@ -44,12 +44,13 @@ impl Objective for JointMotion {
     }
     fn evaluate(
         &mut self,
-        _robot: &Robot,
-        _ws: &mut Workspace,
-        _state: &ObjectiveState<'_>,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         g.fill(0.0);
         g_dot.fill(0.0);
         Ok(0.0)

@@ -127,6 +127,28 @@ pub fn evaluate_at(
     objective.evaluate(robot, ws, &ObjectiveState { t, q, qd }, g, g_dot)
 }
 
+/// Checks the sizes an [`Objective::evaluate`] call relies on: a workspace for `robot` and
+/// gradient buffers of length n. Every objective calls it first, so a wrong call is an
+/// error, never a panic.
+pub(crate) fn check_buffers(
+    robot: &Robot,
+    ws: &Workspace,
+    state: &ObjectiveState<'_>,
+    g: &DVector<f64>,
+    g_dot: &DVector<f64>,
+) -> Result<()> {
+    let n = robot.dof();
+    if ws.dof() != n {
+        return Err(lwa4_kin::KinError::WorkspaceMismatch { robot_dof: n, workspace_dof: ws.dof() }.into());
+    }
+    for (what, len) in [("g", g.len()), ("g_dot", g_dot.len()), ("q", state.q.len()), ("qd", state.qd.len())] {
+        if len != n {
+            return Err(CtrlError::DimensionMismatch { what, expected: n, got: len });
+        }
+    }
+    Ok(())
+}
+
 /// A weighted sum of objectives: `f = Σ w_i f_i`, `g = Σ w_i g_i`, `ġ = Σ w_i ġ_i`
 /// (DESIGN §4: "objectives combine as a weighted sum"). `f` is NaN when any term's is.
 #[derive(Debug, Clone)]
@@ -177,6 +199,10 @@ impl Objective for Sum {
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        check_buffers(robot, ws, state, g, g_dot)?;
+        if self.g.len() != robot.dof() {
+            return Err(CtrlError::NotPrepared { objective: "sum" });
+        }
         g.fill(0.0);
         g_dot.fill(0.0);
         let mut f = 0.0;

@@ -168,6 +168,7 @@ impl Objective for ObstacleAvoidance {
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let n = robot.dof();
         let Some(scene) = self.scene.as_mut().filter(|s| s.dof() == n) else {
             return Err(CtrlError::NotPrepared { objective: "obstacles" });

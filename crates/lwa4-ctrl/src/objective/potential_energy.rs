@@ -40,10 +40,11 @@ impl Objective for PotentialEnergy {
         &mut self,
         robot: &Robot,
         ws: &mut Workspace,
-        _state: &ObjectiveState<'_>,
+        state: &ObjectiveState<'_>,
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let p = lwa4_kin::potential_energy_from_state(robot, ws);
         let gr = lwa4_kin::gravity_from_state(robot, ws);
         g.copy_from(gr);

@@ -42,10 +42,11 @@ impl Objective for SingularityAvoidance {
         &mut self,
         robot: &Robot,
         ws: &mut Workspace,
-        _state: &ObjectiveState<'_>,
+        state: &ObjectiveState<'_>,
         g: &mut DVector<f64>,
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let (det, _) =
             lwa4_kin::measures::det_jjt_terms(robot, &ws.jacobian, Some(&ws.jacobian_dot), g, Some(&mut *g_dot));
         g.scale_mut(self.k);
