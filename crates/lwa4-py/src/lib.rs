@@ -1,1 +1,54 @@
-//! Python bindings (filled in by the foundation issue).
+//! # lwa4-py: the Python module `lwa4`
+//!
+//! A thin pyo3 layer over the lwa4 crates: it converts arguments, calls the Rust function
+//! of the same name, converts results and maps errors. No maths lives here.
+//!
+//! The compiled module is the private `lwa4._lwa4`; the public package `lwa4`
+//! (`python/lwa4/__init__.py`) re-exports it, and `python/lwa4/_lwa4.pyi` types it
+//! (pydantic-core's layout). The files by concern:
+//!
+//! | file | what |
+//! |---|---|
+//! | `lib.rs` | the module and its one export list |
+//! | `error.rs` | the exception hierarchy under `lwa4.Error`, the only place mapping Rust errors |
+//! | `conversion.rs` | numpy ↔ Rust: dtype conversion, shape and NaN checks, output arrays |
+//! | `batch.rs` | `(N, n)` batch calls: GIL released, rows spread over cores by rayon |
+//! | `robot.rs` | `lwa4.Robot` (kinematics, dynamics, measures) |
+//!
+//! Controllers and simulation bindings join as `controller.rs` and `sim.rs`, each adding
+//! its classes to the export list below.
+
+#![warn(missing_docs)]
+
+pub mod batch;
+pub mod conversion;
+pub mod error;
+pub mod robot;
+
+use pyo3::prelude::*;
+
+/// lwa4: self-motion (null-space) control of kinematically redundant arms, with the SCHUNK
+/// LWA4 built in. Kinematics and dynamics of serial chains (built-in arm, DH table or
+/// URDF) with numpy arrays in and out.
+#[pymodule(name = "_lwa4")]
+pub mod lwa4_module {
+    use pyo3::prelude::*;
+
+    #[pymodule_export]
+    use crate::robot::PyRobot;
+
+    /// The thesis start configuration q0 = (0, −25, 0, −35, 0, 0, 0)° in rad.
+    #[pymodule_export]
+    const LWA4_Q0: [f64; 7] = lwa4_kin::LWA4_Q0;
+
+    /// Distance of the LWA4 tool point from the wrist along z of DH frame 7, m (eq. 4.7).
+    #[pymodule_export]
+    const LWA4_TOOL: f64 = lwa4_kin::LWA4_TOOL;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        crate::error::register(m)?;
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        Ok(())
+    }
+}

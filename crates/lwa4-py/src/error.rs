@@ -1,0 +1,135 @@
+//! The Python exception hierarchy, and the only place that maps Rust errors to it.
+//!
+//! Every error lwa4 raises on purpose is a subclass of `lwa4.Error`, itself a
+//! `ValueError`, so `except ValueError` catches all of them and `except lwa4.Error` only
+//! lwa4's. A file that cannot be read raises the matching built-in `OSError` subclass
+//! (`FileNotFoundError`, `PermissionError`, `IsADirectoryError`, ...) with `filename` set.
+//!
+//! | class | raised for | `lwa4_kin::KinError` variants |
+//! |---|---|---|
+//! | `DimensionError` | wrong shape or length of an input | `DimensionMismatch`, `WorkspaceMismatch` |
+//! | `NonFiniteError` | NaN or ±inf in an input | `NonFinite` |
+//! | `InputError` | not an array of numbers (strings, complex, ragged lists, ...) | — (conversion) |
+//! | `UrdfError` | unreadable, malformed or unsupported URDF, tree without a tip | `UrdfParse`, `MalformedUrdf`, `UnsupportedJoint`, `AmbiguousTip` |
+//! | `UnknownLinkError` | a link name (base, tip, query) that does not exist | `UnknownLink` |
+//! | `ModelError` | a chain without joints, a joint or link index out of range | `InvalidModel` |
+//! | `InertiaError` | non-positive mass, inertia not positive definite | `InvalidInertia` |
+//! | `ParameterError` | a parameter out of its domain (zero direction, bad limits, ...) | `InvalidParameter` |
+//! | `SingularError` | a quantity undefined at this configuration | `Singular` |
+//!
+//! A Rust panic would surface as `pyo3_runtime.PanicException`; none is reachable from
+//! Python input (the tests feed garbage to every method to check that).
+
+use lwa4_kin::KinError;
+use pyo3::create_exception;
+use pyo3::exceptions::{
+    PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyNotADirectoryError, PyOSError, PyPermissionError,
+    PyValueError,
+};
+use pyo3::prelude::*;
+
+create_exception!(lwa4, Error, PyValueError, "Base class of every error lwa4 raises on purpose (a ValueError).");
+create_exception!(lwa4, DimensionError, Error, "An input has the wrong shape or length; the message gives both.");
+create_exception!(lwa4, NonFiniteError, Error, "An input contains NaN or an infinity; the message gives its index.");
+create_exception!(
+    lwa4,
+    InputError,
+    Error,
+    "An input is not an array of real numbers (strings, complex numbers, ragged lists, booleans, objects)."
+);
+create_exception!(
+    lwa4,
+    UrdfError,
+    Error,
+    "A URDF cannot be parsed, is malformed, uses an unsupported joint, or branches without a tip."
+);
+create_exception!(lwa4, UnknownLinkError, Error, "A link name does not exist; the message lists the known ones.");
+create_exception!(lwa4, ModelError, Error, "The model is invalid, or a joint or link index is out of range.");
+create_exception!(lwa4, InertiaError, Error, "Inertial parameters are not physical (mass, positive definiteness).");
+create_exception!(lwa4, ParameterError, Error, "A parameter is outside its domain (zero direction, bad limits, ...).");
+create_exception!(lwa4, SingularError, Error, "The configuration is singular for the requested quantity.");
+
+/// Adds the exception classes to the module (called from the module initialiser).
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("Error", py.get_type::<Error>())?;
+    m.add("DimensionError", py.get_type::<DimensionError>())?;
+    m.add("NonFiniteError", py.get_type::<NonFiniteError>())?;
+    m.add("InputError", py.get_type::<InputError>())?;
+    m.add("UrdfError", py.get_type::<UrdfError>())?;
+    m.add("UnknownLinkError", py.get_type::<UnknownLinkError>())?;
+    m.add("ModelError", py.get_type::<ModelError>())?;
+    m.add("InertiaError", py.get_type::<InertiaError>())?;
+    m.add("ParameterError", py.get_type::<ParameterError>())?;
+    m.add("SingularError", py.get_type::<SingularError>())?;
+    Ok(())
+}
+
+/// Maps a `lwa4_kin` error to its Python class; the message is the Rust error's text.
+pub fn kin_err(e: KinError) -> PyErr {
+    kin_err_prefixed(e, "")
+}
+
+/// [`kin_err`] for row `row` of a batch call: the message starts with `row {row}: `.
+pub fn kin_err_at(e: KinError, row: usize) -> PyErr {
+    kin_err_prefixed(e, &format!("row {row}: "))
+}
+
+fn kin_err_prefixed(e: KinError, prefix: &str) -> PyErr {
+    let msg = format!("{prefix}{e}");
+    match e {
+        KinError::DimensionMismatch { .. } | KinError::WorkspaceMismatch { .. } => DimensionError::new_err(msg),
+        KinError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        KinError::UrdfParse(_)
+        | KinError::MalformedUrdf { .. }
+        | KinError::UnsupportedJoint { .. }
+        | KinError::AmbiguousTip { .. } => UrdfError::new_err(msg),
+        KinError::UnknownLink { .. } => UnknownLinkError::new_err(msg),
+        KinError::InvalidModel(_) => ModelError::new_err(msg),
+        KinError::InvalidInertia { .. } => InertiaError::new_err(msg),
+        KinError::InvalidParameter { .. } => ParameterError::new_err(msg),
+        KinError::Singular(_) => SingularError::new_err(msg),
+        KinError::Io { .. } => PyOSError::new_err(msg),
+        // `KinError` is non-exhaustive: a variant added later is still an lwa4.Error.
+        _ => Error::new_err(msg),
+    }
+}
+
+/// A shape or length error raised by the conversion layer.
+pub fn dimension(msg: String) -> PyErr {
+    DimensionError::new_err(msg)
+}
+
+/// A NaN or infinity found by the conversion layer.
+pub fn non_finite(msg: String) -> PyErr {
+    NonFiniteError::new_err(msg)
+}
+
+/// An input that is not an array of real numbers.
+pub fn input(msg: String) -> PyErr {
+    InputError::new_err(msg)
+}
+
+/// A joint or link index out of range, found by the binding.
+pub fn model(msg: String) -> PyErr {
+    ModelError::new_err(msg)
+}
+
+/// A file that cannot be read: the built-in `OSError` subclass of its kind, built as
+/// `OSError(errno, strerror, filename)` so that `e.errno` and `e.filename` are set.
+pub fn io(path: &str, e: &std::io::Error) -> PyErr {
+    use std::io::ErrorKind;
+    let errno = e.raw_os_error().unwrap_or(0);
+    // Rust prints "No such file or directory (os error 2)"; Python's strerror has no suffix.
+    let text = e.to_string();
+    let strerror = text.strip_suffix(&format!(" (os error {errno})")).unwrap_or(&text).to_string();
+    let args = (errno, strerror, path.to_string());
+    match e.kind() {
+        ErrorKind::NotFound => PyFileNotFoundError::new_err(args),
+        ErrorKind::PermissionDenied => PyPermissionError::new_err(args),
+        ErrorKind::IsADirectory => PyIsADirectoryError::new_err(args),
+        ErrorKind::NotADirectory => PyNotADirectoryError::new_err(args),
+        ErrorKind::AlreadyExists => PyFileExistsError::new_err(args),
+        _ => PyOSError::new_err(args),
+    }
+}

@@ -1,0 +1,933 @@
+//! `lwa4.Robot`: a serial-chain model with its kinematics and dynamics.
+//!
+//! The class wraps an immutable [`lwa4_kin::Robot`] and one preallocated
+//! [`lwa4_kin::Workspace`]; every method converts its arguments, calls the `lwa4_kin`
+//! function of the same name and converts the result. No maths is done here.
+//!
+//! # Threads
+//!
+//! The class is `frozen` (no `&mut self` borrow that a second thread could trip over) and
+//! `Sync`:
+//!
+//! - the model sits behind `RwLock<Arc<Robot>>`: a call clones the `Arc` (two atomic
+//!   operations) and drops the lock at once; a setter builds a modified copy and swaps it
+//!   in, so a batch running with the GIL released keeps computing on the model it started
+//!   with, and a failed setter changes nothing;
+//! - the workspace sits behind a `Mutex` that is only ever `try_lock`ed: if another thread
+//!   holds it (two threads calling into the same robot at once), the call uses a temporary
+//!   workspace instead of waiting. No lock is ever waited for while holding the GIL, so no
+//!   interleaving of Python threads can deadlock;
+//! - batch calls use one workspace per rayon task, never the shared one.
+
+use std::sync::{Arc, Mutex, RwLock, TryLockError};
+
+use lwa4_kin::math::Vec3;
+use lwa4_kin::{DhRow, Inertia, JointKind, KinError, Robot, UrdfOptions, Workspace};
+use numpy::{PyArray1, PyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyString};
+
+use crate::batch;
+use crate::conversion::{array_out, array_with, float_array, mat_out, mat3, rows, shape_str, vec_out, vec3, vector};
+use crate::conversion::{write_matrix, write_pose};
+use crate::error::{self, kin_err};
+
+/// A serial-chain robot: the built-in SCHUNK LWA4, a DH table or a URDF chain.
+///
+/// Conventions: SI units; ``q`` has one entry per joint (rad, or m for a prismatic
+/// joint); Jacobians are 6×n, world-aligned (Pinocchio's ``LOCAL_WORLD_ALIGNED``), rows
+/// ``vx vy vz wx wy wz``; link ``k`` (1..=n) is moved by joint ``k``, link 0 is the base.
+/// Inputs may be float or int numpy arrays, lists or tuples; outputs are new float64 arrays.
+/// Every ``*_batch`` method takes ``(N, n)`` arrays, releases the GIL and uses all cores.
+///
+/// >>> import lwa4
+/// >>> r = lwa4.Robot.lwa4()
+/// >>> r.dof
+/// 7
+/// >>> [round(float(x), 6) for x in r.tool_position([0, 0, 0, 0, 0, 0, 0])]
+/// [0.0, 0.0, 1.020948]
+/// >>> round(r.manipulability(lwa4.LWA4_Q0), 6)
+/// 0.039849
+#[pyclass(module = "lwa4", name = "Robot", frozen)]
+pub struct PyRobot {
+    dof: usize,
+    model: RwLock<Arc<Robot>>,
+    ws: Mutex<Workspace>,
+}
+
+type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+type Vector1<'py> = Bound<'py, PyArray1<f64>>;
+
+impl PyRobot {
+    /// Wraps a model (and allocates its workspace).
+    pub fn new(robot: Robot) -> Self {
+        PyRobot { dof: robot.dof(), ws: Mutex::new(Workspace::new(&robot)), model: RwLock::new(Arc::new(robot)) }
+    }
+
+    /// The current model (a cheap `Arc` clone; the lock is released on return).
+    pub fn model(&self) -> Arc<Robot> {
+        match self.model.read() {
+            Ok(g) => Arc::clone(&g),
+            Err(poisoned) => Arc::clone(&poisoned.into_inner()),
+        }
+    }
+
+    /// Runs `f` with the model and a workspace: the shared one when free, else a
+    /// temporary one (see the module docs).
+    fn with_ws<T>(&self, f: impl FnOnce(&Robot, &mut Workspace) -> T) -> T {
+        let model = self.model();
+        match self.ws.try_lock() {
+            Ok(mut ws) => f(&model, &mut ws),
+            // A panic never happens while the lock is held; if it did, the workspace is
+            // scratch that every call overwrites, so it is still fine to use.
+            Err(TryLockError::Poisoned(p)) => f(&model, &mut p.into_inner()),
+            Err(TryLockError::WouldBlock) => f(&model, &mut Workspace::new(&model)),
+        }
+    }
+
+    /// Replaces the model by a modified copy; on error the model is unchanged.
+    fn update(&self, f: impl FnOnce(&mut Robot) -> Result<(), KinError>) -> PyResult<()> {
+        let mut robot = (*self.model()).clone();
+        f(&mut robot).map_err(kin_err)?;
+        let mut guard = match self.model.write() {
+            Ok(g) => g,
+            Err(poisoned) => poisoned.into_inner(),
+        };
+        *guard = Arc::new(robot);
+        Ok(())
+    }
+
+    /// Reads a link argument: an index `0..=n` (0 = base) or a link name.
+    fn link_arg(&self, model: &Robot, link: &Bound<'_, PyAny>) -> PyResult<usize> {
+        if let Ok(name) = link.cast::<PyString>() {
+            return model.link_index(name.to_str()?).map_err(kin_err);
+        }
+        let k = index_arg(link, "link")?;
+        if k > self.dof {
+            return Err(error::model(format!("link index {k} out of range (0..={})", self.dof)));
+        }
+        Ok(k)
+    }
+
+    /// Reads a joint argument: an index `0..n` or a joint name.
+    fn joint_arg(&self, model: &Robot, joint: &Bound<'_, PyAny>) -> PyResult<usize> {
+        if let Ok(name) = joint.cast::<PyString>() {
+            let name = name.to_str()?;
+            return model.joints().iter().position(|j| j.name == name).ok_or_else(|| {
+                error::model(format!("unknown joint '{name}'; known joints: {}", model.joint_names().join(", ")))
+            });
+        }
+        let c = index_arg(joint, "joint")?;
+        if c >= self.dof {
+            return Err(error::model(format!("joint index {c} out of range (0..{})", self.dof)));
+        }
+        Ok(c)
+    }
+}
+
+/// A non-negative integer index (not a bool).
+fn index_arg(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    if ob.is_instance_of::<PyBool>() {
+        return Err(error::input(format!("{what}: expected an index or a name, got a bool")));
+    }
+    let i: i64 = ob.extract().map_err(|_| {
+        error::input(format!(
+            "{what}: expected an index or a name, got {}",
+            ob.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        ))
+    })?;
+    usize::try_from(i).map_err(|_| error::model(format!("{what} index {i} is negative")))
+}
+
+fn urdf_options(
+    base: Option<String>,
+    tip: Option<String>,
+    tool_offset: Option<&Bound<'_, PyAny>>,
+) -> PyResult<UrdfOptions> {
+    let tool_offset = match tool_offset {
+        Some(t) => vec3(t, "tool_offset")?,
+        None => Vec3::zeros(),
+    };
+    Ok(UrdfOptions { base, tip, tool_offset })
+}
+
+fn kind_name(kind: JointKind) -> &'static str {
+    match kind {
+        JointKind::Revolute => "revolute",
+        JointKind::Prismatic => "prismatic",
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    // ----------------------------------------------------------------- construction
+
+    /// The built-in SCHUNK LWA4 (7 revolute joints): thesis Table 4.1 kinematics, tool
+    /// point 0.0757 m along z of DH frame 7 (eq. 4.7), lwa4's documented inertias and the
+    /// LWA4D joint limits. Link frames are the DH frames 0..7.
+    #[staticmethod]
+    fn lwa4() -> Self {
+        PyRobot::new(Robot::lwa4())
+    }
+
+    /// Loads the serial chain of a URDF file.
+    ///
+    /// ``base``/``tip``: link names bounding the chain (default: the root link, and the
+    /// only leaf below it; a branching URDF needs ``tip``). Fixed joints are merged. The
+    /// tool point is the origin of the tip link plus ``tool_offset`` (3,), given in the
+    /// tip link's frame (default: zero).
+    ///
+    /// Raises ``FileNotFoundError`` (or another ``OSError``) if the file cannot be read,
+    /// ``lwa4.UrdfError`` if it is not a URDF lwa4 can model, ``lwa4.UnknownLinkError``
+    /// for an unknown ``base`` or ``tip``.
+    #[staticmethod]
+    #[pyo3(signature = (path, base=None, tip=None, tool_offset=None))]
+    fn from_urdf(
+        path: std::path::PathBuf,
+        base: Option<String>,
+        tip: Option<String>,
+        tool_offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let opts = urdf_options(base, tip, tool_offset)?;
+        let shown = path.display().to_string();
+        let xml = std::fs::read_to_string(&path).map_err(|e| error::io(&shown, &e))?;
+        Robot::from_urdf_str(&xml, &opts).map(PyRobot::new).map_err(kin_err)
+    }
+
+    /// Loads the serial chain of URDF text (see ``from_urdf``).
+    #[staticmethod]
+    #[pyo3(signature = (xml, base=None, tip=None, tool_offset=None))]
+    fn from_urdf_string(
+        xml: &str,
+        base: Option<String>,
+        tip: Option<String>,
+        tool_offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let opts = urdf_options(base, tip, tool_offset)?;
+        Robot::from_urdf_str(xml, &opts).map(PyRobot::new).map_err(kin_err)
+    }
+
+    /// A robot from a standard DH table (thesis eq. 3.8).
+    ///
+    /// ``dh``: (n, 3) rows ``(d, a, alpha)``, or (n, 4) rows ``(d, a, alpha, theta)``
+    /// (m, m, rad, rad). ``theta`` is the joint angle at q = 0 (revolute) or the fixed
+    /// angle (prismatic), ``d`` the offset at q = 0 for a prismatic joint.
+    /// ``joint_types``: ``"revolute"`` (default) or ``"prismatic"`` per row.
+    /// ``tool_offset`` (3,): the tool point in DH frame n (default: its origin).
+    /// Links are massless and joints unlimited until ``set_inertia``/``set_limits``.
+    #[staticmethod]
+    #[pyo3(signature = (dh, tool_offset=None, joint_types=None))]
+    fn from_dh(
+        dh: &Bound<'_, PyAny>,
+        tool_offset: Option<&Bound<'_, PyAny>>,
+        joint_types: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let a = float_array(dh, "dh")?;
+        let shape = a.shape().to_vec();
+        if shape.len() != 2 || !(shape[1] == 3 || shape[1] == 4) {
+            return Err(error::dimension(format!("dh: expected shape (n, 3) or (n, 4), got {}", shape_str(&shape))));
+        }
+        if let Some(t) = &joint_types
+            && t.len() != shape[0]
+        {
+            return Err(error::dimension(format!(
+                "joint_types: expected {} entries (one per dh row), got {}",
+                shape[0],
+                t.len()
+            )));
+        }
+        let v = a.as_array();
+        let mut table = Vec::with_capacity(shape[0]);
+        for k in 0..shape[0] {
+            let kind = match joint_types.as_ref().map(|t| t[k].as_str()) {
+                None | Some("revolute") => JointKind::Revolute,
+                Some("prismatic") => JointKind::Prismatic,
+                Some(other) => {
+                    return Err(error::input(format!(
+                        "joint_types[{k}]: expected 'revolute' or 'prismatic', got '{other}'"
+                    )));
+                }
+            };
+            let theta = if shape[1] == 4 { v[[k, 3]] } else { 0.0 };
+            table.push(DhRow { kind, d: v[[k, 0]], a: v[[k, 1]], alpha: v[[k, 2]], theta });
+        }
+        let tool = match tool_offset {
+            Some(t) => vec3(t, "tool_offset")?,
+            None => Vec3::zeros(),
+        };
+        Robot::from_dh(&table, tool).map(PyRobot::new).map_err(kin_err)
+    }
+
+    /// This robot as URDF text: one link per body plus a fixed ``tool`` link at the tool
+    /// point. Loading it back gives the same kinematics and dynamics.
+    fn to_urdf(&self) -> String {
+        self.model().to_urdf()
+    }
+
+    /// A copy whose every link mass and inertia is scaled by ``factor`` > 0.
+    fn with_scaled_masses(&self, factor: f64) -> PyResult<Self> {
+        self.model().with_scaled_masses(factor).map(PyRobot::new).map_err(kin_err)
+    }
+
+    /// An independent copy (setters on one do not affect the other).
+    fn copy(&self) -> Self {
+        PyRobot::new((*self.model()).clone())
+    }
+
+    fn __copy__(&self) -> Self {
+        self.copy()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.copy()
+    }
+
+    fn __repr__(&self) -> String {
+        let m = self.model();
+        format!("Robot(name={:?}, dof={}, base={:?}, tool={:?})", m.name(), m.dof(), m.base_name(), m.tool_name())
+    }
+
+    // ------------------------------------------------------------------- properties
+
+    /// Number of joints n.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Robot name.
+    #[getter]
+    fn name(&self) -> String {
+        self.model().name().to_string()
+    }
+
+    /// Name of the base link (frame 0).
+    #[getter]
+    fn base_name(&self) -> String {
+        self.model().base_name().to_string()
+    }
+
+    /// Name of the frame the tool point is attached to (the URDF tip link).
+    #[getter]
+    fn tool_name(&self) -> String {
+        self.model().tool_name().to_string()
+    }
+
+    /// Link names: the base first, then links 1..n (n + 1 names).
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.model().link_names()
+    }
+
+    /// Joint names in chain order (n names).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model().joint_names()
+    }
+
+    /// ``"revolute"`` or ``"prismatic"`` for each joint.
+    #[getter]
+    fn joint_types(&self) -> Vec<&'static str> {
+        self.model().joints().iter().map(|j| kind_name(j.kind)).collect()
+    }
+
+    /// Gravity vector (3,) in the base frame, m/s² (default (0, 0, −9.81)). Settable.
+    #[getter]
+    fn get_gravity_vector<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.model().gravity().as_slice())
+    }
+
+    #[setter]
+    fn set_gravity_vector(&self, g: &Bound<'_, PyAny>) -> PyResult<()> {
+        let g = vec3(g, "gravity_vector")?;
+        self.update(|r| r.set_gravity(g))
+    }
+
+    /// Tool offset (3,), m, in the tool frame (the tip link, or DH frame n). Settable.
+    #[getter]
+    fn get_tool_offset<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.model().tool_offset().as_slice())
+    }
+
+    #[setter]
+    fn set_tool_offset(&self, t: &Bound<'_, PyAny>) -> PyResult<()> {
+        let t = vec3(t, "tool_offset")?;
+        self.update(|r| r.set_tool_offset(t))
+    }
+
+    /// Lower position limits (n,), rad or m (−inf where unlimited).
+    #[getter]
+    fn lower_limits<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        PyArray1::from_iter(py, self.model().joints().iter().map(|j| j.limits.lower))
+    }
+
+    /// Upper position limits (n,), rad or m (inf where unlimited).
+    #[getter]
+    fn upper_limits<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        PyArray1::from_iter(py, self.model().joints().iter().map(|j| j.limits.upper))
+    }
+
+    /// Speed limits |q̇| (n,), rad/s or m/s (inf where unlimited).
+    #[getter]
+    fn velocity_limits<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        PyArray1::from_iter(py, self.model().joints().iter().map(|j| j.limits.velocity))
+    }
+
+    /// Effort limits |τ| (n,), N·m or N (inf where unlimited).
+    #[getter]
+    fn effort_limits<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        PyArray1::from_iter(py, self.model().joints().iter().map(|j| j.limits.effort))
+    }
+
+    /// Total mass of the moving links, kg.
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.model().total_mass()
+    }
+
+    /// Index (0 = base, k = link k) of the link called ``name``.
+    fn link_index(&self, name: &str) -> PyResult<usize> {
+        self.model().link_index(name).map_err(kin_err)
+    }
+
+    /// Sets the limits of one joint (index 0..n or name); ``None`` keeps a value, ``inf``
+    /// removes a limit.
+    #[pyo3(signature = (joint, lower=None, upper=None, velocity=None, effort=None))]
+    fn set_limits(
+        &self,
+        joint: &Bound<'_, PyAny>,
+        lower: Option<f64>,
+        upper: Option<f64>,
+        velocity: Option<f64>,
+        effort: Option<f64>,
+    ) -> PyResult<()> {
+        let c = self.joint_arg(&self.model(), joint)?;
+        self.update(|r| {
+            let mut lim = r.joints()[c].limits;
+            lim.lower = lower.unwrap_or(lim.lower);
+            lim.upper = upper.unwrap_or(lim.upper);
+            lim.velocity = velocity.unwrap_or(lim.velocity);
+            lim.effort = effort.unwrap_or(lim.effort);
+            r.set_limits(c, lim)
+        })
+    }
+
+    /// Inertia of link ``link`` (1..n, or a name) in its link frame: ``(mass, com, I)``
+    /// with ``mass`` in kg, ``com`` (3,) in m and ``I`` (3, 3) in kg·m² about the centre of
+    /// mass, axes of the link frame.
+    fn inertia<'py>(&self, py: Python<'py>, link: &Bound<'py, PyAny>) -> PyResult<(f64, Vector1<'py>, Array<'py>)> {
+        let m = self.model();
+        let k = self.link_arg(&m, link)?;
+        let i = m.inertia(k).map_err(kin_err)?;
+        Ok((i.mass, vec_out(py, i.com.as_slice()), mat_out(py, &i.inertia)?))
+    }
+
+    /// Sets the inertia of link ``link`` (1..n, or a name), given in its link frame (see
+    /// ``inertia``). Mass must be positive and ``I`` symmetric positive definite (or
+    /// everything zero: a massless link).
+    fn set_inertia(
+        &self,
+        link: &Bound<'_, PyAny>,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        inertia: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let k = self.link_arg(&self.model(), link)?;
+        let com = vec3(com, "com")?;
+        let tensor = mat3(inertia, "inertia")?;
+        let i = Inertia::new(mass, com, tensor).map_err(kin_err)?;
+        self.update(|r| r.set_inertia(k, i))
+    }
+
+    // ------------------------------------------------------------------- kinematics
+
+    /// World position (3,) of the tool point (thesis eq. 4.7), m.
+    fn tool_position<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| {
+            let p = lwa4_kin::tool_position(r, ws, q.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, p.as_slice()))
+        })
+    }
+
+    /// World poses of the base and every link frame: (n + 1, 4, 4) homogeneous matrices,
+    /// base first. For the built-in LWA4 these are the DH frames 0..7.
+    fn link_poses<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let n = self.dof;
+        self.with_ws(|r, ws| {
+            let poses = lwa4_kin::link_poses(r, ws, q.as_slice()).map_err(kin_err)?;
+            array_with(py, &[n + 1, 4, 4], |out| {
+                for (k, pose) in poses.iter().enumerate() {
+                    write_pose(pose, &mut out[16 * k..16 * (k + 1)]);
+                }
+            })
+        })
+    }
+
+    /// Tool Jacobian (6, n), world-aligned, rows vx vy vz wx wy wz (thesis eq. 4.8–4.15).
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| mat_out(py, lwa4_kin::tool_jacobian(r, ws, q.as_slice()).map_err(kin_err)?))
+    }
+
+    /// Time derivative J̇ (6, n) of the world-aligned tool Jacobian at (q, q̇): the tool's
+    /// classical acceleration is ``J q̈ + J̇ q̇`` (thesis eq. 5.3).
+    fn jacobian_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            mat_out(py, lwa4_kin::tool_jacobian_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?)
+        })
+    }
+
+    /// ``J̇ q̇`` (6,): the tool's classical linear acceleration and link n's angular
+    /// acceleration when q̈ = 0 (computed by an acceleration pass, not from J̇).
+    fn jdot_qd<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let a = lwa4_kin::tool_jdot_qd(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, a.as_slice()))
+        })
+    }
+
+    /// Jacobian (6, n), world-aligned, of the point ``point`` (3,) given in the frame of
+    /// link ``link`` (0..n or a name; 0 = base gives zeros).
+    fn point_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        link: &Bound<'py, PyAny>,
+        point: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let k = self.link_arg(&self.model(), link)?;
+        let p = vec3(point, "point")?;
+        self.with_ws(|r, ws| mat_out(py, lwa4_kin::point_jacobian(r, ws, q.as_slice(), k, &p).map_err(kin_err)?))
+    }
+
+    /// J̇ (6, n) of the point ``point`` fixed on link ``link`` (see ``point_jacobian``).
+    fn point_jacobian_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        link: &Bound<'py, PyAny>,
+        point: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        let k = self.link_arg(&self.model(), link)?;
+        let p = vec3(point, "point")?;
+        self.with_ws(|r, ws| {
+            mat_out(py, lwa4_kin::point_jacobian_dot(r, ws, q.as_slice(), qd.as_slice(), k, &p).map_err(kin_err)?)
+        })
+    }
+
+    // --------------------------------------------------------------------- dynamics
+
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (n,), N·m (thesis eq. 4.34), by the
+    /// recursive Newton–Euler algorithm.
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        let qdd = vector(qdd, "qdd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let tau = lwa4_kin::rnea(r, ws, q.as_slice(), qd.as_slice(), qdd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, tau.as_slice()))
+        })
+    }
+
+    /// Nonlinear effects C(q, q̇) q̇ + G(q) (n,) = ``rnea(q, qd, 0)``.
+    fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let b = lwa4_kin::bias(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, b.as_slice()))
+        })
+    }
+
+    /// Coriolis and centrifugal torques C(q, q̇) q̇ (n,), without gravity.
+    fn coriolis<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let c = lwa4_kin::coriolis(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, c.as_slice()))
+        })
+    }
+
+    /// Gravity torques G(q) (n,), N·m (thesis eq. 4.32): the torques that hold the arm still.
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::gravity(r, ws, q.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Time derivative of the gravity torques, Ġ = (∂G/∂q) q̇ (n,).
+    fn gravity_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::gravity_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Joint-space mass matrix M(q) (n, n), symmetric (thesis eq. 4.21), by the composite
+    /// rigid body algorithm.
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| mat_out(py, lwa4_kin::crba(r, ws, q.as_slice()).map_err(kin_err)?))
+    }
+
+    /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G) (n,) (thesis eq. 5.8 without friction).
+    /// Raises ``lwa4.SingularError`` if M is not positive definite (massless links).
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        let tau = vector(tau, "tau", self.dof)?;
+        self.with_ws(|r, ws| {
+            let a = lwa4_kin::forward_dynamics(r, ws, q.as_slice(), qd.as_slice(), tau.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, a.as_slice()))
+        })
+    }
+
+    /// Kinetic energy ½ q̇ᵀ M(q) q̇, J.
+    fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| lwa4_kin::kinetic_energy(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err))
+    }
+
+    /// Potential energy −Σ m_k gᵀ c_k, J (zero at the base height; ∂P/∂q = G(q)).
+    fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| lwa4_kin::potential_energy(r, ws, q.as_slice()).map_err(kin_err))
+    }
+
+    // --------------------------------------------------------------------- measures
+
+    /// Manipulability w = √det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.27).
+    fn manipulability(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| lwa4_kin::manipulability(r, ws, q.as_slice()).map_err(kin_err))
+    }
+
+    /// Analytic gradient ∂w/∂q (n,) of the manipulability, from the kinematic Hessian.
+    /// Raises ``lwa4.SingularError`` where w = 0 (use ``det_jjt_gradient`` there).
+    fn manipulability_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::manipulability_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Time derivative d/dt ∂w/∂q (n,) at (q, q̇). Raises ``lwa4.SingularError`` where w = 0.
+    fn manipulability_gradient_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::manipulability_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.29 without its gain).
+    fn det_jjt(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| lwa4_kin::det_jjt(r, ws, q.as_slice()).map_err(kin_err))
+    }
+
+    /// Analytic gradient ∂det(J Jᵀ)/∂q (n,), defined everywhere.
+    fn det_jjt_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::det_jjt_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Time derivative d/dt ∂det(J Jᵀ)/∂q (n,) at (q, q̇).
+    fn det_jjt_gradient_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::det_jjt_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Task-compatibility index uᵀ J Jᵀ u (thesis eq. 5.34 without its gain) for the
+    /// direction ``u`` (3,) (normalised; zero raises ``lwa4.ParameterError``).
+    fn compatibility(&self, q: &Bound<'_, PyAny>, u: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = vector(q, "q", self.dof)?;
+        let u = vec3(u, "u")?;
+        self.with_ws(|r, ws| lwa4_kin::compatibility(r, ws, q.as_slice(), &u).map_err(kin_err))
+    }
+
+    /// Analytic gradient ∂(uᵀ J Jᵀ u)/∂q (n,).
+    fn compatibility_gradient<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let u = vec3(u, "u")?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::compatibility_gradient(r, ws, q.as_slice(), &u).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    /// Time derivative d/dt ∂(uᵀ J Jᵀ u)/∂q (n,) at (q, q̇).
+    fn compatibility_gradient_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        let u = vec3(u, "u")?;
+        self.with_ws(|r, ws| {
+            let g = lwa4_kin::compatibility_gradient_dot(r, ws, q.as_slice(), qd.as_slice(), &u).map_err(kin_err)?;
+            Ok(vec_out(py, g.as_slice()))
+        })
+    }
+
+    // ------------------------------------------------------------------------ batch
+
+    /// ``tool_position`` for every row of ``q`` (N, n): (N, 3).
+    fn tool_position_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 3, |r, ws, [q], o| {
+            o.copy_from_slice(lwa4_kin::tool_position(r, ws, q)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, 3], out)
+    }
+
+    /// ``link_poses`` for every row of ``q`` (N, n): (N, n + 1, 4, 4).
+    fn link_poses_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 16 * (n + 1), |r, ws, [q], o| {
+            for (k, pose) in lwa4_kin::link_poses(r, ws, q)?.iter().enumerate() {
+                write_pose(pose, &mut o[16 * k..16 * (k + 1)]);
+            }
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n + 1, 4, 4], out)
+    }
+
+    /// ``jacobian`` for every row of ``q`` (N, n): (N, 6, n).
+    fn jacobian_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 6 * n, |r, ws, [q], o| {
+            write_matrix(lwa4_kin::tool_jacobian(r, ws, q)?, o);
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, 6, n], out)
+    }
+
+    /// ``jacobian_dot`` for every row of ``q``, ``qd`` (N, n): (N, 6, n).
+    fn jacobian_dot_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6 * n, |r, ws, [q, qd], o| {
+            write_matrix(lwa4_kin::tool_jacobian_dot(r, ws, q, qd)?, o);
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, 6, n], out)
+    }
+
+    /// ``jdot_qd`` for every row of ``q``, ``qd`` (N, n): (N, 6).
+    fn jdot_qd_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6, |r, ws, [q, qd], o| {
+            o.copy_from_slice(lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, 6], out)
+    }
+
+    /// ``rnea`` for every row of ``q``, ``qd``, ``qdd`` (N, n): (N, n).
+    fn rnea_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let (_, qdd) = rows(qdd, "qdd", n, Some(("q", rows_n)))?;
+        let inputs = [(&q[..], n), (&qd[..], n), (&qdd[..], n)];
+        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, qdd], o| {
+            o.copy_from_slice(lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// ``bias`` for every row of ``q``, ``qd`` (N, n): (N, n).
+    fn bias_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], n, |r, ws, [q, qd], o| {
+            o.copy_from_slice(lwa4_kin::bias(r, ws, q, qd)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// ``gravity`` for every row of ``q`` (N, n): (N, n).
+    fn gravity_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
+            o.copy_from_slice(lwa4_kin::gravity(r, ws, q)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// ``mass_matrix`` for every row of ``q`` (N, n): (N, n, n).
+    fn mass_matrix_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n * n, |r, ws, [q], o| {
+            write_matrix(lwa4_kin::crba(r, ws, q)?, o);
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n, n], out)
+    }
+
+    /// ``forward_dynamics`` for every row of ``q``, ``qd``, ``tau`` (N, n): (N, n).
+    fn forward_dynamics_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let (_, tau) = rows(tau, "tau", n, Some(("q", rows_n)))?;
+        let inputs = [(&q[..], n), (&qd[..], n), (&tau[..], n)];
+        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, tau], o| {
+            o.copy_from_slice(lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// ``kinetic_energy`` for every row of ``q``, ``qd`` (N, n): (N,).
+    fn kinetic_energy_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 1, |r, ws, [q, qd], o| {
+            o[0] = lwa4_kin::kinetic_energy(r, ws, q, qd)?;
+            Ok(())
+        })?;
+        array_out(py, &[rows_n], out)
+    }
+
+    /// ``manipulability`` for every row of ``q`` (N, n): (N,).
+    fn manipulability_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 1, |r, ws, [q], o| {
+            o[0] = lwa4_kin::manipulability(r, ws, q)?;
+            Ok(())
+        })?;
+        array_out(py, &[rows_n], out)
+    }
+
+    /// ``manipulability_gradient`` for every row of ``q`` (N, n): (N, n). Raises
+    /// ``lwa4.SingularError`` naming the first singular row.
+    fn manipulability_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
+            o.copy_from_slice(lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// ``det_jjt_gradient`` for every row of ``q`` (N, n): (N, n).
+    fn det_jjt_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
+            o.copy_from_slice(lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice());
+            Ok(())
+        })?;
+        array_out(py, &[rows_n, n], out)
+    }
+}
