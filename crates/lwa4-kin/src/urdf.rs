@@ -16,11 +16,12 @@
 //! - `floating`, `planar`, `spherical` or `mimic` joints on the chain are errors naming the
 //!   joint.
 //!
-//! Every link's `<inertial>` is checked (positive mass and positive-definite inertia, or
-//! all zero for a massless link). A revolute joint whose `lower == upper` (typically: no
-//! `<limit>` given) and a `continuous` joint have no position limits; zero velocity or
-//! effort limits mean none. Everything is expressed in the base link's frame. Xacro is not
-//! expanded.
+//! Every link's `<inertial>` is checked, on the chain or not (positive mass and
+//! positive-definite inertia, or all zero for a massless link). A revolute joint whose
+//! `lower == upper` (typically: no `<limit>` given) and a `continuous` joint have no position
+//! limits; `lower > upper` is an error; zero velocity or effort limits mean none. Cycles,
+//! several roots, duplicate names and joints between unknown links are errors. Everything is
+//! expressed in the base link's frame. Xacro is not expanded.
 //!
 //! # Writing
 //!
@@ -229,6 +230,26 @@ fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<Robot> {
             },
         ));
     }
+    // With one root and at most one parent per link, a link the root does not reach lies
+    // on a cycle; reject those here, so the walks below always terminate.
+    let mut reached: HashSet<&str> = HashSet::from([roots[0]]);
+    let mut stack = vec![roots[0]];
+    while let Some(l) = stack.pop() {
+        for j in children.get(l).into_iter().flatten() {
+            if reached.insert(j.child.link.as_str()) {
+                stack.push(j.child.link.as_str());
+            }
+        }
+    }
+    if reached.len() != links.len() {
+        let mut cycle: Vec<&str> = links.keys().copied().filter(|l| !reached.contains(l)).collect();
+        cycle.sort();
+        return Err(malformed("robot".into(), &format!("the joints form a cycle through links {}", cycle.join(", "))));
+    }
+    // Every link's inertial is checked, on the chain or not.
+    for l in &urdf.links {
+        link_inertia(l)?;
+    }
     let known = || {
         let mut v: Vec<&str> = urdf.links.iter().map(|l| l.name.as_str()).collect();
         v.sort();
@@ -334,7 +355,13 @@ fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<Robot> {
                     return Err(malformed(format!("joint '{}'", j.name), "axis is zero"));
                 }
                 let l = &j.limit;
-                let (lower, upper) = if j.joint_type == urdf_rs::JointType::Continuous || l.lower >= l.upper {
+                if j.joint_type != urdf_rs::JointType::Continuous && l.lower > l.upper {
+                    return Err(malformed(
+                        format!("joint '{}'", j.name),
+                        &format!("lower limit {} is above upper limit {}", l.lower, l.upper),
+                    ));
+                }
+                let (lower, upper) = if j.joint_type == urdf_rs::JointType::Continuous || l.lower == l.upper {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 } else {
                     (l.lower, l.upper)
