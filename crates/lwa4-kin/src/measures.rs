@@ -219,22 +219,44 @@ pub fn det_jjt_gradient_dot<'w>(
     Ok(&ws.grad_dot)
 }
 
-/// `∂w/∂q` into `ws.grad`. Fails at a singular configuration (`w = 0`), where `√det` has no
-/// derivative; use [`det_jjt_gradient`] there.
+/// Relative size of `det(J Jᵀ)` below which [`manipulability_gradient`] and
+/// [`manipulability_gradient_dot`] call a configuration singular:
+/// `det(J Jᵀ) ≤ SINGULAR_DET_TOLERANCE · (tr J Jᵀ)³`.
+///
+/// At a singular configuration the round-off in `det` is about `ε (tr J Jᵀ)³` (ε ≈ 2e-16),
+/// and `∂w/∂q = ∂det/∂q / 2w` is then the ratio of two round-off values: a number, but a
+/// meaningless one. The bound is 50 ε above that noise; in singular values of `J`
+/// (σ₁ ≥ σ₂ ≥ σ₃) it is about `σ₂σ₃/σ₁² ≤ 1e-7`.
+pub const SINGULAR_DET_TOLERANCE: f64 = 1e-14;
+
+/// Fails with [`KinError::Singular`] when `det` is round-off for the position rows of `j`.
+fn check_not_singular(j: &Jacobian, det: f64) -> Result<()> {
+    let mut tr = 0.0;
+    for c in 0..j.ncols() {
+        tr += lin_col(j, c).norm_squared();
+    }
+    if det <= SINGULAR_DET_TOLERANCE * tr * tr * tr {
+        return Err(KinError::Singular(format!(
+            "det(J Jᵀ) = {det:e} is zero to round-off (tr J Jᵀ = {tr:e}): the gradient of w = √det is undefined \
+             (use det_jjt_gradient)"
+        )));
+    }
+    Ok(())
+}
+
+/// `∂w/∂q` into `ws.grad`. Fails at a singular configuration (`w = 0` to round-off, see
+/// [`SINGULAR_DET_TOLERANCE`]), where `√det` has no derivative; use [`det_jjt_gradient`] there.
 pub fn manipulability_gradient<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
     position_stage(robot, ws, q)?;
     let (det, _) = det_jjt_terms(robot, &ws.jacobian, None, &mut ws.grad, None);
-    if det <= 1e-300 {
-        return Err(KinError::Singular(
-            "manipulability is zero; its gradient is undefined (use det_jjt_gradient)".into(),
-        ));
-    }
+    check_not_singular(&ws.jacobian, det)?;
     let s = 0.5 / det.sqrt();
     ws.grad.scale_mut(s);
     Ok(&ws.grad)
 }
 
-/// `d/dt ∂w/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`).
+/// `d/dt ∂w/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`). Fails at a
+/// singular configuration, like [`manipulability_gradient`].
 pub fn manipulability_gradient_dot<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
@@ -243,9 +265,7 @@ pub fn manipulability_gradient_dot<'w>(
 ) -> Result<&'w DVector<f64>> {
     velocity_stage(robot, ws, q, qd)?;
     let (det, det_d) = det_jjt_terms(robot, &ws.jacobian, Some(&ws.jacobian_dot), &mut ws.grad, Some(&mut ws.grad_dot));
-    if det <= 1e-300 {
-        return Err(KinError::Singular("manipulability is zero; its gradient is undefined".into()));
-    }
+    check_not_singular(&ws.jacobian, det)?;
     let w = det.sqrt();
     let wd = det_d / (2.0 * w);
     // g_w = g/(2w), ġ_w = ġ/(2w) − g ẇ/(2w²)
