@@ -5,5 +5,16 @@
 
 #![warn(missing_docs)]
 
+pub mod error;
+pub mod integrator;
+pub mod metrics;
+pub mod plant;
 pub mod record;
+pub mod run;
+pub mod scenario;
 pub mod series;
+
+pub use error::{Result, SimError};
+pub use metrics::Metrics;
+pub use run::{RunResult, Simulation, run, run_with_progress};
+pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};

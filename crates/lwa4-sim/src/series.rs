@@ -129,4 +129,3 @@ impl Series {
         self.t.is_empty()
     }
 }
-

@@ -1,0 +1,98 @@
+//! The one error type of `lwa4-sim`.
+//!
+//! Every fallible call returns [`SimError`]; nothing in this crate panics on user input.
+//! Messages are one line and say what to change (the CLI prints them as they are).
+
+use thiserror::Error;
+
+/// Errors of scenario loading and validation, of a run, and of writing its results.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A scenario field has a value the simulation cannot run with.
+    #[error("invalid scenario: {field}: {reason}")]
+    InvalidScenario {
+        /// The offending field, as a path (`sim.dt`, `obstacles[1].radius`).
+        field: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// No built-in scenario has this name.
+    #[error("unknown scenario '{name}'; built-in scenarios: {known} (or pass a .json/.toml scenario file)")]
+    UnknownScenario {
+        /// The name asked for.
+        name: String,
+        /// Comma-separated built-in names.
+        known: String,
+    },
+    /// A scenario file is not valid JSON/TOML or does not match the scenario schema.
+    #[error("cannot parse {what}: {reason}")]
+    Parse {
+        /// The file or text that failed.
+        what: String,
+        /// The parser's message.
+        reason: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("cannot access {path}: {reason}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The OS error.
+        reason: String,
+    },
+    /// Building the robot model failed (URDF, DH, bad masses).
+    #[error("robot model: {0}")]
+    Kin(#[from] lwa4_kin::KinError),
+    /// Building the controller from its spec failed (a bad gain, objective, obstacle...).
+    #[error("controller: {0}")]
+    Ctrl(#[from] lwa4_ctrl::CtrlError),
+    /// The controller failed during the run (e.g. the exact pseudo-inverse at a singular
+    /// configuration).
+    #[error("controller failed at t = {t:.4} s: {source}")]
+    Control {
+        /// Simulation time, s.
+        t: f64,
+        /// The controller's error.
+        source: lwa4_ctrl::CtrlError,
+    },
+    /// Writing the MCAP recording or the plots failed.
+    #[error(transparent)]
+    Output(#[from] crate::record::SimOutputError),
+    /// The plant's forward dynamics failed (the mass matrix is not positive definite).
+    #[error("plant dynamics failed at t = {t:.4} s: {source}")]
+    Dynamics {
+        /// Simulation time, s.
+        t: f64,
+        /// The kinematics/dynamics error.
+        source: lwa4_kin::KinError,
+    },
+    /// The state became non-finite: the closed loop diverged.
+    #[error("simulation diverged at t = {t:.4} s: {what} is not finite (try a smaller step, sim.dt)")]
+    Diverged {
+        /// Simulation time, s.
+        t: f64,
+        /// Which quantity.
+        what: String,
+    },
+    /// The adaptive integrator could not meet its tolerance with a step above the minimum.
+    #[error(
+        "adaptive step fell to {h:e} s at t = {t:.4} s without meeting the tolerance (loosen sim.tolerance or use a fixed step)"
+    )]
+    StepTooSmall {
+        /// Simulation time, s.
+        t: f64,
+        /// The rejected step, s.
+        h: f64,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, SimError>;
+
+impl SimError {
+    /// An [`SimError::InvalidScenario`] for `field`.
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SimError {
+        SimError::InvalidScenario { field: field.into(), reason: reason.into() }
+    }
+}

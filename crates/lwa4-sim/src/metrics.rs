@@ -1,0 +1,570 @@
+//! Metrics of a run (DESIGN §6), written as `metrics.json`.
+//!
+//! The run loop feeds a [`MetricsAccumulator`] at **every integration step** (the state at
+//! the step's start, after the first stage: the same point the recorder samples), not
+//! only at the recorded samples, so maxima and minima are those of the simulation itself.
+//! Means and RMS values are time averages: each sample is weighted by the step that
+//! follows it (equal weights with a fixed step; the final point at `t = duration` counts
+//! for extrema only).
+//!
+//! Joint-limit violations are counted against the robot's limits (for the built-in arm,
+//! the real LWA4D's, DESIGN §3); the thesis's simulations ignore limits, so these are
+//! reported, never enforced.
+
+use lwa4_kin::JointLimits;
+use serde::{Deserialize, Serialize};
+
+/// Per-axis values and one overall value, m.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct AxisStats {
+    /// x axis.
+    pub x: f64,
+    /// y axis.
+    pub y: f64,
+    /// z axis.
+    pub z: f64,
+    /// Of the error vector's norm `‖e‖`.
+    pub norm: f64,
+}
+
+impl AxisStats {
+    /// The largest of the three axes.
+    pub fn max_axis(&self) -> f64 {
+        self.x.max(self.y).max(self.z)
+    }
+}
+
+/// A maximum overall and per joint.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointMax {
+    /// Over all joints: for speeds the maximum of `‖q̇‖`, for torques of `max_i |τ_i|`.
+    pub overall: f64,
+    /// Per joint, `max |·|`.
+    pub per_joint: Vec<f64>,
+}
+
+/// Violations of one kind of joint limit.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LimitReport {
+    /// Steps at which any joint exceeded the limit.
+    pub steps: usize,
+    /// Simulated time spent beyond the limit (any joint), s.
+    pub duration_s: f64,
+    /// First time any joint exceeded it, s (None: never).
+    pub first_time_s: Option<f64>,
+    /// Worst excess beyond the limit per joint (0: never exceeded), rad, rad/s or N·m.
+    pub worst_excess: Vec<f64>,
+    /// Names of the joints that exceeded it.
+    pub joints: Vec<String>,
+}
+
+/// Position, velocity and effort limit violations.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LimitViolations {
+    /// `q` outside `[lower, upper]`.
+    pub position: LimitReport,
+    /// `|q̇|` above the velocity limit.
+    pub velocity: LimitReport,
+    /// `|τ|` above the effort limit.
+    pub effort: LimitReport,
+}
+
+/// Minimum clearance of one link/obstacle pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairClearance {
+    /// `"<segment>/<obstacle>"`, as `Series::clearance_labels`.
+    pub pair: String,
+    /// Smallest signed distance over the run, m (negative: they intersected).
+    pub min_m: f64,
+    /// When, s.
+    pub time_s: f64,
+}
+
+/// Wall time of the named stages of every step, s (with `sim.stage_timers`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct StageTimes {
+    /// Plant forward kinematics.
+    pub kinematics: f64,
+    /// Plant forward dynamics (RNEA, CRBA, Cholesky).
+    pub dynamics: f64,
+    /// Controller steps.
+    pub control: f64,
+    /// Runge–Kutta arithmetic (the step minus the three stages above).
+    pub integrate: f64,
+    /// Measures, metrics and recording.
+    pub record: f64,
+}
+
+/// Everything `metrics.json` holds. See the [module docs](self).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// `max |e_i|` per axis and `max ‖e‖`, m.
+    pub max_abs_error_m: AxisStats,
+    /// RMS of `e_i` per axis and of `‖e‖`, m.
+    pub rms_error_m: AxisStats,
+    /// `max ‖q̇‖` and `max |q̇_i|` per joint, rad/s.
+    pub max_joint_speed: JointMax,
+    /// `max |τ_i|` per joint and over all joints, N·m.
+    pub max_abs_torque: JointMax,
+    /// Smallest manipulability `√det(J Jᵀ)` (eq. 5.27).
+    pub manipulability_min: f64,
+    /// When it occurred, s.
+    pub manipulability_min_time_s: f64,
+    /// Time-averaged manipulability.
+    pub manipulability_mean: f64,
+    /// Time-averaged task-compatibility index `uᵀ J Jᵀ u` (eq. 5.34), m².
+    pub impact_index_mean: f64,
+    /// Smallest `uᵀ J Jᵀ u`, m².
+    pub impact_index_min: f64,
+    /// Largest `uᵀ J Jᵀ u`, m².
+    pub impact_index_max: f64,
+    /// Time-averaged objective `f(q, t)` (None where the objective defines no value).
+    pub objective_mean: Option<f64>,
+    /// Largest subtask error `‖ė_N‖` (eq. 5.13), rad/s.
+    pub subtask_error_max: f64,
+    /// Time-averaged `‖ė_N‖`, rad/s.
+    pub subtask_error_mean: f64,
+    /// Smallest link–obstacle clearance, m (None without obstacles; negative: collision).
+    pub min_clearance_m: Option<f64>,
+    /// When, s.
+    pub min_clearance_time_s: Option<f64>,
+    /// Per pair.
+    pub clearance: Vec<PairClearance>,
+    /// Joint-limit violations against the robot's limits.
+    pub limit_violations: LimitViolations,
+    /// Integration steps taken.
+    pub steps: usize,
+    /// Evaluations of the closed-loop right-hand side.
+    pub evaluations: u64,
+    /// Controller evaluations.
+    pub control_evaluations: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run (set-up excluded), s.
+    pub wall_time_s: f64,
+    /// `sim_time_s / wall_time_s`.
+    pub real_time_factor: f64,
+    /// Stage wall times, when `sim.stage_timers` is on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage_times_s: Option<StageTimes>,
+}
+
+/// One full-rate sample, as the run loop hands it over.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// Joint positions.
+    pub q: &'a [f64],
+    /// Joint velocities.
+    pub qd: &'a [f64],
+    /// Applied torques.
+    pub tau: &'a [f64],
+    /// Tracking error `e = x_d − x`.
+    pub e: [f64; 3],
+    /// Subtask error `ė_N`.
+    pub e_n: &'a [f64],
+    /// Manipulability.
+    pub manipulability: f64,
+    /// `uᵀ J Jᵀ u`.
+    pub impact_index: f64,
+    /// Objective value (NaN: undefined).
+    pub objective: f64,
+    /// Clearance of every pair.
+    pub clearance: &'a [f64],
+}
+
+#[derive(Debug, Clone, Default)]
+struct LimitAcc {
+    steps: usize,
+    duration: f64,
+    first: Option<f64>,
+    worst: Vec<f64>,
+    pending: bool,
+}
+
+impl LimitAcc {
+    fn new(n: usize) -> Self {
+        LimitAcc { worst: vec![0.0; n], ..Default::default() }
+    }
+
+    #[inline]
+    fn update(&mut self, t: f64, excess: impl Iterator<Item = f64>) {
+        let mut any = false;
+        for (w, x) in self.worst.iter_mut().zip(excess) {
+            if x > 0.0 {
+                any = true;
+                if x > *w {
+                    *w = x;
+                }
+            }
+        }
+        if any {
+            self.steps += 1;
+            self.first.get_or_insert(t);
+        }
+        self.pending = any;
+    }
+
+    fn report(&self, names: &[String]) -> LimitReport {
+        LimitReport {
+            steps: self.steps,
+            duration_s: self.duration,
+            first_time_s: self.first,
+            worst_excess: self.worst.clone(),
+            joints: self.worst.iter().zip(names).filter(|(w, _)| **w > 0.0).map(|(_, n)| n.clone()).collect(),
+        }
+    }
+}
+
+/// Running extrema and time integrals of a run; allocation-free per sample.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    limits: Vec<JointLimits>,
+    max_e: [f64; 3],
+    max_e_norm: f64,
+    sum_e2: [f64; 3],
+    sum_e_norm2: f64,
+    max_qd_norm: f64,
+    max_qd: Vec<f64>,
+    max_tau: Vec<f64>,
+    manip_min: f64,
+    manip_min_t: f64,
+    sum_manip: f64,
+    sum_impact: f64,
+    impact_min: f64,
+    impact_max: f64,
+    sum_objective: f64,
+    objective_defined: bool,
+    en_max: f64,
+    sum_en: f64,
+    clear_min: Vec<f64>,
+    clear_t: Vec<f64>,
+    total_weight: f64,
+    pos: LimitAcc,
+    vel: LimitAcc,
+    eff: LimitAcc,
+    // The last sample's values that enter time averages, waiting for their weight.
+    pending: [f64; 8],
+    samples: usize,
+}
+
+impl MetricsAccumulator {
+    /// An accumulator for a robot with these joint limits and `pairs` clearance pairs.
+    pub fn new(limits: Vec<JointLimits>, pairs: usize) -> MetricsAccumulator {
+        let n = limits.len();
+        MetricsAccumulator {
+            limits,
+            max_e: [0.0; 3],
+            max_e_norm: 0.0,
+            sum_e2: [0.0; 3],
+            sum_e_norm2: 0.0,
+            max_qd_norm: 0.0,
+            max_qd: vec![0.0; n],
+            max_tau: vec![0.0; n],
+            manip_min: f64::INFINITY,
+            manip_min_t: 0.0,
+            sum_manip: 0.0,
+            sum_impact: 0.0,
+            impact_min: f64::INFINITY,
+            impact_max: f64::NEG_INFINITY,
+            sum_objective: 0.0,
+            objective_defined: true,
+            en_max: 0.0,
+            sum_en: 0.0,
+            clear_min: vec![f64::INFINITY; pairs],
+            clear_t: vec![0.0; pairs],
+            total_weight: 0.0,
+            pos: LimitAcc::new(n),
+            vel: LimitAcc::new(n),
+            eff: LimitAcc::new(n),
+            pending: [0.0; 8],
+            samples: 0,
+        }
+    }
+
+    /// Adds one full-rate sample (extrema now; time averages when [`Self::weigh`] gives
+    /// the step that follows it).
+    pub fn sample(&mut self, s: &Sample<'_>) {
+        self.samples += 1;
+        let mut en2 = 0.0;
+        for &x in s.e_n {
+            en2 += x * x;
+        }
+        let en = en2.sqrt();
+        let e_norm2 = s.e[0] * s.e[0] + s.e[1] * s.e[1] + s.e[2] * s.e[2];
+        for i in 0..3 {
+            self.max_e[i] = self.max_e[i].max(s.e[i].abs());
+        }
+        self.max_e_norm = self.max_e_norm.max(e_norm2.sqrt());
+        let mut qd2 = 0.0;
+        for (m, &v) in self.max_qd.iter_mut().zip(s.qd) {
+            qd2 += v * v;
+            *m = m.max(v.abs());
+        }
+        self.max_qd_norm = self.max_qd_norm.max(qd2.sqrt());
+        for (m, &v) in self.max_tau.iter_mut().zip(s.tau) {
+            *m = m.max(v.abs());
+        }
+        if s.manipulability < self.manip_min {
+            self.manip_min = s.manipulability;
+            self.manip_min_t = s.t;
+        }
+        self.impact_min = self.impact_min.min(s.impact_index);
+        self.impact_max = self.impact_max.max(s.impact_index);
+        if s.objective.is_nan() {
+            self.objective_defined = false;
+        }
+        self.en_max = self.en_max.max(en);
+        for ((m, tm), &c) in self.clear_min.iter_mut().zip(self.clear_t.iter_mut()).zip(s.clearance) {
+            if c < *m {
+                *m = c;
+                *tm = s.t;
+            }
+        }
+        let lim = &self.limits;
+        self.pos.update(s.t, lim.iter().zip(s.q).map(|(l, &q)| (q - l.upper).max(l.lower - q)));
+        self.vel.update(s.t, lim.iter().zip(s.qd).map(|(l, &v)| v.abs() - l.velocity));
+        self.eff.update(s.t, lim.iter().zip(s.tau).map(|(l, &v)| v.abs() - l.effort));
+        self.pending = [
+            s.e[0] * s.e[0],
+            s.e[1] * s.e[1],
+            s.e[2] * s.e[2],
+            e_norm2,
+            s.manipulability,
+            s.impact_index,
+            s.objective,
+            en,
+        ];
+    }
+
+    /// Gives the last sample its weight: the step `h` that follows it.
+    pub fn weigh(&mut self, h: f64) {
+        let p = &self.pending;
+        for (acc, v) in self.sum_e2.iter_mut().zip(p) {
+            *acc += h * v;
+        }
+        self.sum_e_norm2 += h * p[3];
+        self.sum_manip += h * p[4];
+        self.sum_impact += h * p[5];
+        self.sum_objective += h * p[6];
+        self.sum_en += h * p[7];
+        self.total_weight += h;
+        for l in [&mut self.pos, &mut self.vel, &mut self.eff] {
+            if l.pending {
+                l.duration += h;
+            }
+        }
+    }
+
+    /// The metrics so far. `joint_names` and `pair_labels` label the per-joint and
+    /// per-pair entries.
+    pub fn finish(&self, scenario: &str, joint_names: &[String], pair_labels: &[String]) -> Metrics {
+        let w = if self.total_weight > 0.0 { self.total_weight } else { f64::NAN };
+        let rms = |s: f64| (s / w).sqrt();
+        let min_clear =
+            self.clear_min.iter().zip(&self.clear_t).fold(None, |acc: Option<(f64, f64)>, (&m, &t)| match acc {
+                Some((a, _)) if a <= m => acc,
+                _ => Some((m, t)),
+            });
+        Metrics {
+            scenario: scenario.to_string(),
+            max_abs_error_m: AxisStats { x: self.max_e[0], y: self.max_e[1], z: self.max_e[2], norm: self.max_e_norm },
+            rms_error_m: AxisStats {
+                x: rms(self.sum_e2[0]),
+                y: rms(self.sum_e2[1]),
+                z: rms(self.sum_e2[2]),
+                norm: rms(self.sum_e_norm2),
+            },
+            max_joint_speed: JointMax { overall: self.max_qd_norm, per_joint: self.max_qd.clone() },
+            max_abs_torque: JointMax {
+                overall: self.max_tau.iter().copied().fold(0.0, f64::max),
+                per_joint: self.max_tau.clone(),
+            },
+            manipulability_min: self.manip_min,
+            manipulability_min_time_s: self.manip_min_t,
+            manipulability_mean: self.sum_manip / w,
+            impact_index_mean: self.sum_impact / w,
+            impact_index_min: self.impact_min,
+            impact_index_max: self.impact_max,
+            objective_mean: (self.objective_defined && self.samples > 0).then(|| self.sum_objective / w),
+            subtask_error_max: self.en_max,
+            subtask_error_mean: self.sum_en / w,
+            min_clearance_m: min_clear.map(|(m, _)| m),
+            min_clearance_time_s: min_clear.map(|(_, t)| t),
+            clearance: self
+                .clear_min
+                .iter()
+                .zip(&self.clear_t)
+                .zip(pair_labels)
+                .map(|((&m, &t), l)| PairClearance { pair: l.clone(), min_m: m, time_s: t })
+                .collect(),
+            limit_violations: LimitViolations {
+                position: self.pos.report(joint_names),
+                velocity: self.vel.report(joint_names),
+                effort: self.eff.report(joint_names),
+            },
+            ..Metrics::default()
+        }
+    }
+}
+
+impl Metrics {
+    /// A plain-text summary table (what `lwa4 run` and the examples print).
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let mm = |v: f64| v * 1e3;
+        let e = &self.max_abs_error_m;
+        let r = &self.rms_error_m;
+        let _ = writeln!(s, "{}", self.scenario);
+        let _ = writeln!(
+            s,
+            "  tracking error, max |e| (mm)     x {:.4}  y {:.4}  z {:.4}  ‖e‖ {:.4}",
+            mm(e.x),
+            mm(e.y),
+            mm(e.z),
+            mm(e.norm)
+        );
+        let _ = writeln!(
+            s,
+            "  tracking error, RMS (mm)         x {:.4}  y {:.4}  z {:.4}  ‖e‖ {:.4}",
+            mm(r.x),
+            mm(r.y),
+            mm(r.z),
+            mm(r.norm)
+        );
+        let joints = |v: &[f64], p: usize| v.iter().map(|x| format!("{x:.p$}")).collect::<Vec<_>>().join(" ");
+        let _ = writeln!(
+            s,
+            "  max ‖q̇‖ (rad/s)                  {:.3}   per joint [{}]",
+            self.max_joint_speed.overall,
+            joints(&self.max_joint_speed.per_joint, 3)
+        );
+        let _ = writeln!(
+            s,
+            "  max |τ| (N·m)                    {:.2}   per joint [{}]",
+            self.max_abs_torque.overall,
+            joints(&self.max_abs_torque.per_joint, 2)
+        );
+        let _ = writeln!(
+            s,
+            "  manipulability √det(JJᵀ)         min {:.5} (t = {:.2} s)  mean {:.5}",
+            self.manipulability_min, self.manipulability_min_time_s, self.manipulability_mean
+        );
+        let _ = writeln!(
+            s,
+            "  impact index uᵀJJᵀu (m²)         mean {:.5}  min {:.5}  max {:.5}",
+            self.impact_index_mean, self.impact_index_min, self.impact_index_max
+        );
+        let _ = writeln!(
+            s,
+            "  subtask error ‖ė_N‖ (rad/s)      max {:.4}  mean {:.4}",
+            self.subtask_error_max, self.subtask_error_mean
+        );
+        if let (Some(c), Some(t)) = (self.min_clearance_m, self.min_clearance_time_s) {
+            let _ = writeln!(
+                s,
+                "  min clearance (mm)               {:.2} (t = {:.2} s){}",
+                mm(c),
+                t,
+                if c < 0.0 { "  COLLISION" } else { "" }
+            );
+        }
+        let lv = &self.limit_violations;
+        let _ = writeln!(
+            s,
+            "  limit violations (steps)         position {}  velocity {} [{}]  effort {}",
+            lv.position.steps,
+            lv.velocity.steps,
+            lv.velocity.joints.join(", "),
+            lv.effort.steps
+        );
+        let _ = writeln!(
+            s,
+            "  {} steps, {} evaluations, {:.1} s simulated in {:.3} s ({:.0}× real time)",
+            self.steps, self.evaluations, self.sim_time_s, self.wall_time_s, self.real_time_factor
+        );
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample<'a>(t: f64, q: &'a [f64], qd: &'a [f64], tau: &'a [f64], e: [f64; 3]) -> Sample<'a> {
+        Sample {
+            t,
+            q,
+            qd,
+            tau,
+            e,
+            e_n: qd,
+            manipulability: 1.0 + t,
+            impact_index: 2.0 * t,
+            objective: t,
+            clearance: &[],
+        }
+    }
+
+    #[test]
+    fn extrema_means_and_limits() {
+        let lim = JointLimits { lower: -1.0, upper: 1.0, velocity: 0.5, effort: 10.0 };
+        let mut acc = MetricsAccumulator::new(vec![lim; 2], 0);
+        // t = 0: inside all limits; t = 1: joint 2 too fast and beyond position; t = 2: end.
+        acc.sample(&sample(0.0, &[0.0, 0.0], &[0.1, 0.0], &[1.0, -2.0], [0.001, -0.003, 0.0]));
+        acc.weigh(1.0);
+        acc.sample(&sample(1.0, &[0.0, 1.2], &[0.0, -0.7], &[0.0, 11.0], [0.0, 0.002, 0.0]));
+        acc.weigh(1.0);
+        acc.sample(&sample(2.0, &[0.0, 0.0], &[0.0, 0.0], &[0.0, 0.0], [0.0, 0.0, 0.0]));
+        let names = vec!["a".to_string(), "b".to_string()];
+        let m = acc.finish("t", &names, &[]);
+        assert_eq!(m.max_abs_error_m.x, 0.001);
+        assert_eq!(m.max_abs_error_m.y, 0.003);
+        assert!((m.max_abs_error_m.norm - (1e-6f64 + 9e-6).sqrt()).abs() < 1e-15);
+        // RMS over the two weighted samples: y = √((9e-6 + 4e-6)/2).
+        assert!((m.rms_error_m.y - (6.5e-6f64).sqrt()).abs() < 1e-15);
+        assert_eq!(m.max_joint_speed.per_joint, vec![0.1, 0.7]);
+        assert_eq!(m.max_abs_torque.overall, 11.0);
+        assert_eq!(m.manipulability_min, 1.0);
+        assert_eq!(m.manipulability_mean, 1.5);
+        assert_eq!(m.impact_index_mean, 1.0);
+        assert_eq!(m.impact_index_max, 4.0);
+        assert_eq!(m.objective_mean, Some(0.5));
+        assert_eq!(m.min_clearance_m, None);
+        let lv = &m.limit_violations;
+        assert_eq!((lv.position.steps, lv.velocity.steps, lv.effort.steps), (1, 1, 1));
+        assert!((lv.position.worst_excess[1] - 0.2).abs() < 1e-12);
+        assert!((lv.velocity.worst_excess[1] - 0.2).abs() < 1e-12);
+        assert_eq!(lv.effort.worst_excess, vec![0.0, 1.0]);
+        assert_eq!(lv.velocity.first_time_s, Some(1.0));
+        assert_eq!(lv.velocity.duration_s, 1.0);
+        assert_eq!(lv.velocity.joints, vec!["b".to_string()]);
+        let json = serde_json::to_string(&m).unwrap();
+        let back: Metrics = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn clearance_minimum_and_undefined_objective() {
+        let lim = JointLimits::UNLIMITED;
+        let mut acc = MetricsAccumulator::new(vec![lim], 2);
+        let mut s = sample(0.0, &[0.0], &[0.0], &[0.0], [0.0; 3]);
+        s.clearance = &[0.3, 0.2];
+        s.objective = f64::NAN;
+        acc.sample(&s);
+        acc.weigh(0.5);
+        let mut s2 = sample(0.5, &[0.0], &[0.0], &[0.0], [0.0; 3]);
+        s2.clearance = &[-0.01, 0.4];
+        acc.sample(&s2);
+        let m = acc.finish("c", &["j".into()], &["a".into(), "b".into()]);
+        assert_eq!(m.min_clearance_m, Some(-0.01));
+        assert_eq!(m.min_clearance_time_s, Some(0.5));
+        assert_eq!(m.clearance[1].min_m, 0.2);
+        assert_eq!(m.objective_mean, None);
+        assert!(m.table().contains("COLLISION"));
+    }
+}

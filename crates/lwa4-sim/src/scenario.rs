@@ -1,0 +1,542 @@
+//! Scenarios: one closed-loop experiment as plain data.
+//!
+//! A [`Scenario`] says everything a run needs — the robot, its start state, the
+//! controller (gains, pseudo-inverse policy, `N_c` model, objective, trajectory: the
+//! `lwa4-ctrl` [`ControllerSpec`]), the plant's differences from the controller's model,
+//! and the integration settings — as a serde value, so a user can print one
+//! (`lwa4 show impact_max`), edit it and run the file (`lwa4 run my.json`). Every field has
+//! a default, the thesis's where it has one; JSON and TOML read and write the same value.
+//!
+//! The eight experiments of DESIGN §6 (thesis §6.3, plus a moving obstacle) are built in
+//! by name ([`Scenario::builtin`], [`BUILTIN`]). All use the thesis's set-up (§6.1, §6.3):
+//! the built-in LWA4, `q0 = (0, −25, 0, −35, 0, 0, 0)°` at rest, the reference trajectory
+//! of DESIGN §5, `k_p = k_v = 100`, `K_N = 100 I`, `N_c = G(q)`, the exact pseudo-inverse
+//! (eq. 5.7), 20 s. The integrator is the thesis's Bogacki–Shampine RK3 with a 1 ms step
+//! (the thesis used 10 ms; [`SimSpec::thesis_step`] switches to it) and the controller is
+//! evaluated at every stage, as Simulink's continuous-time blocks are.
+//!
+//! ```
+//! use lwa4_sim::Scenario;
+//! let s = Scenario::builtin("impact_max")?;
+//! let json = s.to_json()?;
+//! assert_eq!(Scenario::from_json(&json)?, s);
+//! # Ok::<(), lwa4_sim::SimError>(())
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use lwa4_ctrl::{EscapeLaw, MotionSpec, ObjectiveSpec, SceneSpec, SphereSpec};
+use lwa4_kin::math::Vec3;
+use lwa4_kin::{LWA4_Q0, Robot, UrdfOptions};
+use serde::{Deserialize, Serialize};
+
+pub use lwa4_ctrl::ControllerSpec;
+
+use crate::error::{Result, SimError};
+use crate::integrator::Tolerance;
+use crate::plant::{Disturbance, Friction};
+
+/// Names of the built-in scenarios (DESIGN §6), in the thesis's order.
+pub const BUILTIN: [&str; 8] = [
+    "free_motion",
+    "joint_motion_min",
+    "singularity",
+    "impact_max",
+    "impact_min",
+    "obstacle_one",
+    "obstacle_two",
+    "obstacle_moving",
+];
+
+/// The robot of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RobotSpec {
+    /// The built-in SCHUNK LWA4 (DESIGN §3).
+    #[default]
+    Lwa4,
+    /// A serial chain read from a URDF file.
+    Urdf {
+        /// Path of the file; a relative path is relative to the scenario file's directory
+        /// (or to the working directory for a scenario not read from a file).
+        path: PathBuf,
+        /// Base link (default: the URDF's root).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        base: Option<String>,
+        /// Tip link (default: the only leaf).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tip: Option<String>,
+        /// Tool point in the tip link's frame, m.
+        #[serde(default)]
+        tool_offset: [f64; 3],
+    },
+}
+
+impl RobotSpec {
+    /// Builds the robot model.
+    pub fn build(&self) -> Result<Robot> {
+        match self {
+            RobotSpec::Lwa4 => Ok(Robot::lwa4()),
+            RobotSpec::Urdf { path, base, tip, tool_offset } => {
+                let opts = UrdfOptions { base: base.clone(), tip: tip.clone(), tool_offset: Vec3::from(*tool_offset) };
+                Ok(Robot::from_urdf_file(path, &opts)?)
+            }
+        }
+    }
+}
+
+/// Which Runge–Kutta method integrates the closed loop (see [`crate::integrator`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorKind {
+    /// Bogacki–Shampine, third order, fixed step (the thesis's, §6.1).
+    #[default]
+    Rk3,
+    /// Classic fourth-order Runge–Kutta, fixed step.
+    Rk4,
+    /// Bogacki–Shampine 3(2) with adaptive steps (MATLAB's `ode23`).
+    Bs23,
+}
+
+impl IntegratorKind {
+    /// The CLI/file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Rk3 => "rk3",
+            IntegratorKind::Rk4 => "rk4",
+            IntegratorKind::Bs23 => "bs23",
+        }
+    }
+}
+
+/// When the controller is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControlMode {
+    /// At every integrator stage: the torque is a continuous function of the state, as
+    /// with Simulink's continuous-time blocks (the thesis's set-up).
+    #[default]
+    Continuous,
+    /// Computed at the start of every control period and held (zero-order hold), as a
+    /// digital controller running at `1/period` Hz. The period must be a whole number of
+    /// integration steps.
+    Zoh {
+        /// Control period, s (e.g. 0.001 for 1 kHz).
+        period: f64,
+    },
+}
+
+/// Integration and recording settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSpec {
+    /// Integration method (default RK3).
+    #[serde(default)]
+    pub integrator: IntegratorKind,
+    /// Step, s (default 1 ms; the thesis's 10 ms is [`SimSpec::thesis_step`]). For `bs23`
+    /// the first step.
+    #[serde(default = "SimSpec::default_dt")]
+    pub dt: f64,
+    /// Simulated time, s (default 20, the thesis's runs).
+    #[serde(default = "SimSpec::default_duration")]
+    pub duration: f64,
+    /// Controller evaluation (default: at every stage).
+    #[serde(default)]
+    pub control: ControlMode,
+    /// Time between recorded samples, s (default 10 ms). Metrics use every step.
+    #[serde(default = "SimSpec::default_record")]
+    pub record_interval: f64,
+    /// Error tolerances of `bs23`.
+    #[serde(default)]
+    pub tolerance: Tolerance,
+    /// Largest `bs23` step, s (default: the record interval).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
+    /// Time the named stages of every step (kinematics, dynamics, control, integrate,
+    /// record); reported in the metrics. Off by default (it costs a clock read per stage).
+    #[serde(default)]
+    pub stage_timers: bool,
+}
+
+impl SimSpec {
+    /// The thesis's step: 10 ms (§6.1, "fixed-step sample time of 0.1 kHz").
+    pub const THESIS_DT: f64 = 0.01;
+
+    fn default_dt() -> f64 {
+        1e-3
+    }
+    fn default_duration() -> f64 {
+        20.0
+    }
+    fn default_record() -> f64 {
+        0.01
+    }
+
+    /// Switches to the thesis's 10 ms step (record interval at least one step).
+    pub fn thesis_step(&mut self) {
+        self.dt = Self::THESIS_DT;
+        self.record_interval = self.record_interval.max(self.dt);
+    }
+}
+
+impl Default for SimSpec {
+    fn default() -> Self {
+        SimSpec {
+            integrator: IntegratorKind::Rk3,
+            dt: Self::default_dt(),
+            duration: Self::default_duration(),
+            control: ControlMode::Continuous,
+            record_interval: Self::default_record(),
+            tolerance: Tolerance::default(),
+            max_step: None,
+            stage_timers: false,
+        }
+    }
+}
+
+/// How the simulated arm differs from the controller's model (thesis eq. 5.8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// Every link mass and inertia of the plant is the controller's times this (default 1:
+    /// the controller knows the plant exactly).
+    #[serde(default = "PlantSpec::one")]
+    pub mass_scale: f64,
+    /// Joint friction `F(q̇)` the controller does not model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<Friction>,
+    /// Disturbance torque `ξ_d(t)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<Disturbance>,
+}
+
+impl PlantSpec {
+    fn one() -> f64 {
+        1.0
+    }
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        PlantSpec { mass_scale: 1.0, friction: None, disturbance: None }
+    }
+}
+
+/// One closed-loop experiment. See the [module docs](self).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name (output directory, plot titles).
+    pub name: String,
+    /// One line on what the experiment shows.
+    #[serde(default)]
+    pub description: String,
+    /// The robot (default the built-in LWA4).
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Start configuration, rad (default: the thesis's q0 for the LWA4, zeros otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q0: Option<Vec<f64>>,
+    /// Start velocities, rad/s (default: at rest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qd0: Option<Vec<f64>>,
+    /// The controller (`lwa4-ctrl`'s spec; default: the thesis's free-motion controller on
+    /// the reference trajectory). Its `clearance` scene, or else the objective's obstacles,
+    /// is what the simulator measures clearances against.
+    #[serde(default)]
+    pub controller: ControllerSpec,
+    /// Differences of the plant from the controller's model.
+    #[serde(default)]
+    pub plant: PlantSpec,
+    /// Integration and recording.
+    #[serde(default)]
+    pub sim: SimSpec,
+}
+
+impl Scenario {
+    /// A scenario called `name` with every default: the thesis's free-motion experiment.
+    pub fn new(name: impl Into<String>) -> Scenario {
+        Scenario {
+            name: name.into(),
+            description: String::new(),
+            robot: RobotSpec::Lwa4,
+            q0: None,
+            qd0: None,
+            controller: ControllerSpec::default(),
+            plant: PlantSpec::default(),
+            sim: SimSpec::default(),
+        }
+    }
+
+    /// The built-in scenario `name` (one of [`BUILTIN`]).
+    pub fn builtin(name: &str) -> Result<Scenario> {
+        let mut s = Scenario::new(name);
+        let obstacles = |spheres: Vec<SphereSpec>, vm: f64| ObjectiveSpec::Obstacles {
+            spheres,
+            vm,
+            law: EscapeLaw::Thesis,
+            link_radius: 0.0,
+        };
+        let point = |x: f64, y: f64, z: f64| SphereSpec::fixed(Vec3::new(x, y, z), 0.0);
+        let (description, objective) = match name {
+            "free_motion" => ("free self-motion, θ̈_N = 0 (thesis §6.3.1)", None),
+            "joint_motion_min" => {
+                ("joint-motion minimisation, k = 50 (thesis §6.3.2)", Some(ObjectiveSpec::JointMotion { k: 50.0 }))
+            }
+            "singularity" => {
+                ("singularity avoidance, k = 50 (thesis §6.3.3)", Some(ObjectiveSpec::Singularity { k: 50.0 }))
+            }
+            "impact_max" => (
+                "static impact force maximisation along x, k = 30 (thesis §6.3.4.1)",
+                Some(ObjectiveSpec::ImpactForce { k: 30.0, u: Vec3::x(), maximize: true }),
+            ),
+            "impact_min" => (
+                "static impact force minimisation along x, k = 100 (thesis §6.3.4.2)",
+                Some(ObjectiveSpec::ImpactForce { k: 100.0, u: Vec3::x(), maximize: false }),
+            ),
+            "obstacle_one" => (
+                "one static point obstacle, v_m = 50 (thesis §6.3.5)",
+                Some(obstacles(vec![point(0.0, -0.05, 0.6)], 50.0)),
+            ),
+            "obstacle_two" => (
+                "two static point obstacles, v_m = 30 (thesis §6.3.5)",
+                Some(obstacles(vec![point(0.15, 0.15, 0.55), point(-0.05, -0.15, 0.65)], 30.0)),
+            ),
+            "obstacle_moving" => {
+                let (description, objective) = moving_obstacle();
+                (description, Some(objective))
+            }
+            _ => return Err(SimError::UnknownScenario { name: name.into(), known: BUILTIN.join(", ") }),
+        };
+        s.description = description.into();
+        s.controller.objective = objective;
+        Ok(s)
+    }
+
+    /// The same scenario with the subtask switched off (free self-motion, θ̈_N = 0), still
+    /// measuring clearance against its obstacles: the baseline the thesis compares against.
+    pub fn free_motion_baseline(&self) -> Scenario {
+        let mut s = self.clone();
+        s.name = format!("{}_free", self.name);
+        s.description = format!("free self-motion with the obstacles of {}", self.name);
+        s.controller.clearance = self.obstacle_scene();
+        s.controller.objective = None;
+        s
+    }
+
+    /// The obstacles the simulator measures clearance against: the controller's
+    /// `clearance` scene, else the objective's obstacles, else none.
+    pub fn obstacle_scene(&self) -> Option<SceneSpec> {
+        self.controller.clearance.clone().or_else(|| self.controller.objective.as_ref().and_then(|o| o.scene()))
+    }
+
+    /// The start configuration: `q0`, or the thesis's for the LWA4 (zeros for others).
+    pub fn start_configuration(&self, robot: &Robot) -> Vec<f64> {
+        match (&self.q0, &self.robot) {
+            (Some(q), _) => q.clone(),
+            (None, RobotSpec::Lwa4) => LWA4_Q0.to_vec(),
+            (None, _) => vec![0.0; robot.dof()],
+        }
+    }
+
+    /// Checks every field the simulator itself owns (the controller and plant specs are
+    /// checked when they are built).
+    pub fn validate(&self) -> Result<()> {
+        let sim = &self.sim;
+        let pos = |field: &str, v: f64| -> Result<()> {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(SimError::invalid(field, format!("must be positive and finite, got {v}")));
+            }
+            Ok(())
+        };
+        if self.name.trim().is_empty() {
+            return Err(SimError::invalid("name", "must not be empty"));
+        }
+        if self.name.contains(['/', '\\']) || self.name == "." || self.name == ".." {
+            return Err(SimError::invalid("name", "is used as a directory name: no '/', '\\', '.' or '..'"));
+        }
+        pos("sim.dt", sim.dt)?;
+        pos("sim.duration", sim.duration)?;
+        pos("sim.record_interval", sim.record_interval)?;
+        if sim.duration / sim.dt > 1e8 {
+            return Err(SimError::invalid(
+                "sim.dt",
+                format!("{} s over {} s is more than 10⁸ steps", sim.dt, sim.duration),
+            ));
+        }
+        if sim.duration / sim.record_interval > 1e7 {
+            return Err(SimError::invalid("sim.record_interval", "more than 10⁷ recorded samples"));
+        }
+        if sim.integrator != IntegratorKind::Bs23 && sim.record_interval < sim.dt * (1.0 - 1e-9) {
+            return Err(SimError::invalid(
+                "sim.record_interval",
+                format!("must be at least one step ({} s), got {}", sim.dt, sim.record_interval),
+            ));
+        }
+        if let Some(m) = sim.max_step {
+            pos("sim.max_step", m)?;
+        }
+        pos("sim.tolerance.atol", sim.tolerance.atol)?;
+        pos("sim.tolerance.rtol", sim.tolerance.rtol)?;
+        if let ControlMode::Zoh { period } = sim.control {
+            pos("sim.control.period", period)?;
+            if sim.integrator != IntegratorKind::Bs23 {
+                let k = period / sim.dt;
+                if k < 1.0 - 1e-9 || (k - k.round()).abs() > 1e-6 * k.max(1.0) {
+                    return Err(SimError::invalid(
+                        "sim.control.period",
+                        format!("must be a whole number of steps of {} s, got {period}", sim.dt),
+                    ));
+                }
+            }
+        }
+        let p = &self.plant;
+        pos("plant.mass_scale", p.mass_scale)?;
+        for (field, v) in [("q0", &self.q0), ("qd0", &self.qd0)] {
+            if let Some(v) = v
+                && let Some(x) = v.iter().find(|x| !x.is_finite())
+            {
+                return Err(SimError::invalid(field, format!("must be finite, got {x}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads a scenario from JSON text.
+    pub fn from_json(text: &str) -> Result<Scenario> {
+        serde_json::from_str(text).map_err(|e| SimError::Parse { what: "scenario JSON".into(), reason: e.to_string() })
+    }
+
+    /// Reads a scenario from TOML text.
+    pub fn from_toml(text: &str) -> Result<Scenario> {
+        toml::from_str(text).map_err(|e| SimError::Parse {
+            what: "scenario TOML".into(),
+            reason: e.to_string().lines().collect::<Vec<_>>().join(" "),
+        })
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(self)
+            .map_err(|e| SimError::Parse { what: "scenario (to JSON)".into(), reason: e.to_string() })
+    }
+
+    /// TOML.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| SimError::Parse { what: "scenario (to TOML)".into(), reason: e.to_string() })
+    }
+
+    /// Reads a `.json` or `.toml` scenario file. A relative URDF path in it is taken
+    /// relative to the file's directory.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SimError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let parsed = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => Scenario::from_toml(&text),
+            _ => Scenario::from_json(&text),
+        };
+        let mut s = parsed.map_err(|e| match e {
+            SimError::Parse { reason, .. } => SimError::Parse { what: path.display().to_string(), reason },
+            other => other,
+        })?;
+        if let RobotSpec::Urdf { path: urdf, .. } = &mut s.robot
+            && urdf.is_relative()
+            && let Some(dir) = path.parent()
+        {
+            *urdf = dir.join(&*urdf);
+        }
+        Ok(s)
+    }
+
+    /// A built-in name, or else a scenario file.
+    pub fn resolve(name_or_path: &str) -> Result<Scenario> {
+        if BUILTIN.contains(&name_or_path) {
+            return Scenario::builtin(name_or_path);
+        }
+        let p = Path::new(name_or_path);
+        let looks_like_file = p.extension().is_some_and(|e| e == "json" || e == "toml")
+            || name_or_path.contains(std::path::MAIN_SEPARATOR);
+        if looks_like_file || p.is_file() {
+            Scenario::load(p)
+        } else {
+            Err(SimError::UnknownScenario { name: name_or_path.into(), known: BUILTIN.join(", ") })
+        }
+    }
+}
+
+/// `obstacle_moving` (ours; DESIGN §6): see the description string and
+/// `docs/reproduction.md` for why this path.
+fn moving_obstacle() -> (&'static str, ObjectiveSpec) {
+    let sphere = SphereSpec {
+        radius: 0.05,
+        motion: MotionSpec::Linear { start: Vec3::new(0.35, 0.45, 0.55), velocity: Vec3::new(0.0, -0.045, 0.0) },
+    };
+    (
+        "a sphere (r = 5 cm) moving at 4.5 cm/s along −y through the elbow's path; links as capsules (r = 4 cm), surface-of-influence law",
+        ObjectiveSpec::Obstacles {
+            spheres: vec![sphere],
+            vm: 1.0,
+            law: EscapeLaw::Soi { influence: 0.15, safety: 0.02 },
+            link_radius: 0.04,
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_round_trips_through_json_and_toml() {
+        for name in BUILTIN {
+            let s = Scenario::builtin(name).unwrap();
+            s.validate().unwrap();
+            let j = s.to_json().unwrap();
+            assert_eq!(Scenario::from_json(&j).unwrap(), s, "{name} JSON:\n{j}");
+            let t = s.to_toml().unwrap();
+            assert_eq!(Scenario::from_toml(&t).unwrap(), s, "{name} TOML:\n{t}");
+        }
+    }
+
+    #[test]
+    fn minimal_file_is_the_thesis_free_motion() {
+        let s = Scenario::from_json(r#"{"name": "x"}"#).unwrap();
+        let mut f = Scenario::builtin("free_motion").unwrap();
+        f.name = "x".into();
+        f.description.clear();
+        assert_eq!(s, f);
+        assert_eq!(s.sim.dt, 1e-3);
+        assert_eq!(s.sim.duration, 20.0);
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error() {
+        assert!(matches!(Scenario::builtin("nope"), Err(SimError::UnknownScenario { .. })));
+        assert!(matches!(Scenario::from_json("{"), Err(SimError::Parse { .. })));
+        assert!(matches!(Scenario::from_json(r#"{"name":"x","bogus":1}"#), Err(SimError::Parse { .. })));
+        let mut s = Scenario::builtin("free_motion").unwrap();
+        s.sim.dt = -1e-3;
+        assert!(matches!(s.validate(), Err(SimError::InvalidScenario { .. })));
+        s.sim.dt = f64::NAN;
+        assert!(s.validate().is_err());
+        s.sim.dt = 1e-3;
+        s.sim.control = ControlMode::Zoh { period: 1.5e-3 };
+        assert!(s.validate().is_err());
+        s.sim.control = ControlMode::Zoh { period: 2e-3 };
+        s.validate().unwrap();
+        s.q0 = Some(vec![f64::INFINITY; 7]);
+        assert!(s.validate().is_err());
+        s.q0 = None;
+        s.name = "../x".into();
+        assert!(s.validate().is_err());
+    }
+
+    #[test]
+    fn baseline_keeps_the_obstacles_for_clearance() {
+        let s = Scenario::builtin("obstacle_two").unwrap();
+        let b = s.free_motion_baseline();
+        assert!(b.controller.objective.is_none());
+        assert_eq!(b.obstacle_scene().unwrap().spheres.len(), 2);
+    }
+}
