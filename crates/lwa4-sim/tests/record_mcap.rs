@@ -22,10 +22,13 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// Messages per topic: (schema name, schema encoding, message encoding, messages).
-fn read_back(path: &Path) -> (BTreeMap<String, (String, String, String, Vec<mcap::Message<'static>>)>, Vec<u8>) {
+/// One topic read back: (schema name, schema encoding, message encoding, messages).
+type Topic = (String, String, String, Vec<mcap::Message<'static>>);
+
+/// Messages per topic, and the file's bytes.
+fn read_back(path: &Path) -> (BTreeMap<String, Topic>, Vec<u8>) {
     let bytes = std::fs::read(path).unwrap();
-    let mut topics: BTreeMap<String, (String, String, String, Vec<mcap::Message<'static>>)> = BTreeMap::new();
+    let mut topics: BTreeMap<String, Topic> = BTreeMap::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         let schema = message.channel.schema.clone().expect("every channel has a schema");
