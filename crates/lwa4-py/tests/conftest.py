@@ -1,0 +1,27 @@
+"""pytest hooks: the table of largest errors against the oracles, printed at the end.
+
+Every oracle comparison calls ``pin_models.record(model, quantity, err)``; the summary lists
+the largest relative error per (model, quantity), so a report can quote measured numbers
+rather than the tolerance.
+"""
+
+from __future__ import annotations
+
+
+def pytest_terminal_summary(terminalreporter):
+    import sys
+
+    # Only if the oracle tests ran (importing pinocchio here would fail where it is missing).
+    pin_models = sys.modules.get("pin_models")
+    if pin_models is None or not pin_models.MAX_ERR:
+        return
+    errs = pin_models.MAX_ERR
+    tr = terminalreporter
+    tr.section("largest relative errors against the oracles")
+    models = sorted({m for m, _ in errs})
+    quantities = sorted({q for _, q in errs}, key=lambda q: (q.startswith("fd "), q))
+    width = max(len(q) for q in quantities)
+    tr.write_line(f"{'quantity':<{width}}  " + "  ".join(f"{m:>12}" for m in models))
+    for q in quantities:
+        cells = [f"{errs[(m, q)]:>12.2e}" if (m, q) in errs else f"{'-':>12}" for m in models]
+        tr.write_line(f"{q:<{width}}  " + "  ".join(cells))
