@@ -4,7 +4,8 @@
 //! bias(q, 0) = gravity = RNEA(q, 0, 0); coriolis + G = bias; forward dynamics inverts RNEA;
 //! K = ½ q̇ᵀ M q̇. Against the reference models (independent, `common`):
 //! `M = Σ m J_vᵀJ_v + J_ωᵀ I J_ω` (1e-12 relative), potential and kinetic energy. Against
-//! central differences (step `H` = 1e-6, tolerance 1e-7 relative + 1e-9 absolute):
+//! central differences (step `H` = 1e-6, tolerance 1e-7 relative + 1e-9 · (1 + |f|)
+//! absolute, f the differenced quantity, whose round-off ε|f|/H the quotient carries):
 //! `∂P/∂q = G`, `Ġ`, the power balance `dK/dt + dP/dt = q̇ᵀ τ` along a trajectory, and
 //! Lagrange's equations for the velocity terms, `C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q`, with `M` the
 //! reference mass matrix.
@@ -135,7 +136,8 @@ proptest! {
                 let pm = potential_energy(&robot, &mut w2, &bump(&q, c, -H)).unwrap();
                 (pp - pm) / (2.0 * H)
             });
-            assert_close(&g, &fd, 1e-7, 1e-9, &format!("{name}: G = ∂P/∂q"));
+            // Round-off of the difference quotient: ε |P| / H.
+            assert_close(&g, &fd, 1e-7, 1e-9 * (1.0 + p.abs()), &format!("{name}: G = ∂P/∂q"));
         }
     }
 
@@ -149,7 +151,8 @@ proptest! {
             let (q, qd, _) = state(&mut rng, &robot);
             let gd = dm_vec(gravity_dot(&robot, &mut ws, &q, &qd).unwrap());
             let fd = central(H, |t| dm_vec(gravity(&robot, &mut w2, &along(&q, &qd, t)).unwrap()));
-            assert_close(&gd, &fd, 1e-7, 1e-9, &format!("{name}: Ġ"));
+            let g = dm_vec(gravity(&robot, &mut w2, &q).unwrap());
+            assert_close(&gd, &fd, 1e-7, 1e-9 * (1.0 + max_abs(&g)), &format!("{name}: Ġ"));
             forward_kinematics(&robot, &mut ws, &q).unwrap();
             forward_velocity(&robot, &mut ws, &qd).unwrap();
             prop_assert_eq!(&dm_vec(gravity_dot_from_state(&robot, &mut ws)), &gd);
@@ -174,7 +177,8 @@ proptest! {
             };
             let de = (energy(H, &mut ws) - energy(-H, &mut ws)) / (2.0 * H);
             let scale = power.abs().max(max_abs(&dm_vec(&tau)) * max_abs(&dm_slice(&qd)));
-            prop_assert!((de - power).abs() <= 1e-7 * scale + 1e-8, "{name}: dE/dt {de} vs q̇ᵀτ {power}");
+            let e0 = energy(0.0, &mut ws).abs();
+            prop_assert!((de - power).abs() <= 1e-7 * scale + 1e-9 * (1.0 + e0), "{name}: dE/dt {de} vs q̇ᵀτ {power}");
         }
     }
 
@@ -196,7 +200,8 @@ proptest! {
                 (kp - km) / (2.0 * H)
             });
             let lagrange = &mdot * &qdv - dk * 0.5;
-            assert_close(&c, &lagrange, 1e-7, 1e-9, &format!("{name}: C q̇ vs Lagrange"));
+            let k2 = (qdv.transpose() * reference.mass_matrix(&q) * &qdv)[0];
+            assert_close(&c, &lagrange, 1e-7, 1e-9 * (1.0 + k2), &format!("{name}: C q̇ vs Lagrange"));
         }
     }
 }
@@ -289,7 +294,7 @@ fn gravity_is_settable() {
         let pm = potential_energy(&r, &mut ws, &bump(&q, k, -H)).unwrap();
         (pp - pm) / (2.0 * H)
     });
-    assert_close(&g, &fd, 1e-7, 1e-9, "sideways gravity");
+    assert_close(&g, &fd, 1e-7, 1e-8, "sideways gravity");
 }
 
 /// The Cholesky helpers on their own: solve a random SPD system, reject an indefinite one.

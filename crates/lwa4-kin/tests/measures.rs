@@ -3,7 +3,8 @@
 //! derivatives against central differences of the gradients along `q̇`.
 //!
 //! Step `H` = 1e-6 throughout; tolerance 1e-6 relative to the largest entry + 1e-10 · scale
-//! absolute, where scale is the natural size of the measure, `(tr J Jᵀ)³` for the
+//! absolute for gradients, + 1e-8 · scale for gradient time derivatives (differences of an
+//! analytic gradient whose own round-off is ~1e-15 · scale), where scale is the natural size of the measure, `(tr J Jᵀ)³` for the
 //! determinant, `tr J Jᵀ` for the compatibility index, `(tr J Jᵀ)^{3/2}` for w
 //! (central-difference round-off is ε·|f|/H; near a singularity det itself is round-off). The measures are products of up to six Jacobian entries, so their
 //! third derivatives, which set the O(H²) truncation error, are larger than those of `J`.
@@ -44,7 +45,7 @@ fn check_gradient_dot(
     what: &str,
 ) {
     let fd = central(H, |t| dm_vec(&g(&along(q, qd, t))));
-    assert_close(&dm_vec(grad_dot), &fd, 1e-6, 1e-10 * scale, what);
+    assert_close(&dm_vec(grad_dot), &fd, 1e-6, 1e-8 * scale, what);
 }
 
 proptest! {

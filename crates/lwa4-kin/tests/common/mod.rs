@@ -104,8 +104,10 @@ impl Gen {
 // Finite differences and comparison
 // ---------------------------------------------------------------------------------------
 
-/// Proptest configuration: `cases` cases, no regression files (the seed is printed).
+/// Proptest configuration: `cases` cases (or `$PROPTEST_CASES`, for a long soak run), no
+/// regression files (a failure prints its seed).
 pub fn cases(cases: u32) -> proptest::test_runner::Config {
+    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(cases);
     proptest::test_runner::Config { cases, failure_persistence: None, ..Default::default() }
 }
 
