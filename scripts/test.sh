@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# All tests of lwa4, as CI runs them (.ci/run):
+#   1. Rust: cargo fmt --check, clippy (warnings are errors), cargo test, whole workspace;
+#   2. Python: a virtualenv `.venv` at the repository root (created if missing) with what
+#      crates/lwa4-py/requirements-test.txt lists, the module built in release and installed
+#      by `pip install ./crates/lwa4-py` (the README's command), the stubs checked by
+#      mypy.stubtest, and pytest on crates/lwa4-py/tests.
+# Runs from any directory; needs cargo and python3 (>= 3.10) with venv, and PyPI access on
+# the first run. PYTHON=/path/to/python3 picks the interpreter for a new .venv.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --all --check"
+cargo fmt --all --check
+
+step "cargo clippy --workspace --all-targets -- -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test --workspace"
+cargo test --workspace
+
+VENV="$ROOT/.venv"
+if [ ! -x "$VENV/bin/python" ]; then
+    step "creating $VENV"
+    "${PYTHON:-python3}" -m venv "$VENV"
+fi
+PY="$VENV/bin/python"
+export PIP_DISABLE_PIP_VERSION_CHECK=1
+
+step "pip install -r crates/lwa4-py/requirements-test.txt"
+"$PY" -m pip install --quiet -r crates/lwa4-py/requirements-test.txt
+
+step "pip install ./crates/lwa4-py (maturin, release build)"
+# A `maturin develop` leaves the compiled module inside the source tree; it must not be
+# packaged (or imported) instead of the one built now.
+rm -f crates/lwa4-py/python/lwa4/_lwa4*.so
+"$PY" -m pip install --quiet --force-reinstall --no-deps ./crates/lwa4-py
+
+step "mypy.stubtest lwa4 (the stubs match the built module)"
+MYPY_CACHE_DIR="$VENV/.mypy_cache" "$PY" -m mypy.stubtest lwa4
+
+step "pytest crates/lwa4-py/tests"
+"$PY" -m pytest crates/lwa4-py/tests
