@@ -8,6 +8,7 @@
 pub mod error;
 pub mod integrator;
 pub mod metrics;
+pub mod output;
 pub mod plant;
 pub mod record;
 pub mod run;
@@ -16,5 +17,6 @@ pub mod series;
 
 pub use error::{Result, SimError};
 pub use metrics::Metrics;
+pub use output::{SaveOptions, Saved, save};
 pub use run::{RunResult, Simulation, run, run_with_progress};
 pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};
