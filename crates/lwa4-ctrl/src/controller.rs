@@ -21,7 +21,7 @@
 //! [`PinvPolicy::weight_norm_bound`]) and `‖P‖ ≤ 1`:
 //!
 //! `‖τ‖ ≤ ‖M‖ (B_J ‖a‖ + ‖θ̈_N‖) + ‖N_c‖`,
-//! `‖θ̈_N‖ ≤ ‖ġ‖ + (B_J² ‖J̇‖ ‖J‖ + ‖J̇⁺‖) ‖J‖ ‖g‖ + max K_N ‖g − q̇‖`,
+//! `‖θ̈_N‖ ≤ ‖ġ‖ + (B_J² ‖J̇‖ + ‖J̇⁺‖) ‖J‖ ‖g‖ + max K_N ‖g − q̇‖`,
 //! `‖J̇⁺‖ ≤ ‖J̇‖ B_W (1 + 2 B_J ‖J‖)`,
 //!
 //! every factor finite for bounded `q̇`, setpoints, gains and objective; so the torque stays

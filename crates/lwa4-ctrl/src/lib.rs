@@ -27,6 +27,20 @@
 //! # Ok::<(), lwa4_ctrl::CtrlError>(())
 //! ```
 //!
+//! # Departures from the thesis
+//!
+//! Each is documented where it is implemented, starting with "Deviation:"; in short:
+//!
+//! - the critical point of eq. 5.43 is clamped to the link segment ([`obstacle`]);
+//! - the subtask feedback of eq. 5.14 is projected, `P K_N ė_N`, which equals `K_N ė_N`
+//!   for the thesis's `K_N = k I` and keeps `J θ̈_N = 0` for any diagonal `K_N`
+//!   ([`subtask`]);
+//! - eqs. 5.47–5.48 are read as `Σ_ij J(X_cij)ᵀ v_cij` (one critical point per link and
+//!   obstacle), and with radii the escape exponent is clamped at `d = 0` ([`objective`]);
+//! - additions the thesis asks for but does not define: damped/SVD pseudo-inverses
+//!   ([`pinv`]), the full `N_c` model, the surface-of-influence law, joint-limit and
+//!   potential-energy objectives, moving obstacles.
+//!
 //! Conventions: SI units, world frame, `J` the position rows (0..3) of
 //! `lwa4_kin`'s world-aligned tool Jacobian and `J̇` its classical time derivative.
 

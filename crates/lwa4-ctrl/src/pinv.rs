@@ -185,12 +185,43 @@ pub fn jjt_dot(j: &Jacobian, jd: &Jacobian) -> Mat3 {
 }
 
 /// Ascending eigenvalues of a symmetric 3×3 matrix.
+///
+/// The closed form of Smith, "Eigenvalues of a symmetric 3 × 3 matrix" (CACM 4(4), 1961):
+/// with `q = tr A/3`, `p = √(‖A − qI‖_F²/6)`, `B = (A − qI)/p` and `r = det B/2 = cos 3φ`,
+/// the eigenvalues are `q + 2p cos(φ + 2πk/3)`. Absolute error `O(ε‖A‖)`, like an
+/// iterative solver, except when two eigenvalues nearly coincide (`|r| → 1`, where `acos`
+/// amplifies rounding to `O(√ε)`): there (`|r| > 1 − 10⁻⁴`) it falls back to nalgebra's
+/// iterative symmetric eigenvalue solver, which costs ~10× more.
 #[inline]
-fn sorted_eigenvalues(a: &Mat3) -> Vec3 {
+pub fn symmetric_eigenvalues3(a: &Mat3) -> Vec3 {
+    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
+    let (a01, a02, a12) = (a[(0, 1)], a[(0, 2)], a[(1, 2)]);
+    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
+    let q = (a00 + a11 + a22) / 3.0;
+    let (d0, d1, d2) = (a00 - q, a11 - q, a22 - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p > 0.0 && p.is_finite() {
+        let ip = 1.0 / p;
+        let (b00, b11, b22, b01, b02, b12) = (d0 * ip, d1 * ip, d2 * ip, a01 * ip, a02 * ip, a12 * ip);
+        let det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+        let r = 0.5 * det_b;
+        if r.abs() < 1.0 - 1e-4 {
+            let phi = r.acos() / 3.0;
+            let e_max = q + 2.0 * p * phi.cos();
+            let e_min = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+            return Vec3::new(e_min, 3.0 * q - e_max - e_min, e_max);
+        }
+    }
     let ev = a.symmetric_eigenvalues();
     let mut e = [ev[0], ev[1], ev[2]];
     e.sort_by(|x, y| x.total_cmp(y));
     Vec3::new(e[0], e[1], e[2])
+}
+
+#[inline]
+fn sorted_eigenvalues(a: &Mat3) -> Vec3 {
+    symmetric_eigenvalues3(a)
 }
 
 fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {

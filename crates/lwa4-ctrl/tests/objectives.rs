@@ -313,3 +313,49 @@ fn joint_limits_need_a_limited_joint() {
     }
     assert!(matches!(JointLimits::new(1.0).unwrap().prepare(&robot), Err(CtrlError::InvalidParameter { .. })));
 }
+
+#[test]
+fn gradients_agree_with_lwa4_kin_measures_including_prismatic_joints() {
+    // The O(n) contraction against lwa4_kin's O(n²) double sums, on the LWA4 and on a
+    // DH arm mixing prismatic and revolute joints.
+    use lwa4_kin::DhRow;
+    use std::f64::consts::FRAC_PI_2;
+    let mixed = Robot::from_dh(
+        &[
+            DhRow::revolute(0.3, 0.05, FRAC_PI_2),
+            DhRow::prismatic(0.2, 0.0, -FRAC_PI_2),
+            DhRow::revolute(0.1, 0.2, FRAC_PI_2),
+            DhRow::revolute(0.0, 0.15, -FRAC_PI_2),
+            DhRow::prismatic(-0.4, 0.1, FRAC_PI_2),
+            DhRow::revolute(0.05, 0.0, -FRAC_PI_2),
+            DhRow::revolute(0.0, 0.0, 0.0),
+        ],
+        Vec3::new(0.0, 0.0, 0.1),
+    )
+    .unwrap();
+    let mut rng = Rng::new(24);
+    for robot in [Robot::lwa4(), mixed] {
+        let mut ws = Workspace::new(&robot);
+        for _ in 0..25 {
+            let q = rng.config(7);
+            let qd = rng.vec(7, -1.0, 1.0);
+            let u = rng.vec3(-1.0, 1.0).normalize();
+            lwa4_kin::tool_jacobian_dot(&robot, &mut ws, &q, &qd).unwrap();
+            lwa4_kin::tool_jacobian_from_state(&robot, &mut ws);
+            let (j, jd) = (ws.jacobian.clone(), ws.jacobian_dot.clone());
+            let (mut g_ref, mut gd_ref) = (DVector::zeros(7), DVector::zeros(7));
+            let (det, _) = lwa4_kin::measures::det_jjt_terms(&robot, &j, Some(&jd), &mut g_ref, Some(&mut gd_ref));
+            let e = eval(&mut SingularityAvoidance::new(3.0).unwrap(), &robot, 0.0, &q, &qd);
+            assert!((e.f - 3.0 * det).abs() < 1e-14);
+            assert_close_vec(&e.g, &(&g_ref * 3.0), 1e-12, "det gradient vs lwa4_kin");
+            assert_close_vec(&e.gd, &(&gd_ref * 3.0), 1e-12, "det gradient dot vs lwa4_kin");
+            let c = lwa4_kin::measures::compatibility_terms(&robot, &j, Some(&jd), &u, &mut g_ref, Some(&mut gd_ref));
+            for (mode, s) in [(ImpactMode::Maximize, -2.0), (ImpactMode::Minimize, 2.0)] {
+                let e = eval(&mut ImpactForce::new(2.0, u, mode).unwrap(), &robot, 0.0, &q, &qd);
+                assert!((e.f - 2.0 * c).abs() < 1e-14);
+                assert_close_vec(&e.g, &(&g_ref * s), 1e-12, "compatibility gradient vs lwa4_kin");
+                assert_close_vec(&e.gd, &(&gd_ref * s), 1e-12, "compatibility gradient dot vs lwa4_kin");
+            }
+        }
+    }
+}

@@ -196,3 +196,35 @@ fn policy_validation() {
     assert!(PinvPolicy::damped().validate().is_ok());
     assert_eq!(PinvPolicy::Exact.pinv_norm_bound(), f64::INFINITY);
 }
+
+#[test]
+fn closed_form_eigenvalues_match_the_iterative_solver() {
+    use lwa4_ctrl::pinv::symmetric_eigenvalues3;
+    let mut rng = Rng::new(4);
+    let robot = Robot::lwa4();
+    let mut ws = Workspace::new(&robot);
+    let mut cases: Vec<Matrix3<f64>> = Vec::new();
+    for _ in 0..2000 {
+        let m = Matrix3::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        cases.push(m * m.transpose());
+        cases.push(jjt(&jac(&robot, &mut ws, &rng.config(7))));
+    }
+    // Nearly repeated and exactly repeated eigenvalues, rank deficiency, zero, diagonal.
+    for (l0, l1, l2) in [(1.0, 1.0, 1.0), (1.0, 1.0 + 1e-9, 2.0), (1e-20, 1.0, 1.0), (0.0, 0.0, 3.0), (0.0, 0.0, 0.0)] {
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -1.1, 2.0);
+        cases.push(r.matrix() * Matrix3::from_diagonal(&nalgebra::Vector3::new(l0, l1, l2)) * r.matrix().transpose());
+    }
+    cases.push(Matrix3::from_diagonal(&nalgebra::Vector3::new(3.0, 1.0, 2.0)));
+    cases.push(jjt(&jac(&robot, &mut ws, &[0.0; 7])));
+    for a in cases {
+        let fast = symmetric_eigenvalues3(&a);
+        let ev = a.symmetric_eigenvalues();
+        let mut slow = [ev[0], ev[1], ev[2]];
+        slow.sort_by(|x, y| x.total_cmp(y));
+        let scale = a.norm().max(1e-300);
+        for i in 0..3 {
+            assert!((fast[i] - slow[i]).abs() <= 1e-14 * scale, "{a:?}: {fast:?} vs {slow:?}");
+        }
+        assert!(fast[0] <= fast[1] && fast[1] <= fast[2]);
+    }
+}

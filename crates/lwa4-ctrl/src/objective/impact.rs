@@ -7,7 +7,9 @@
 //!   ratio along `u`, so `g = −∇f`;
 //! - §5.5.3.2, **minimise** it: `g = +∇f`.
 //!
-//! Gradient and its time derivative from [`lwa4_kin::measures::compatibility_terms`].
+//! Gradient and its time derivative from the kinematic Hessian, as in
+//! [`lwa4_kin::measures::compatibility_terms`], evaluated in O(n) by the contraction of
+//! `hessian.rs`: `b_c = (uᵀJ_c) u`, `ḃ_c = (uᵀJ̇_c) u`.
 
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{Robot, Workspace};
@@ -78,21 +80,24 @@ impl Objective for ImpactForce {
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
         super::check_buffers(robot, ws, state, g, g_dot)?;
-        let c = lwa4_kin::measures::compatibility_terms(
-            robot,
-            &ws.jacobian,
-            Some(&ws.jacobian_dot),
-            &self.u,
-            g,
-            Some(&mut *g_dot),
-        );
+        let (j, jd) = (&ws.jacobian, &ws.jacobian_dot);
+        // g = ∓k ∇(uᵀAu): the sign and k folded into b.
         let s = match self.mode {
             ImpactMode::Maximize => -self.k,
             ImpactMode::Minimize => self.k,
         };
-        g.scale_mut(s);
-        g_dot.scale_mut(s);
-        Ok(self.k * c)
+        let u = self.u;
+        let su = u * s;
+        let mut c_val = 0.0;
+        for c in 0..robot.dof() {
+            c_val += u.dot(&lwa4_kin::math::lin_col(j, c)).powi(2);
+        }
+        let b = |c: usize| {
+            let (jc, jdc) = (lwa4_kin::math::lin_col(j, c), lwa4_kin::math::lin_col(jd, c));
+            (su * u.dot(&jc), su * u.dot(&jdc))
+        };
+        super::hessian::contract(robot, j, jd, b, g, g_dot);
+        Ok(self.k * c_val)
     }
     fn boxed_clone(&self) -> Box<dyn Objective> {
         Box::new(*self)

@@ -26,6 +26,7 @@
 //! as scratch) and must not allocate. [`evaluate_at`] runs the stages first, for one-off
 //! use.
 
+mod hessian;
 mod impact;
 mod joint_limits;
 mod joint_motion;

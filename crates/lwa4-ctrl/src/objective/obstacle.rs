@@ -8,14 +8,15 @@
 //! [`crate::obstacle`] (eqs. 5.42–5.46, `u` pointing from the obstacle to the link) and
 //! `J_ci` the 3×n position Jacobian of the critical point (on the link's body). Each
 //! obstacle has its own critical point on a link, so the sum is evaluated as
-//! `Σ_ij J(X_cij)ᵀ v_cij` (eqs. 5.47–5.48 write one `J_ci` per link, which is the same
-//! thing with one obstacle and is ambiguous with several).
+//! `Σ_ij J(X_cij)ᵀ v_cij`. Deviation (an interpretation): eqs. 5.47–5.48 write one `J_ci`
+//! per link applied to `v_ci = Σ_j v_cij`, which is the same thing with one obstacle and
+//! leaves open at which critical point `J_ci` is taken with several.
 //!
 //! Escape laws `s(d)` ([`EscapeLaw`]):
 //!
 //! - **thesis** (eq. 5.41): `s = v_m e^(−d)` (the equation's typeset `e^(−d u)` is
-//!   `e^(−d)·u`, the text says so). With radii the signed distance can be negative; the
-//!   exponent is clamped, `s = v_m e^(−max(d, 0))`, so the escape is at most `v_m` when a
+//!   `e^(−d)·u`, the text says so). Deviation (radii only): the signed distance can be
+//!   negative; the exponent is clamped, `s = v_m e^(−max(d, 0))`, so the escape is at most `v_m` when a
 //!   link and an obstacle intersect. With all radii zero `d ≥ 0` and this is eq. 5.41
 //!   exactly. Note `s > 0` at every distance, the thesis's own remark (§6.3.5).
 //! - **surface of influence** (thesis §5.5.4 and ch. 7 ask for it): 0 beyond the

@@ -2,9 +2,10 @@
 //!
 //! Thesis eq. 5.29: `f(q) = k (w_m)² = k det(J Jᵀ)`, with `w_m = √det(J Jᵀ)` Yoshikawa's
 //! manipulability (eq. 5.27) of the 3×n position Jacobian; `g = +∇f` maximises it.
-//! The gradient and its time derivative come from the kinematic Hessian in
+//! The gradient and its time derivative come from the kinematic Hessian, as in
 //! [`lwa4_kin::measures::det_jjt_terms`] (defined at singularities too, through the
-//! adjugate).
+//! adjugate), evaluated in O(n) by the contraction of `hessian.rs`:
+//! `b_c = adj(A) J_c`, `ḃ_c = adj(A)˙ J_c + adj(A) J̇_c`, `A = J Jᵀ`.
 
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
@@ -47,11 +48,18 @@ impl Objective for SingularityAvoidance {
         g_dot: &mut DVector<f64>,
     ) -> Result<f64> {
         super::check_buffers(robot, ws, state, g, g_dot)?;
-        let (det, _) =
-            lwa4_kin::measures::det_jjt_terms(robot, &ws.jacobian, Some(&ws.jacobian_dot), g, Some(&mut *g_dot));
-        g.scale_mut(self.k);
-        g_dot.scale_mut(self.k);
-        Ok(self.k * det)
+        let (j, jd) = (&ws.jacobian, &ws.jacobian_dot);
+        let a = crate::pinv::jjt(j);
+        let a_dot = crate::pinv::jjt_dot(j, jd);
+        let adj = lwa4_kin::measures::adjugate3(&a) * self.k;
+        let adj_d = lwa4_kin::measures::adjugate3_dot(&a, &a_dot) * self.k;
+        // k folded into b: g = k ∇det, ġ = k d/dt ∇det.
+        let b = |c: usize| {
+            let (jc, jdc) = (lwa4_kin::math::lin_col(j, c), lwa4_kin::math::lin_col(jd, c));
+            (adj * jc, adj_d * jc + adj * jdc)
+        };
+        super::hessian::contract(robot, j, jd, b, g, g_dot);
+        Ok(self.k * a.determinant())
     }
     fn boxed_clone(&self) -> Box<dyn Objective> {
         Box::new(*self)

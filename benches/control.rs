@@ -1,0 +1,88 @@
+//! One control step (`Controller::step`: kinematics, J, J̇, pseudo-inverse, objective,
+//! subtask, M, N_c) of the built-in 7-DOF LWA4, per objective, at a mid-trajectory state.
+//!
+//! The state is the arm at t = 10 s of the reference trajectory (on the half circle), from a
+//! short closed-loop run with singularity avoidance done once at set-up; every objective
+//! is stepped at that same (t, q, q̇). Thesis parameters (§6.3): gains 100, exact J⁺,
+//! N_c = gravity; obstacle runs use the two obstacles of §6.3.5.
+//!
+//! Run: `cargo bench --bench control -- --warm-up-time 1 --measurement-time 3`
+//!
+//! Targets (issue 3): ≤ 3 µs for free motion, joint motion, singularity and impact;
+//! ≤ 6 µs for obstacle avoidance with two spheres.
+//!
+//! RESULTS-PLACEHOLDER
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use lwa4_ctrl::{
+    Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective,
+    ObstacleAvoidance, PotentialEnergy, ReferenceTrajectory, SingularityAvoidance, Sphere,
+};
+use lwa4_kin::{LWA4_Q0, Robot, Workspace};
+use nalgebra::Vector3;
+
+/// Runs the closed loop (semi-implicit Euler, 1 ms, plant = model) to `t_end` and returns
+/// the state there.
+fn mid_trajectory_state(robot: &Robot, traj: &Arc<ReferenceTrajectory>, t_end: f64) -> (Vec<f64>, Vec<f64>) {
+    let obj: Box<dyn Objective> = Box::new(SingularityAvoidance::new(50.0).unwrap());
+    let mut c = Controller::new(robot, traj.clone(), Some(obj), ControllerConfig::thesis(7)).unwrap();
+    let mut ws = Workspace::new(robot);
+    let (mut q, mut qd) = (LWA4_Q0.to_vec(), vec![0.0; 7]);
+    let dt = 1e-3;
+    let steps = (t_end / dt).round() as usize;
+    for k in 0..steps {
+        let tau = c.step(k as f64 * dt, &q, &qd).unwrap().tau.clone();
+        let qdd = lwa4_kin::forward_dynamics(robot, &mut ws, &q, &qd, tau.as_slice()).unwrap();
+        for i in 0..7 {
+            qd[i] += dt * qdd[i];
+            q[i] += dt * qd[i];
+        }
+    }
+    (q, qd)
+}
+
+fn control(c: &mut Criterion) {
+    let robot = Robot::lwa4();
+    let traj = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
+    let t = 10.0;
+    let (q, qd) = mid_trajectory_state(&robot, &traj, t);
+    let two = || {
+        vec![
+            Sphere::fixed(Vector3::new(0.15, 0.15, 0.55), 0.0).unwrap(),
+            Sphere::fixed(Vector3::new(-0.05, -0.15, 0.65), 0.0).unwrap(),
+        ]
+    };
+    let cases: Vec<(&str, Option<Box<dyn Objective>>)> = vec![
+        ("free_motion", None),
+        ("joint_motion", Some(Box::new(JointMotion::new(50.0).unwrap()))),
+        ("singularity", Some(Box::new(SingularityAvoidance::new(50.0).unwrap()))),
+        ("impact_max", Some(Box::new(ImpactForce::new(30.0, Vector3::x(), ImpactMode::Maximize).unwrap()))),
+        ("impact_min", Some(Box::new(ImpactForce::new(100.0, Vector3::x(), ImpactMode::Minimize).unwrap()))),
+        ("obstacles_thesis_2", Some(Box::new(ObstacleAvoidance::new(two(), 0.0, 30.0, EscapeLaw::Thesis).unwrap()))),
+        (
+            "obstacles_soi_2",
+            Some(Box::new(
+                ObstacleAvoidance::new(two(), 0.04, 30.0, EscapeLaw::Soi { influence: 0.5, safety: 0.02 }).unwrap(),
+            )),
+        ),
+        ("joint_limits", Some(Box::new(JointLimits::new(1.0).unwrap()))),
+        ("potential_energy", Some(Box::new(PotentialEnergy::new(1.0).unwrap()))),
+    ];
+    let mut group = c.benchmark_group("control_step");
+    for (name, obj) in cases {
+        let mut ctrl = Controller::new(&robot, traj.clone(), obj, ControllerConfig::thesis(7)).unwrap();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let out = ctrl.step(black_box(t), black_box(&q), black_box(&qd)).unwrap();
+                black_box(out.tau[0])
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, control);
+criterion_main!(benches);

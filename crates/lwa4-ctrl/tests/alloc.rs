@@ -1,0 +1,146 @@
+//! `Controller::step` allocates nothing, for every objective, policy and model: a counting
+//! global allocator (counting only on the thread that asks) watches hundreds of steps.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+
+use lwa4_ctrl::{
+    BiasModel, Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective,
+    ObstacleAvoidance, ObstacleMotion, PinvPolicy, PotentialEnergy, ReferenceTrajectory, SingularityAvoidance, Sphere,
+    Sum,
+};
+use lwa4_kin::math::Vec3;
+use lwa4_kin::{LWA4_Q0, Robot};
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            COUNT.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            COUNT.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations<F: FnMut()>(mut f: F) -> usize {
+    COUNT.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    COUNT.with(|n| n.get())
+}
+
+fn objectives() -> Vec<(&'static str, Option<Box<dyn Objective>>)> {
+    let sp = |c: [f64; 3], r: f64| Sphere::fixed(Vec3::from(c), r).unwrap();
+    let moving = Sphere::new(
+        0.05,
+        ObstacleMotion::Samples(
+            lwa4_ctrl::CubicSpline3::new(
+                &[0.0, 1.0, 2.0],
+                &[Vec3::new(0.3, 0.0, 0.5), Vec3::new(0.2, 0.1, 0.6), Vec3::new(0.1, 0.0, 0.5)],
+            )
+            .unwrap(),
+        ),
+    )
+    .unwrap();
+    vec![
+        ("free", None),
+        ("joint_motion", Some(Box::new(JointMotion::new(50.0).unwrap()))),
+        ("singularity", Some(Box::new(SingularityAvoidance::new(50.0).unwrap()))),
+        ("impact_max", Some(Box::new(ImpactForce::new(30.0, Vec3::x(), ImpactMode::Maximize).unwrap()))),
+        ("impact_min", Some(Box::new(ImpactForce::new(100.0, Vec3::x(), ImpactMode::Minimize).unwrap()))),
+        (
+            "obstacles thesis",
+            Some(Box::new(
+                ObstacleAvoidance::new(
+                    vec![sp([0.15, 0.15, 0.55], 0.0), sp([-0.05, -0.15, 0.65], 0.0)],
+                    0.0,
+                    30.0,
+                    EscapeLaw::Thesis,
+                )
+                .unwrap(),
+            )),
+        ),
+        (
+            "obstacles soi moving",
+            Some(Box::new(
+                ObstacleAvoidance::new(
+                    vec![moving, sp([-0.05, -0.15, 0.65], 0.05)],
+                    0.04,
+                    30.0,
+                    EscapeLaw::Soi { influence: 0.3, safety: 0.02 },
+                )
+                .unwrap(),
+            )),
+        ),
+        ("joint_limits", Some(Box::new(JointLimits::new(1.0).unwrap()))),
+        ("potential_energy", Some(Box::new(PotentialEnergy::new(1.0).unwrap()))),
+        (
+            "sum",
+            Some(Box::new(
+                Sum::new(vec![
+                    (1.0, Box::new(SingularityAvoidance::new(50.0).unwrap()) as Box<dyn Objective>),
+                    (
+                        1.0,
+                        Box::new(
+                            ObstacleAvoidance::new(vec![sp([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis)
+                                .unwrap(),
+                        ),
+                    ),
+                ])
+                .unwrap(),
+            )),
+        ),
+    ]
+}
+
+#[test]
+fn step_allocates_nothing() {
+    let robot = Robot::lwa4();
+    let traj = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
+    let policies = [PinvPolicy::Exact, PinvPolicy::damped(), PinvPolicy::svd()];
+    for (name, obj) in objectives() {
+        for pol in policies {
+            for model in [BiasModel::Gravity, BiasModel::Full] {
+                let cfg = ControllerConfig { pinv: pol, model, ..ControllerConfig::thesis(7) };
+                let mut c = Controller::new(&robot, traj.clone(), obj.clone(), cfg).unwrap();
+                c.set_clearance_monitor(vec![Sphere::fixed(Vec3::new(0.2, 0.2, 0.5), 0.03).unwrap()], 0.02).unwrap();
+                let mut q = LWA4_Q0;
+                let mut qd = [0.0; 7];
+                let n = allocations(|| {
+                    for k in 0..200 {
+                        let t = k as f64 * 0.1;
+                        let out = c.step(t, &q, &qd).unwrap();
+                        // Wander through configurations so every branch of the step runs.
+                        for i in 0..7 {
+                            qd[i] = 0.3 * ((k + i) as f64 * 0.37).sin();
+                            q[i] += 0.01 * qd[i] + 1e-6 * out.tau[i];
+                        }
+                    }
+                });
+                assert_eq!(n, 0, "{name} / {pol:?} / {model:?}: {n} allocations in 200 steps");
+            }
+        }
+    }
+    // The counter does count: an allocation inside the window is seen.
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))), 1);
+}
