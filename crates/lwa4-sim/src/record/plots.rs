@@ -167,7 +167,7 @@ pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<Pa
     let t = &series.t;
     let mut figures: Vec<(&str, Figure)> = Vec::new();
 
-    let mut f = Figure::new(format!("End-effector position error{suffix}"), "error e = x_d − x (mm)");
+    let mut f = Figure::new(format!("End-effector position error{suffix}"), "position error e (mm)");
     f.trace(t, &series.e, 1e3, |j| ["x", "y", "z"].get(j).map_or(format!("e{j}"), |s| format!("{s} axis")));
     figures.push(("tracking_error", f));
 
@@ -386,6 +386,7 @@ fn finite_runs(t: &[f64], y: &[f64], t_range: (f64, f64)) -> Vec<Vec<(f64, f64)>
 fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) -> DrawResult {
     let multi = fig.lines.len() > 1;
     let (w, _) = root.dim_in_pixel();
+    let root = &draw_title(root, &fig.title, 28, w)?;
     let legend_w = if multi { legend_width(root, fig.lines.iter().map(|l| l.label.as_str()))? } else { 0 };
     let (area, legend) = root.split_horizontally(w - legend_w);
     let t_range = range(fig.lines.iter().flat_map(|l| l.t.iter().copied())).unwrap_or((0.0, 1.0));
@@ -413,7 +414,6 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
     let y_fmt = tick_format(y1 - y0, y0.abs().max(y1.abs()));
     let x_fmt = tick_format(t1 - t0, t0.abs().max(t1.abs()));
     let mut chart = ChartBuilder::on(&area)
-        .caption(&fig.title, (FONT, 28).into_font().style(FontStyle::Bold))
         .margin(18)
         .margin_right(if multi { 8 } else { 28 })
         .x_label_area_size(64)
@@ -446,9 +446,65 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
         }
     }
     if multi {
-        draw_legend(&legend, fig.lines.iter().map(|l| (l.label.as_str(), l.color)), 70)?;
+        draw_legend(&legend, fig.lines.iter().map(|l| (l.label.as_str(), l.color)), 30)?;
     }
     Ok(())
+}
+
+/// Draws `text` centred at the top of `area` and returns the area below it. A title wider
+/// than `width − 40` px is set smaller (down to 18 px), then wrapped onto up to three lines
+/// (breaking first at " — "), and as a last resort cut with "…".
+fn draw_title<'a>(
+    area: &DrawingArea<BitMapBackend<'a>, Shift>,
+    text: &str,
+    max_size: u32,
+    width: u32,
+) -> Result<DrawingArea<BitMapBackend<'a>, Shift>, Box<dyn Error>> {
+    let avail = width.saturating_sub(40).max(100);
+    let width_of = |s: &str, size: u32| -> Result<u32, Box<dyn Error>> {
+        Ok(area.estimate_text_size(s, &TextStyle::from((FONT, size).into_font()))?.0)
+    };
+    let wrap = |size: u32| -> Result<Vec<String>, Box<dyn Error>> {
+        let mut lines: Vec<String> = Vec::new();
+        for part in text.splitn(2, " — ") {
+            let mut line = String::new();
+            for word in part.split(' ') {
+                let candidate = if line.is_empty() { word.to_string() } else { format!("{line} {word}") };
+                if width_of(&candidate, size)? <= avail || line.is_empty() {
+                    line = candidate;
+                } else {
+                    lines.push(std::mem::replace(&mut line, word.to_string()));
+                }
+            }
+            lines.push(line);
+        }
+        Ok(lines)
+    };
+    let mut size = max_size;
+    let mut lines = vec![text.to_string()];
+    while width_of(text, size)? > avail && size > 18 {
+        size -= 2;
+    }
+    if width_of(text, size)? > avail {
+        size = max_size - 4;
+        lines = wrap(size)?;
+        while lines.len() > 3 && size > 16 {
+            size -= 2;
+            lines = wrap(size)?;
+        }
+        if lines.len() > 3 {
+            lines.truncate(3);
+            lines[2].push('…');
+        }
+    }
+    let line_h = (size * 5 / 4) as i32;
+    let style = TextStyle::from((FONT, size).into_font())
+        .pos(text_anchor::Pos::new(text_anchor::HPos::Center, text_anchor::VPos::Top));
+    for (k, line) in lines.iter().enumerate() {
+        area.draw(&Text::new(line.clone(), (width as i32 / 2, 10 + k as i32 * line_h), style.clone()))?;
+    }
+    let height = 14 + line_h * lines.len() as i32;
+    Ok(area.split_vertically(height).1)
 }
 
 fn legend_style() -> TextStyle<'static> {
@@ -545,6 +601,9 @@ fn snapshot_indices(t: &[f64]) -> Vec<usize> {
     out
 }
 
+/// Colour of the obstacles.
+const OBSTACLE: RGBColor = RGBColor(200, 30, 30);
+
 /// Snapshot colour at fraction `s` ∈ [0, 1] of the run: viridis, dark (start) to green.
 fn snapshot_color(s: f64) -> RGBColor {
     const STOPS: [(f64, f64, f64); 4] =
@@ -579,11 +638,17 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
     points.extend_from_slice(&trace);
     // Obstacles at the snapshot times (all of them when they move).
     let mut obstacles: Vec<(usize, usize, [f64; 3])> = Vec::new();
+    let mut obstacle_paths: Vec<Vec<[f64; 3]>> = Vec::new();
     for j in 0..shape.obstacles {
         let first = (0..shape.len).find_map(|i| obstacle_centre(series, i, j));
         let moves = (0..shape.len).filter_map(|i| obstacle_centre(series, i, j)).any(|c| Some(c) != first);
         if moves {
-            obstacles.extend(indices.iter().filter_map(|&i| obstacle_centre(series, i, j).map(|c| (j, i, c))));
+            // The centre's path, and the sphere at five of the snapshot times (in the
+            // colour of the arm at that time).
+            obstacle_paths.push((0..shape.len).filter_map(|i| obstacle_centre(series, i, j)).collect());
+            let picks = indices.len().min(5);
+            let chosen = (0..picks).map(|k| indices[k * (indices.len() - 1) / (picks - 1).max(1)]);
+            obstacles.extend(chosen.filter_map(|i| obstacle_centre(series, i, j).map(|c| (j, i, c))));
         } else if let Some(c) = first {
             obstacles.push((j, usize::MAX, c));
         }
@@ -623,14 +688,17 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
         entries.push(("tool trace".to_string(), RGBColor(230, 90, 20)));
     }
     if !obstacles.is_empty() {
-        entries.push(("obstacle".to_string(), RGBColor(200, 30, 30)));
+        entries.push(("obstacle".to_string(), OBSTACLE));
+        if !obstacle_paths.is_empty() {
+            entries.push(("(moving: at 5 times)".to_string(), WHITE));
+        }
     }
     if segments_drawn(info) {
         entries.push(("link capsules (last)".to_string(), RGBColor(255, 185, 120)));
     }
     draw_sized(path, (1950, 780), |root| {
-        let root = root.titled(&caption, (FONT, 30).into_font().style(FontStyle::Bold))?;
         let (w, _) = root.dim_in_pixel();
+        let root = draw_title(root, &caption, 30, w)?;
         let legend_w = legend_width(&root, entries.iter().map(|(l, _)| l.as_str()))?;
         let (views, legend) = root.split_horizontally(w - legend_w);
         let panels = views.split_evenly((1, 3));
@@ -681,10 +749,13 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
                 .light_line_style(RGBColor(243, 243, 243))
                 .draw()?;
             let project = |p: &[f64; 3]| (p[h], p[v]);
+            for centres in &obstacle_paths {
+                chart.draw_series(LineSeries::new(centres.iter().map(project), OBSTACLE.stroke_width(1)))?;
+            }
             // Obstacles: circles of their radius (a marker for a point obstacle).
             for &(j, i, c) in &obstacles {
                 let r = series.obstacle_radii[j];
-                let col = if i == usize::MAX { RGBColor(200, 30, 30) } else { blend(RGBColor(200, 30, 30), frac(i)) };
+                let col = if i == usize::MAX { OBSTACLE } else { snapshot_color(frac(i)) };
                 let centre = project(&c);
                 if r > 0.0 {
                     let ring: Vec<(f64, f64)> = (0..=72)
@@ -693,7 +764,7 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
                             (centre.0 + r * a.cos(), centre.1 + r * a.sin())
                         })
                         .collect();
-                    chart.draw_series(std::iter::once(Polygon::new(ring.clone(), col.mix(0.12))))?;
+                    chart.draw_series(std::iter::once(Polygon::new(ring.clone(), OBSTACLE.mix(0.12))))?;
                     chart.draw_series(LineSeries::new(ring, col.stroke_width(2)))?;
                 }
                 chart.draw_series(std::iter::once(Cross::new(centre, 7, col.stroke_width(3))))?;
@@ -728,7 +799,7 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
                 }
             }
         }
-        draw_legend(&legend, entries.iter().map(|(l, c)| (l.as_str(), *c)), 110)?;
+        draw_legend(&legend, entries.iter().map(|(l, c)| (l.as_str(), *c)), 80)?;
         Ok(())
     })?;
     Ok(true)
@@ -737,13 +808,6 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
 /// True when the snapshot figure draws link capsules (segments of positive radius).
 fn segments_drawn(info: &RunInfo) -> bool {
     info.segments.iter().any(|s| s.radius > 0.0)
-}
-
-/// Lightens `c` towards white at the start of the run (s = 0) and keeps it at the end.
-fn blend(c: RGBColor, s: f64) -> RGBColor {
-    let f = 0.35 + 0.65 * s.clamp(0.0, 1.0);
-    let mix = |x: u8| (255.0 - f * (255.0 - x as f64)).round() as u8;
-    RGBColor(mix(c.0), mix(c.1), mix(c.2))
 }
 
 #[cfg(test)]
