@@ -201,6 +201,11 @@ fn synthetic_run_reads_back_with_the_expected_schemas_and_counts() {
     let schema_text = &topics["/signals"].3[0].channel.schema.as_ref().unwrap().data;
     let schema: serde_json::Value = serde_json::from_slice(schema_text).unwrap();
     assert_eq!(schema["type"], "object");
+    // One type name per field (what Foxglove's JSON-schema reader maps to a datatype).
+    for (key, field) in schema["properties"].as_object().unwrap() {
+        let ty = field["type"].as_str().unwrap_or_else(|| panic!("{key}: type is not one name"));
+        assert!(ty == "number" || (ty == "array" && field["items"]["type"] == "number"), "{key}: {ty}");
+    }
     assert!(schema["properties"]["clearance"]["description"].as_str().unwrap().contains("O6-tool/mover"));
 
     // The metadata record names the run.

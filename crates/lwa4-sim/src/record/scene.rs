@@ -311,15 +311,18 @@ impl<'a> Signals<'a> {
     }
 }
 
-/// The JSON schema of `/signals`: every field a number (or null for a non-finite value) or
-/// an array of them, described with its unit and, for arrays, what each index is.
+/// The JSON schema of `/signals`: every field a number or an array of numbers (null where a
+/// value is not finite), described with its unit and, for arrays, what each index is.
 fn signals_schema(series: &Series, info: &RunInfo, shape: &Shape) -> String {
     let joints: Vec<String> = (0..shape.joints).map(|i| info.joint_name(i)).collect();
-    let number = |d: &str| serde_json::json!({ "type": ["number", "null"], "description": d });
+    // One plain type name per field, the form Foxglove's JSON-schema reader turns into a
+    // plottable float64 (not a type list such as ["number", "null"], which it may reject);
+    // a non-finite value is sent as null, a gap in the Plot panel.
+    let number = |d: &str| serde_json::json!({ "type": "number", "description": d });
     let array = |d: String, n: usize| {
         serde_json::json!({
             "type": "array", "minItems": n, "maxItems": n,
-            "items": { "type": ["number", "null"] }, "description": d
+            "items": { "type": "number" }, "description": d
         })
     };
     let jl = joints.join(", ");
