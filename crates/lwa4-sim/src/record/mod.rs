@@ -17,7 +17,16 @@
 //!   - `/signals` — JSON, one message per sample with a JSON schema (`lwa4.Signals`), so the
 //!     Plot panel offers every field (`/signals.e_mm[0]`, `/signals.manipulability`, …).
 //!
-//!   Log times are the simulation times in nanoseconds (a run starts at the Unix epoch).
+//!   Log times are the simulation times in nanoseconds (a run starts at the Unix epoch,
+//!   so Foxglove shows 1970-01-01 00:00:00 as t = 0).
+//!
+//!   To look at a recording: open the `.mcap` in the Foxglove app (*Open local file*). In a
+//!   3D panel with display frame `world`, enable `/scene`, `/scene/path` and `/scene/trace`
+//!   (the `/tf` frames show as axes); in a Plot panel use paths such as
+//!   `/signals.e_mm[0]`, `/signals.qd[1]`, `/signals.tau[3]`, `/signals.manipulability`,
+//!   `/signals.clearance_min` (every field's unit is in the schema's descriptions). The
+//!   file is chunked and indexed, so seeking is immediate; every per-sample message carries
+//!   the whole state, so the scene is right after any seek.
 //! - [`write_plots`]: PNG figures in the style of the thesis's chapter 6 (tracking error per
 //!   axis, joint velocities, torques T1…Tn, manipulability, objective, subtask error norm,
 //!   clearance, arm snapshots each second from two views), drawn with `plotters` and a
