@@ -31,6 +31,8 @@
 //! joint `k`, link 0 is the base; see [`robot`] for frames.
 
 #![warn(missing_docs)]
+// The algorithms index several per-joint arrays with one joint index, as the equations do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod crba;
 pub mod dh;
