@@ -465,19 +465,34 @@ impl Scenario {
     }
 }
 
-/// `obstacle_moving` (ours; DESIGN §6): see the description string and
-/// `docs/reproduction.md` for why this path.
+/// `obstacle_moving` (ours; DESIGN §6: the thesis's title promises moving obstacles, its
+/// runs are static).
+///
+/// A sphere of radius 5 cm moves at 4 cm/s along −y on the line `x = 0.14 m, z = 0.62 m`,
+/// from `y = 0.40 m` at `t = 0` to `y = −0.40 m` at 20 s. That line runs through the elbow
+/// `O4` (at ≈ (0.14, 0, 0.60) m at q0, within a few cm of it for the whole reference motion)
+/// and crosses the arm's plane at `t ≈ 10 s`. The links are capsules of radius 4 cm.
+/// Without avoidance the arm collides — the free-motion run and the calm joint-motion-
+/// minimisation run both pass 8–9 cm inside the sphere (see `docs/reproduction.md`) —
+/// while the avoidance run swings the elbow out of the way.
+///
+/// The thesis's escape law `v_m e^(−d)` never switches off (§6.3.5: "the escape velocity is
+/// minimized but does not go to zero"), so far from the sphere it would keep pushing; this
+/// run uses the surface-of-influence law the thesis asks for (ch. 7): zero beyond 20 cm,
+/// rising smoothly to `v_m = 5 m/s` at a 2 cm safety distance. Smaller `v_m` (2) or a
+/// narrower influence zone lets the sphere catch the elbow; the choice is the smallest
+/// round values that clear it with margin at this speed (and still at 6 cm/s).
 fn moving_obstacle() -> (&'static str, ObjectiveSpec) {
     let sphere = SphereSpec {
         radius: 0.05,
-        motion: MotionSpec::Linear { start: Vec3::new(0.35, 0.45, 0.55), velocity: Vec3::new(0.0, -0.045, 0.0) },
+        motion: MotionSpec::Linear { start: Vec3::new(0.14, 0.40, 0.62), velocity: Vec3::new(0.0, -0.04, 0.0) },
     };
     (
-        "a sphere (r = 5 cm) moving at 4.5 cm/s along −y through the elbow's path; links as capsules (r = 4 cm), surface-of-influence law",
+        "a sphere (r = 5 cm) moving at 4 cm/s along −y through the elbow; links as capsules (r = 4 cm), surface-of-influence law, v_m = 5 (ours)",
         ObjectiveSpec::Obstacles {
             spheres: vec![sphere],
-            vm: 1.0,
-            law: EscapeLaw::Soi { influence: 0.15, safety: 0.02 },
+            vm: 5.0,
+            law: EscapeLaw::Soi { influence: 0.20, safety: 0.02 },
             link_radius: 0.04,
         },
     )
