@@ -5,21 +5,21 @@
   <joint name="joint_1" type="revolute">
     <parent link="base"/>
     <child link="link_1"/>
-    <origin xyz="0.0 0.0 0.3" rpy="1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.3" rpy="1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 1.0 6.123233995736766e-17"/>
     <limit lower="-3.1216" upper="3.1216" effort="216.0" velocity="0.436"/>
   </joint>
   <link name="link_1">
     <inertial>
-      <origin xyz="0.0 -0.14999999999999997 2.7755575615628914e-17" rpy="0 0 0"/>
+      <origin xyz="0.0 -0.15 -2.7755575615628914e-17" rpy="0 0 0"/>
       <mass value="3.6"/>
-      <inertia ixx="0.030239999999999996" ixy="0.0" ixz="0.0" iyy="0.006479999999999996" iyz="7.913669719528117e-18" izz="0.03023999999999999"/>
+      <inertia ixx="0.030240000000000003" ixy="0.0" ixz="0.0" iyy="0.00648" iyz="-5.275779813018745e-18" izz="0.030240000000000003"/>
     </inertial>
   </link>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
-    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 -1.0 6.123233995736766e-17"/>
     <limit lower="-2.12" upper="2.12" effort="216.0" velocity="0.436"/>
   </joint>
@@ -33,21 +33,21 @@
   <joint name="joint_3" type="revolute">
     <parent link="link_2"/>
     <child link="link_3"/>
-    <origin xyz="0.0 0.0 0.328" rpy="1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.328" rpy="1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 1.0 6.123233995736766e-17"/>
     <limit lower="-3.1216" upper="3.1216" effort="81.5" velocity="0.419"/>
   </joint>
   <link name="link_3">
     <inertial>
-      <origin xyz="0.0 -0.16399999999999998 5.551115123125783e-17" rpy="0 0 0"/>
+      <origin xyz="0.0 -0.16400000000000003 -5.551115123125783e-17" rpy="0 0 0"/>
       <mass value="2.0"/>
-      <inertia ixx="0.019730666666666664" ixy="0.0" ixz="0.0" iyy="0.0035999999999999973" iyz="5.372591260766058e-18" izz="0.019730666666666664"/>
+      <inertia ixx="0.01973066666666667" ixy="0.0" ixz="0.0" iyy="0.003599999999999999" iyz="-3.581727507177373e-18" izz="0.01973066666666667"/>
     </inertial>
   </link>
   <joint name="joint_4" type="revolute">
     <parent link="link_3"/>
     <child link="link_4"/>
-    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 -1.0 6.123233995736766e-17"/>
     <limit lower="-2.16" upper="2.16" effort="81.5" velocity="0.419"/>
   </joint>
@@ -61,7 +61,7 @@
   <joint name="joint_5" type="revolute">
     <parent link="link_4"/>
     <child link="link_5"/>
-    <origin xyz="0.0 0.0 0.317248" rpy="1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.317248" rpy="1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 1.0 6.123233995736766e-17"/>
     <limit lower="-3.1216" upper="3.1216" effort="20.7" velocity="0.436"/>
   </joint>
@@ -69,13 +69,13 @@
     <inertial>
       <origin xyz="0.0 -0.158624 0.0" rpy="0 0 0"/>
       <mass value="1.2"/>
-      <inertia ixx="0.011144629350399993" ixy="0.0" ixz="0.0" iyy="0.002159999999999998" iyz="2.992482711761112e-18" izz="0.011144629350399993"/>
+      <inertia ixx="0.011144629350399997" ixy="0.0" ixz="0.0" iyy="0.0021599999999999987" iyz="-1.9949884745074083e-18" izz="0.011144629350399997"/>
     </inertial>
   </link>
   <joint name="joint_6" type="revolute">
     <parent link="link_5"/>
     <child link="link_6"/>
-    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948968 0.0 0.0"/>
+    <origin xyz="0.0 0.0 0.0" rpy="-1.5707963267948963 0.0 0.0"/>
     <axis xyz="0.0 -1.0 6.123233995736766e-17"/>
     <limit lower="-2.07" upper="2.07" effort="15.0" velocity="1.257"/>
   </joint>

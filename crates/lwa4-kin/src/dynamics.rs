@@ -5,7 +5,8 @@
 //!   of links k..n.
 //! - Forward dynamics (thesis eq. 5.8 solved for `q̈`, no friction or disturbance):
 //!   `q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q))`, `M` factorised by Cholesky in place.
-//! - Energies: `K = ½ q̇ᵀ M q̇` (eq. 4.21), computed as `½ Σ v_kᵀ I_k v_k`;
+//! - Energies: `K = ½ q̇ᵀ M q̇` (eq. 4.21), computed body by body as
+//!   `½ Σ (m_k |ċ_k|² + ω_kᵀ I_k ω_k)` (eq. 4.20);
 //!   `P = −Σ m_k gᵀ c_k` (eq. 4.23).
 //!
 //! Deviation: thesis eq. 4.22 writes `P_i = gᵀ r_ci m_i` with `g = (0, 0, −9.81)`, which
@@ -137,10 +138,15 @@ pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
     check_vec("qd", qd, robot.dof())?;
     forward_kinematics_unchecked(robot, ws, q);
     forward_velocity_unchecked(robot, ws, qd);
-    crate::rnea::world_inertias_from_state(robot, ws);
+    // K = Σ ½ (m |ċ|² + ω_bᵀ I_c ω_b), ω_b = Rᵀω the angular velocity in body axes.
     let mut k = 0.0;
-    for b in 1..=robot.dof() {
-        k += 0.5 * ws.vel[b].dot(&ws.inertia[b].apply(&ws.vel[b]));
+    for (c, link) in robot.links.iter().enumerate() {
+        let b = c + 1;
+        let i = &link.inertia_body;
+        let v = &ws.vel[b];
+        let com = ws.pos[b] + ws.rot[b] * i.com;
+        let wb = ws.rot[b].tr_mul(&v.w);
+        k += 0.5 * (i.mass * v.point_velocity(&com).norm_squared() + wb.dot(&(i.inertia * wb)));
     }
     Ok(k)
 }

@@ -13,7 +13,7 @@
 //! function that takes `q` runs the stages itself.
 
 use crate::error::{Result, check_vec};
-use crate::math::{Iso3, Vec3, axis_angle, iso_from};
+use crate::math::{Iso3, Vec3, iso_from};
 use crate::robot::{JointKind, Robot};
 use crate::spatial::Motion;
 use crate::workspace::Workspace;
@@ -33,23 +33,24 @@ pub(crate) fn forward_kinematics_unchecked(robot: &Robot, ws: &mut Workspace, q:
     ws.rot[0] = nalgebra::Matrix3::identity();
     ws.pos[0] = Vec3::zeros();
     for c in 0..n {
-        let b = c + 1;
-        let joint = &robot.joints[c];
-        // Joint frame in world: B_{k−1} · placement_k.
-        let r_joint = ws.rot[b - 1] * robot.placement_rot[c];
-        let p_joint = ws.pos[b - 1] + ws.rot[b - 1] * robot.placement_trans[c];
-        let z = r_joint * joint.axis;
+        let jc = &robot.cache[c];
+        let (r_prev, p_prev) = (ws.rot[c], ws.pos[c]);
+        // Joint frame in world: B_{k−1} · placement_k; its axis z_k (thesis eq. 4.9).
+        let p_joint = p_prev + r_prev * jc.trans;
+        let z = r_prev * jc.axis;
         ws.axis[c] = z;
-        match joint.kind {
+        match robot.joints[c].kind {
             JointKind::Revolute => {
-                ws.rot[b] = r_joint * axis_angle(&joint.axis, q[c]);
-                ws.pos[b] = p_joint;
+                // B_k = B_{k−1} · P · Rot(a, q_k), Rodrigues folded into P (see JointCache).
+                let (s, co) = q[c].sin_cos();
+                ws.rot[c + 1] = r_prev * (jc.rot + jc.pk * s + jc.pk2 * (1.0 - co));
+                ws.pos[c + 1] = p_joint;
                 // S = (z, o × z): unit rotation about the line through o along z.
                 ws.motion[c] = Motion { w: z, v: p_joint.cross(&z) };
             }
             JointKind::Prismatic => {
-                ws.rot[b] = r_joint;
-                ws.pos[b] = p_joint + z * q[c];
+                ws.rot[c + 1] = r_prev * jc.rot;
+                ws.pos[c + 1] = p_joint + z * q[c];
                 ws.motion[c] = Motion { w: Vec3::zeros(), v: z };
             }
         }
@@ -91,10 +92,10 @@ pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result
 /// Link frames from the position stage already in `ws` (see [`link_poses`]).
 pub fn link_poses_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w [Iso3] {
     ws.link_pose[0] = Iso3::identity();
-    for (k, link) in robot.links.iter().enumerate() {
+    for (k, jc) in robot.cache.iter().enumerate() {
         let b = k + 1;
-        let r = ws.rot[b] * crate::math::iso_rot(&link.frame);
-        let p = ws.pos[b] + ws.rot[b] * link.frame.translation.vector;
+        let r = ws.rot[b] * jc.frame_rot;
+        let p = ws.pos[b] + ws.rot[b] * jc.frame_trans;
         ws.link_pose[b] = iso_from(&r, &p);
     }
     &ws.link_pose
@@ -107,5 +108,5 @@ pub fn link_origin_from_state(robot: &Robot, ws: &Workspace, k: usize) -> Vec3 {
     if k == 0 {
         return Vec3::zeros();
     }
-    ws.pos[k] + ws.rot[k] * robot.links[k - 1].frame.translation.vector
+    ws.pos[k] + ws.rot[k] * robot.cache[k - 1].frame_trans
 }

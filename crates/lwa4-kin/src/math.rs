@@ -4,7 +4,7 @@
 //! types; anything sized by the number of joints `n` is a heap matrix allocated once, in
 //! [`crate::Workspace`].
 
-use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// The scalar type of every computation.
 pub type Real = f64;
@@ -50,10 +50,13 @@ pub fn rot_z(a: Real) -> Mat3 {
 }
 
 /// Builds an isometry from a rotation matrix and a translation. The rotation must be
-/// orthonormal (it is re-orthonormalised through a quaternion).
+/// orthonormal to round-off (a product of rotations): its quaternion is read off by
+/// Shepperd's method (`UnitQuaternion::from_rotation_matrix`, a handful of flops, exact to
+/// round-off) and normalised. (nalgebra's `UnitQuaternion::from_matrix` would also project
+/// an arbitrary matrix onto the rotations, iteratively, ~1.5 µs a call.)
 pub fn iso_from(rot: &Mat3, trans: &Vec3) -> Iso3 {
-    let q = UnitQuaternion::from_matrix(rot);
-    Isometry3::from_parts(Translation3::from(*trans), q)
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*rot));
+    Isometry3::from_parts(Translation3::from(*trans), UnitQuaternion::new_normalize(q.into_inner()))
 }
 
 /// Rotation matrix of an isometry.

@@ -13,48 +13,74 @@ use nalgebra::DVector;
 
 use crate::error::{Result, check_vec};
 use crate::fk::forward_kinematics_unchecked;
+use crate::inertia::Inertia;
+use crate::math::{Mat3, Vec3};
 use crate::robot::Robot;
 use crate::spatial::{Force, Motion, SpatialInertia};
 use crate::workspace::Workspace;
 
 /// Fills `ws.inertia` with every body's spatial inertia about the world origin, from the
-/// position stage.
+/// position stage (used by [`crate::crba`]; RNEA works without it, see [`momentum`]).
 pub fn world_inertias_from_state(robot: &Robot, ws: &mut Workspace) {
     for (k, link) in robot.links.iter().enumerate() {
         let b = k + 1;
         let i = &link.inertia_body;
         let r = &ws.rot[b];
         let c = ws.pos[b] + r * i.com;
-        let ic = r * i.inertia * r.transpose();
+        // R I_c Rᵀ, symmetric: the upper triangle of (R I_c) Rᵀ, mirrored.
+        let ri = r * i.inertia;
+        let mut ic = Mat3::zeros();
+        for row in 0..3 {
+            for col in row..3 {
+                let v = ri[(row, 0)] * r[(col, 0)] + ri[(row, 1)] * r[(col, 1)] + ri[(row, 2)] * r[(col, 2)];
+                ic[(row, col)] = v;
+                ic[(col, row)] = v;
+            }
+        }
         ws.inertia[b] = SpatialInertia::from_com(i.mass, &c, &ic);
     }
 }
 
+/// Spatial momentum `I m` of a body (about the world origin) moving with `m = (ω, v_O)`,
+/// without forming its world spatial inertia: with `c` the world centre of mass and `R` the
+/// body rotation, `p = mass (v_O + ω × c)`, `L_O = R I_c Rᵀ ω + c × p`
+/// (Featherstone 2008, eq. 2.62–2.63, shifted to the world origin).
+#[inline(always)]
+pub(crate) fn momentum(body: &Inertia, r: &Mat3, c: &Vec3, m: &Motion) -> Force {
+    let p = (m.v + m.w.cross(c)) * body.mass;
+    Force { n: r * (body.inertia * r.tr_mul(&m.w)) + c.cross(&p), f: p }
+}
+
 /// Forward pass (velocities, accelerations, body forces) and backward pass (joint
 /// torques) over the position stage in `ws`. `gravity` switches the base acceleration.
+/// Fills `ws.vel`, `ws.acc`, `ws.force` and `ws.tau`.
 pub(crate) fn rnea_from_state(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd: Option<&[f64]>, gravity: bool) {
     let n = robot.dof();
-    world_inertias_from_state(robot, ws);
-    // RneaForwardStep
+    // RneaForwardStep, with gravity as a base acceleration a_0 = (0, −g).
     ws.vel[0] = Motion::ZERO;
-    ws.acc[0] =
-        Motion { w: nalgebra::Vector3::zeros(), v: if gravity { -robot.gravity } else { nalgebra::Vector3::zeros() } };
+    ws.acc[0] = Motion { w: Vec3::zeros(), v: if gravity { -robot.gravity } else { Vec3::zeros() } };
     for c in 0..n {
         let b = c + 1;
         let s = ws.motion[c];
+        // v_k = v_{k−1} + S_k q̇_k
         let sqd = s.scaled(qd[c]);
-        ws.vel[b] = ws.vel[b - 1].add(&sqd);
-        let mut a = ws.acc[b - 1].add(&ws.vel[b].cross_motion(&sqd));
+        let v = ws.vel[b - 1].add(&sqd);
+        // a_k = a_{k−1} + S_k q̈_k + v_k × S_k q̇_k
+        let mut a = ws.acc[b - 1].add(&v.cross_motion(&sqd));
         if let Some(qdd) = qdd {
             a = a.add(&s.scaled(qdd[c]));
         }
+        ws.vel[b] = v;
         ws.acc[b] = a;
-        let iv = ws.inertia[b].apply(&ws.vel[b]);
-        let mut f = ws.inertia[b].apply(&a);
-        f.add_assign(&ws.vel[b].cross_force(&iv));
+        // f_k = I_k a_k + v_k ×* I_k v_k
+        let body = &robot.links[c].inertia_body;
+        let r = &ws.rot[b];
+        let com = ws.pos[b] + r * body.com;
+        let mut f = momentum(body, r, &com, &a);
+        f.add_assign(&v.cross_force(&momentum(body, r, &com, &v)));
         ws.force[b] = f;
     }
-    // RneaBackwardStep
+    // RneaBackwardStep: τ_k = S_kᵀ f_k, f_{k−1} += f_k.
     ws.force[0] = Force::ZERO;
     for c in (0..n).rev() {
         let b = c + 1;

@@ -124,9 +124,30 @@ pub struct Robot {
     pub(crate) tool_offset: Vec3,
     pub(crate) gravity: Vec3,
     // Caches derived from the fields above (kept in sync by `refresh`).
-    pub(crate) placement_rot: Vec<Mat3>,
-    pub(crate) placement_trans: Vec<Vec3>,
+    pub(crate) cache: Vec<JointCache>,
     pub(crate) tool_point_body: Vec3,
+}
+
+/// Per-joint constants of the forward-kinematics pass, precomputed from the placement
+/// `(P, t)` and the unit axis `a` (with `K = [a]×`), so that Rodrigues' formula (thesis
+/// eq. 3.6) folds into the placement:
+/// `P · Rot(a, q) = P + sin q · (P K) + (1 − cos q) · (P K²)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct JointCache {
+    /// Placement rotation `P`.
+    pub(crate) rot: Mat3,
+    /// Placement translation `t`.
+    pub(crate) trans: Vec3,
+    /// The axis in the parent body frame, `P a`.
+    pub(crate) axis: Vec3,
+    /// `P K`.
+    pub(crate) pk: Mat3,
+    /// `P K²`.
+    pub(crate) pk2: Mat3,
+    /// Rotation of the link frame in the body frame (`frame_k`).
+    pub(crate) frame_rot: Mat3,
+    /// Translation of the link frame in the body frame.
+    pub(crate) frame_trans: Vec3,
 }
 
 impl Robot {
@@ -179,8 +200,7 @@ impl Robot {
             tool_frame,
             tool_offset,
             gravity,
-            placement_rot: vec![],
-            placement_trans: vec![],
+            cache: vec![],
             tool_point_body: Vec3::zeros(),
         };
         r.refresh();
@@ -188,8 +208,24 @@ impl Robot {
     }
 
     fn refresh(&mut self) {
-        self.placement_rot = self.joints.iter().map(|j| iso_rot(&j.placement)).collect();
-        self.placement_trans = self.joints.iter().map(|j| j.placement.translation.vector).collect();
+        self.cache = self
+            .joints
+            .iter()
+            .zip(&self.links)
+            .map(|(j, l)| {
+                let rot = iso_rot(&j.placement);
+                let k = j.axis.cross_matrix();
+                JointCache {
+                    rot,
+                    trans: j.placement.translation.vector,
+                    axis: rot * j.axis,
+                    pk: rot * k,
+                    pk2: rot * k * k,
+                    frame_rot: iso_rot(&l.frame),
+                    frame_trans: l.frame.translation.vector,
+                }
+            })
+            .collect();
         self.tool_point_body = self.tool_frame.transform_point(&self.tool_offset.into()).coords;
     }
 

@@ -37,7 +37,7 @@ pub struct Workspace {
     pub acc: Vec<Motion>,
     /// Spatial body forces, then subtree forces, `n + 1` (RNEA).
     pub force: Vec<Force>,
-    /// World spatial inertia of each body, `n + 1`, entry 0 unused (dynamics).
+    /// World spatial inertia of each body, `n + 1`, entry 0 unused (CRBA, forward dynamics).
     pub inertia: Vec<SpatialInertia>,
     /// Composite (subtree) inertias, `n + 1` (CRBA, gravity).
     pub composite: Vec<SpatialInertia>,
