@@ -56,7 +56,12 @@ fn allocations(mut f: impl FnMut()) -> usize {
 #[test]
 fn the_counter_counts() {
     assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 10]))) >= 1);
-    assert_eq!(allocations(|| drop(std::hint::black_box([1u8; 10]))), 0);
+    assert_eq!(
+        allocations(|| {
+            std::hint::black_box([1u8; 10]);
+        }),
+        0
+    );
 }
 
 type Hot = Box<dyn FnMut(&Robot, &mut Workspace)>;
@@ -70,7 +75,12 @@ fn hot_calls() -> Vec<(&'static str, Hot)> {
     let u = Vec3::new(0.6, 0.0, 0.8);
     macro_rules! hot {
         ($name:expr, |$r:ident, $w:ident| $body:expr) => {
-            ($name, Box::new(move |$r: &Robot, $w: &mut Workspace| drop(std::hint::black_box($body))) as Hot)
+            (
+                $name,
+                Box::new(move |$r: &Robot, $w: &mut Workspace| {
+                    std::hint::black_box($body);
+                }) as Hot,
+            )
         };
     }
     vec![

@@ -5,8 +5,9 @@
 //!
 //! Tolerances: poses and points agree with the references to 1e-12 (round-off of two
 //! different products). Velocities are checked against central differences of positions,
-//! step `H` = 1e-6, tolerance 1e-7 relative + 1e-10 absolute (the truncation error is
-//! O(H²) ≈ 1e-12, the round-off O(ε/H) ≈ 1e-10).
+//! step `H` = 1e-6, tolerance 1e-7 relative + 1e-9 absolute (the truncation error is
+//! O(H²) ≈ 1e-12; the round-off, ε·|x|/H for positions of a few metres and rotation entries,
+//! reaches a few 1e-10).
 
 mod common;
 
@@ -77,13 +78,13 @@ proptest! {
                     let s = (reference.state)(&along(&q, &qd, t));
                     dm3(&s.links[k].transform_point(&local.into()).coords)
                 });
-                assert_close(&dm3(&v), &fd, 1e-7, 1e-10, &format!("{name}: velocity of a point on link {k}"));
+                assert_close(&dm3(&v), &fd, 1e-7, 1e-9, &format!("{name}: velocity of a point on link {k}"));
                 let w_fd = {
                     let rp = (reference.state)(&along(&q, &qd, H)).links[k].rotation.to_rotation_matrix().into_inner();
                     let rm = (reference.state)(&along(&q, &qd, -H)).links[k].rotation.to_rotation_matrix().into_inner();
                     log3(&(rp * rm.transpose())) / (2.0 * H)
                 };
-                assert_close(&dm3(&ws.vel[k].w), &dm3(&w_fd), 1e-7, 1e-10, &format!("{name}: angular velocity of link {k}"));
+                assert_close(&dm3(&ws.vel[k].w), &dm3(&w_fd), 1e-7, 1e-9, &format!("{name}: angular velocity of link {k}"));
             }
         }
     }
@@ -115,9 +116,9 @@ fn dh_link_frames_are_offset_from_body_frames() {
     let mut ws = Workspace::new(&r);
     let q = [0.4, -0.7];
     let poses = link_poses(&r, &mut ws, &q).unwrap().to_vec();
-    for k in 1..=2 {
-        let x = poses[k].rotation * Vec3::x();
-        assert!((poses[k].translation.vector - (ws.pos[k] + x * 0.5)).norm() < 1e-14);
+    for (pose, body_origin) in poses.iter().zip(&ws.pos).skip(1) {
+        let x = pose.rotation * Vec3::x();
+        assert!((pose.translation.vector - (body_origin + x * 0.5)).norm() < 1e-14);
     }
     // The tool (offset 0) is at the last DH origin.
     assert!((ws.tool - poses[2].translation.vector).norm() < 1e-14);

@@ -10,7 +10,8 @@
 //!   `p̈ = J q̈ + J̇ q̇` against a second central difference of the position.
 //!
 //! First differences: step `H` = 1e-6, tolerance 1e-7 relative to the largest entry +
-//! 1e-10 absolute (truncation O(H²) ≈ 1e-12, round-off O(ε/H) ≈ 1e-10). The second
+//! 1e-9 absolute (truncation O(H²) ≈ 1e-12; round-off ε·|x|/H, a few 1e-10 for positions of
+//! a few metres and for rotation entries). The second
 //! difference uses step 1e-4 and tolerance 1e-5 relative (round-off O(ε/h²) ≈ 1e-8).
 
 mod common;
@@ -63,7 +64,7 @@ proptest! {
                 // Tool point expressed in L_n, so that fd_jacobian can move it.
                 let pose_n = link_poses(&robot, &mut ws, &q).unwrap()[n];
                 let local = pose_n.inverse_transform_point(&ws.tool.into()).coords;
-                assert_close(&j, &fd_jacobian(&robot, &q, n, &local), 1e-7, 1e-10, &format!("{name}: tool J vs FD"));
+                assert_close(&j, &fd_jacobian(&robot, &q, n, &local), 1e-7, 1e-9, &format!("{name}: tool J vs FD"));
                 let s = (reference.state)(&q);
                 assert_close(&j, &reference.jacobian(&s, n, &s.tool), 1e-12, 1e-13, &format!("{name}: tool J vs reference"));
                 // The from_state form reuses the position stage.
@@ -89,7 +90,7 @@ proptest! {
                     prop_assert!(j.iter().all(|v| *v == 0.0));
                     continue;
                 }
-                assert_close(&j, &fd_jacobian(&robot, &q, k, &local), 1e-7, 1e-10, &format!("{name}: J of a point on link {k}"));
+                assert_close(&j, &fd_jacobian(&robot, &q, k, &local), 1e-7, 1e-9, &format!("{name}: J of a point on link {k}"));
                 let s = (reference.state)(&q);
                 let p = s.links[k].transform_point(&local.into()).coords;
                 assert_close(&j, &reference.jacobian(&s, k, &p), 1e-12, 1e-13, &format!("{name}: point J vs reference"));
@@ -117,13 +118,13 @@ proptest! {
                 let (q, qd, _) = state(&mut rng, &robot);
                 let jd = dm_jac(tool_jacobian_dot(&robot, &mut ws, &q, &qd).unwrap());
                 let fd = central(H, |t| dm_jac(tool_jacobian(&robot, &mut ws2, &along(&q, &qd, t)).unwrap()));
-                assert_close(&jd, &fd, 1e-7, 1e-10, &format!("{name}: tool J̇ vs FD"));
+                assert_close(&jd, &fd, 1e-7, 1e-9, &format!("{name}: tool J̇ vs FD"));
 
                 let k = 1 + rng.below(n);
                 let local = rng.vec3(-0.5, 0.5);
                 let jd = dm_jac(point_jacobian_dot(&robot, &mut ws, &q, &qd, k, &local).unwrap());
                 let fd = central(H, |t| dm_jac(point_jacobian(&robot, &mut ws2, &along(&q, &qd, t), k, &local).unwrap()));
-                assert_close(&jd, &fd, 1e-7, 1e-10, &format!("{name}: J̇ of a point on link {k} vs FD"));
+                assert_close(&jd, &fd, 1e-7, 1e-9, &format!("{name}: J̇ of a point on link {k} vs FD"));
             }
         }
     }
@@ -149,7 +150,7 @@ proptest! {
                 forward_kinematics(&robot, &mut ws2, &along(&q, &qd, t)).unwrap();
                 dm_jac(point_jacobian_from_state(&mut ws2, k, &(p + pd * t)))
             });
-            assert_close(&jd, &fd, 1e-7, 1e-10, &format!("{name}: J̇ of a sliding point on link {k}"));
+            assert_close(&jd, &fd, 1e-7, 1e-9, &format!("{name}: J̇ of a sliding point on link {k}"));
         }
     }
 
@@ -188,7 +189,7 @@ proptest! {
                 (jt * dm_slice(&qdt)).rows(3, 3).into_owned()
             };
             let wd = (w(H, &mut ws) - w(-H, &mut ws)) / (2.0 * H);
-            assert_close(&acc.rows(3, 3).into_owned(), &wd, 1e-7, 1e-10, &format!("{name}: ω̇ = J_ω q̈ + J̇_ω q̇"));
+            assert_close(&acc.rows(3, 3).into_owned(), &wd, 1e-7, 1e-9, &format!("{name}: ω̇ = J_ω q̈ + J̇_ω q̇"));
         }
     }
 }

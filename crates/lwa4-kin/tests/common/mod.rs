@@ -203,12 +203,15 @@ pub struct RefState {
     pub tool: Vec3,
 }
 
+/// The geometry of a reference model as a function of `q`.
+pub type StateFn = Box<dyn Fn(&[f64]) -> RefState>;
+
 /// A reference model: something that knows the geometry without the crate's algorithms.
 pub struct RefModel {
     pub kinds: Vec<JointKind>,
     pub bodies: Vec<RefBody>,
     pub gravity: Vec3,
-    pub state: Box<dyn Fn(&[f64]) -> RefState>,
+    pub state: StateFn,
 }
 
 impl RefModel {
