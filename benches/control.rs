@@ -11,7 +11,20 @@
 //! Targets (issue 3): ≤ 3 µs for free motion, joint motion, singularity and impact;
 //! ≤ 6 µs for obstacle avoidance with two spheres.
 //!
-//! RESULTS-PLACEHOLDER
+//! Measured (criterion median, the better of two runs; 2 shared cores of an AMD EPYC, other
+//! builds running, load average 3–5, so figures vary by ±20 % between runs):
+//!
+//! | objective | µs | target |
+//! |---|---|---|
+//! | free_motion | 1.18 | ≤ 3 |
+//! | joint_motion | 1.20 | ≤ 3 |
+//! | singularity | 1.68 | ≤ 3 |
+//! | impact_max | 1.31 | ≤ 3 |
+//! | impact_min | 1.24 | ≤ 3 |
+//! | obstacles_thesis_2 (2 point obstacles, lines) | 1.79 | ≤ 6 |
+//! | obstacles_soi_2 (2 spheres, capsules, SOI law) | 1.98 | ≤ 6 |
+//! | joint_limits | 0.95 | — |
+//! | potential_energy | 1.27 | — |
 
 use std::hint::black_box;
 use std::sync::Arc;

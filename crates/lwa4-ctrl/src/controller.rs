@@ -317,7 +317,9 @@ impl Controller {
 
     /// One control step at time `t` (s), positions `q` and velocities `qd` (length n,
     /// finite). Returns the torque and diagnostics; allocates nothing. Fails with
-    /// [`CtrlError::Singular`] under the exact policy at a singular configuration.
+    /// [`CtrlError::Singular`] under the exact policy at a singular configuration; after an
+    /// error [`Controller::output`] holds what the step had computed (e.g. `x`, `e`,
+    /// `sigma_min`) and a stale torque, and the controller stays usable.
     pub fn step(&mut self, t: f64, q: &[f64], qd: &[f64]) -> Result<&StepOutput> {
         let n = self.robot.dof();
         check_finite("t", &[t])?;

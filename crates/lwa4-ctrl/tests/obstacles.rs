@@ -289,3 +289,70 @@ fn scene_pairs_are_ordered_segment_major() {
     assert_eq!(scene.min_clearance(), m);
     assert!(matches!(ObstacleScene::new(&robot, vec![], -1.0), Err(lwa4_ctrl::CtrlError::InvalidParameter { .. })));
 }
+
+#[test]
+fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
+    // O4→O5 of this arm has length a5 = 0.1 at q = 0 but joint 5 slides along z4: no single
+    // body carries the segment.
+    use lwa4_kin::DhRow;
+    use std::f64::consts::FRAC_PI_2;
+    let robot = Robot::from_dh(
+        &[
+            DhRow::revolute(0.3, 0.0, FRAC_PI_2),
+            DhRow::revolute(0.0, 0.0, -FRAC_PI_2),
+            DhRow::revolute(0.3, 0.0, FRAC_PI_2),
+            DhRow::revolute(0.0, 0.0, -FRAC_PI_2),
+            DhRow::prismatic(0.0, 0.1, FRAC_PI_2),
+            DhRow::revolute(0.0, 0.0, -FRAC_PI_2),
+            DhRow::revolute(0.0, 0.0, 0.0),
+        ],
+        Vec3::new(0.0, 0.0, 0.1),
+    )
+    .unwrap();
+    assert!(matches!(link_segments(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
+    let mut o = ObstacleAvoidance::new(vec![], 0.0, 1.0, EscapeLaw::Thesis).unwrap();
+    assert!(matches!(o.prepare(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
+}
+
+#[test]
+fn evaluate_checks_its_buffers() {
+    let robot = Robot::lwa4();
+    let other = Robot::from_dh(&lwa4_kin::LWA4_DH[..6], Vec3::zeros()).unwrap();
+    let mut o = ObstacleAvoidance::new(
+        vec![Sphere::fixed(Vec3::new(0.2, 0.0, 0.5), 0.0).unwrap()],
+        0.0,
+        1.0,
+        EscapeLaw::Thesis,
+    )
+    .unwrap();
+    o.prepare(&robot).unwrap();
+    let st = lwa4_ctrl::ObjectiveState { t: 0.0, q: &lwa4_kin::LWA4_Q0, qd: &[0.0; 7] };
+    let mut ws6 = Workspace::new(&other);
+    let (mut g, mut gd) = (DVector::zeros(7), DVector::zeros(7));
+    assert!(matches!(
+        o.evaluate(&robot, &mut ws6, &st, &mut g, &mut gd),
+        Err(lwa4_ctrl::CtrlError::Kin(lwa4_kin::KinError::WorkspaceMismatch { .. }))
+    ));
+    let mut ws = Workspace::new(&robot);
+    let mut g6 = DVector::zeros(6);
+    assert!(matches!(
+        o.evaluate(&robot, &mut ws, &st, &mut g6, &mut gd),
+        Err(lwa4_ctrl::CtrlError::DimensionMismatch { what: "g", .. })
+    ));
+    // A scene prepared for another robot is "not prepared" for this one.
+    let mut o6 = o.clone();
+    o6.prepare(&other).unwrap();
+    assert!(matches!(
+        o6.evaluate(&robot, &mut ws, &st, &mut g, &mut gd),
+        Err(lwa4_ctrl::CtrlError::NotPrepared { .. })
+    ));
+    // evaluate_at checks its inputs too.
+    assert!(matches!(
+        evaluate_at(&mut o, &robot, &mut ws, f64::NAN, &lwa4_kin::LWA4_Q0, &[0.0; 7], &mut g, &mut gd),
+        Err(lwa4_ctrl::CtrlError::NonFinite { what: "t", .. })
+    ));
+    assert!(matches!(
+        evaluate_at(&mut o, &robot, &mut ws, 0.0, &lwa4_kin::LWA4_Q0, &[0.0; 7], &mut g6, &mut gd),
+        Err(lwa4_ctrl::CtrlError::DimensionMismatch { .. })
+    ));
+}

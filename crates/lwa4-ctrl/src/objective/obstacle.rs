@@ -29,11 +29,19 @@
 //! # `ġ`
 //!
 //! `ġ = Σ_ij (J̇_cijᵀ v_cij + J_cijᵀ v̇_cij)`, with `J̇_cij` the derivative of the point
-//! Jacobian of a point sliding over the link with the critical point's own velocity
-//! ([`lwa4_kin::point_jacobian_dot_from_state`]), `v̇ = s′(d) ḋ u + s u̇`, and `ḋ`, `u̇`
-//! including the obstacle's velocity (the `∂g/∂t` part).
+//! Jacobian of a point sliding over the link with the critical point's own velocity,
+//! `v̇ = s′(d) ḋ u + s u̇`, and `ḋ`, `u̇` including the obstacle's velocity (the `∂g/∂t`
+//! part).
+//!
+//! The columns are those of [`lwa4_kin::point_jacobian_from_state`] and
+//! [`lwa4_kin::point_jacobian_dot_from_state`] (for joint `c` up to the link, with
+//! `S_c = (ω, v)` and `Ṡ_c = v_body × S_c`: `J_c = v + ω × p`,
+//! `J̇_c = Ṡ_v + Ṡ_ω × p + ω × ṗ`), accumulated straight into `g` and `ġ` without forming
+//! the 6×n matrices, with the `Ṡ_c` computed once per step; the tests check the result
+//! against `lwa4_kin::point_jacobian` and finite differences.
 
 use lwa4_kin::math::Vec3;
+use lwa4_kin::spatial::Motion;
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -111,6 +119,8 @@ pub struct ObstacleAvoidance {
     vm: f64,
     law: EscapeLaw,
     scene: Option<ObstacleScene>,
+    /// `Ṡ_c` of every joint for the current step (scratch, n).
+    sdot: Vec<Motion>,
 }
 
 impl ObstacleAvoidance {
@@ -120,7 +130,7 @@ impl ObstacleAvoidance {
         check_nonneg("link radius", link_radius)?;
         check_nonneg("obstacle vm", vm)?;
         law.validate()?;
-        Ok(ObstacleAvoidance { spheres, link_radius, vm, law, scene: None })
+        Ok(ObstacleAvoidance { spheres, link_radius, vm, law, scene: None, sdot: Vec::new() })
     }
 
     /// The obstacles.
@@ -158,6 +168,7 @@ impl Objective for ObstacleAvoidance {
 
     fn prepare(&mut self, robot: &Robot) -> Result<()> {
         self.scene = Some(ObstacleScene::new(robot, self.spheres.clone(), self.link_radius)?);
+        self.sdot = vec![Motion::ZERO; robot.dof()];
         Ok(())
     }
 
@@ -177,25 +188,27 @@ impl Objective for ObstacleAvoidance {
         scene.update(ws, state.t);
         g.fill(0.0);
         g_dot.fill(0.0);
+        // Ṡ_c = v_body × S_c, the velocity of body c + 1 crossed with joint c's axis.
+        for c in 0..n {
+            self.sdot[c] = ws.vel[c + 1].cross_motion(&ws.motion[c]);
+        }
         let (vm, law) = (self.vm, self.law);
         for p in scene.pairs() {
             let (s, ds) = law.speed(vm, p.distance);
             if s == 0.0 && ds == 0.0 {
                 continue;
             }
+            // v = s(d) u (eq. 5.41), v̇ = s′ ḋ u + s u̇
             let v = p.u * s;
             let v_dot = p.u * (ds * p.distance_dot) + p.u_dot * s;
-            // g += J_cᵀ v (eq. 5.48), ġ += J_cᵀ v̇
-            let jc = lwa4_kin::point_jacobian_from_state(ws, p.link, &p.critical);
-            for c in 0..n {
-                let col = Vec3::new(jc[(0, c)], jc[(1, c)], jc[(2, c)]);
-                g[c] += col.dot(&v);
-                g_dot[c] += col.dot(&v_dot);
-            }
-            // ġ += J̇_cᵀ v, the critical point sliding with its own velocity
-            let jcd = lwa4_kin::point_jacobian_dot_from_state(ws, p.link, &p.critical, &p.critical_dot);
-            for c in 0..n {
-                g_dot[c] += jcd[(0, c)] * v.x + jcd[(1, c)] * v.y + jcd[(2, c)] * v.z;
+            let (x, xd) = (&p.critical, &p.critical_dot);
+            // g += J_cᵀ v (eq. 5.48), ġ += J_cᵀ v̇ + J̇_cᵀ v, joints 1..=link only.
+            for c in 0..p.link {
+                let (sc, sd) = (&ws.motion[c], &self.sdot[c]);
+                let jc = sc.point_velocity(x);
+                let jdc = sd.point_velocity(x) + sc.w.cross(xd);
+                g[c] += jc.dot(&v);
+                g_dot[c] += jc.dot(&v_dot) + jdc.dot(&v);
             }
         }
         Ok(f64::NAN)

@@ -12,7 +12,8 @@
 //! `a` and also in link `b` when every joint `a+1 … b` turns about an axis through `O_a`
 //! (a rotation leaves points on its axis in place). The segment is attributed to the
 //! distal link `b` when that holds, else to link `a` when every joint `a+1 … b` passes
-//! through `O_b`; otherwise construction fails with [`CtrlError::Geometry`]. For the LWA4
+//! through `O_b`; otherwise construction fails with [`CtrlError::Geometry`] (e.g. a
+//! non-zero segment across a prismatic joint, which no single body carries). For the LWA4
 //! this gives links 1, 3, 5, 7 (e.g. O2 lies on the axis of joint 3, so a point of O2→O3
 //! has the same Jacobian on link 2 or 3; the tests check it).
 
