@@ -11,6 +11,7 @@ pub mod metrics;
 pub mod output;
 pub mod plant;
 pub mod record;
+pub mod reproduce;
 pub mod run;
 pub mod scenario;
 pub mod series;

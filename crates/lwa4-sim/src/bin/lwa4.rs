@@ -1,0 +1,288 @@
+//! `lwa4`: run the thesis's experiments from the command line.
+//!
+//! ```text
+//! lwa4 list                         the built-in scenarios
+//! lwa4 run impact_max               run one, print its metrics, write out/impact_max/
+//! lwa4 run my.json --dt 0.01        a scenario file, with overrides
+//! lwa4 show impact_max > my.json    a scenario as JSON, to copy and edit
+//! lwa4 reproduce                    all eight, and docs/reproduction.md
+//! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
+//! ```
+//!
+//! Errors are one line on stderr and exit code 2.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use lwa4_ctrl::BiasModel;
+use lwa4_sim::{IntegratorKind, SaveOptions, Scenario, SimError, reproduce};
+
+#[derive(Parser)]
+#[command(
+    name = "lwa4",
+    version,
+    about = "Self-motion control of redundant arms: the thesis's experiments on the SCHUNK LWA4"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Model {
+    /// N_c = G(q), the thesis's (§6.1).
+    Gravity,
+    /// N_c = C(q, q̇) q̇ + G(q).
+    Full,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Integrator {
+    /// Bogacki–Shampine RK3, fixed step (the thesis's).
+    Rk3,
+    /// Classic RK4, fixed step.
+    Rk4,
+    /// Adaptive Bogacki–Shampine 3(2).
+    Bs23,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenarios.
+    List,
+    /// Run a built-in scenario or a scenario file (.json or .toml).
+    #[command(allow_negative_numbers = true)]
+    Run {
+        /// A name from `lwa4 list`, or a scenario file.
+        scenario: String,
+        /// Integration step, s (default 0.001; the thesis's is 0.01).
+        #[arg(long, value_name = "S")]
+        dt: Option<f64>,
+        /// Simulated time, s.
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// The controller's model of the nonlinear terms N_c.
+        #[arg(long, value_enum)]
+        model: Option<Model>,
+        /// Integration method.
+        #[arg(long, value_enum)]
+        integrator: Option<Integrator>,
+        /// Output directory (default out/<name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Do not write run.mcap.
+        #[arg(long)]
+        no_mcap: bool,
+        /// Do not write the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// Print the metrics as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print a scenario as JSON (or TOML), to copy and edit.
+    Show {
+        /// A name from `lwa4 list`, or a scenario file.
+        scenario: String,
+        /// TOML instead of JSON.
+        #[arg(long)]
+        toml: bool,
+    },
+    /// Run every experiment and write the reproduction report.
+    #[command(allow_negative_numbers = true)]
+    Reproduce {
+        /// Where the runs' files go.
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
+        /// The Markdown report.
+        #[arg(long, value_name = "FILE", default_value = "docs/reproduction.md")]
+        report: PathBuf,
+        /// Integration step for every run, s.
+        #[arg(long, value_name = "S")]
+        dt: Option<f64>,
+        /// Do not write the MCAP recordings.
+        #[arg(long)]
+        no_mcap: bool,
+        /// Do not draw plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Print the built-in LWA4 as URDF.
+    Urdf,
+}
+
+/// A progress bar on stderr that appears only after a second and only on a terminal.
+struct Progress {
+    bar: ProgressBar,
+    started: Instant,
+    shown: bool,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new(label: &str) -> Progress {
+        let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed}") {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(label.to_string());
+        Progress { bar, started: Instant::now(), shown: false, terminal: std::io::stderr().is_terminal() }
+    }
+
+    fn update(&mut self, fraction: f64) {
+        if !self.shown && self.terminal && self.started.elapsed() > Duration::from_secs(1) {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        self.bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+    }
+
+    fn finish(self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// Writes `text` to stdout; a closed pipe (`lwa4 urdf | head`) is not an error.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}
+
+macro_rules! say {
+    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
+}
+
+fn run(command: Command) -> Result<(), SimError> {
+    match command {
+        Command::List => {
+            for name in lwa4_sim::BUILTIN {
+                let s = Scenario::builtin(name)?;
+                say!("{name:<18} {}", s.description);
+            }
+        }
+        Command::Run { scenario, dt, duration, model, integrator, out, no_mcap, no_plots, json } => {
+            let mut s = Scenario::resolve(&scenario)?;
+            if let Some(dt) = dt {
+                s.sim.dt = dt;
+                if dt.is_finite() && dt > 0.0 {
+                    s.sim.record_interval = s.sim.record_interval.max(dt);
+                }
+            }
+            if let Some(d) = duration {
+                s.sim.duration = d;
+            }
+            if let Some(m) = model {
+                s.controller.model = match m {
+                    Model::Gravity => BiasModel::Gravity,
+                    Model::Full => BiasModel::Full,
+                };
+            }
+            if let Some(i) = integrator {
+                s.sim.integrator = match i {
+                    Integrator::Rk3 => IntegratorKind::Rk3,
+                    Integrator::Rk4 => IntegratorKind::Rk4,
+                    Integrator::Bs23 => IntegratorKind::Bs23,
+                };
+            }
+            s.validate()?;
+            let mut progress = Progress::new(&s.name);
+            let result = lwa4_sim::run_with_progress(&s, &mut |f| progress.update(f));
+            progress.finish();
+            let result = result?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+            let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            if json {
+                let text = serde_json::to_string_pretty(&result.metrics)
+                    .map_err(|e| SimError::Parse { what: "metrics (to JSON)".into(), reason: e.to_string() })?;
+                say!("{text}");
+            } else {
+                emit(&result.metrics.table());
+                say!(
+                    "  wrote {} ({} plots{})",
+                    saved.dir.display(),
+                    saved.plots.len(),
+                    if saved.mcap.is_some() { ", run.mcap" } else { "" }
+                );
+            }
+        }
+        Command::Show { scenario, toml } => {
+            let s = Scenario::resolve(&scenario)?;
+            say!("{}", if toml { s.to_toml()? } else { s.to_json()? });
+        }
+        Command::Reproduce { out, report, dt, no_mcap, no_plots } => {
+            let adjust = |s: &mut Scenario| {
+                if let Some(dt) = dt {
+                    s.sim.dt = dt;
+                    if dt.is_finite() && dt > 0.0 {
+                        s.sim.record_interval = s.sim.record_interval.max(dt);
+                    }
+                }
+            };
+            let started = Instant::now();
+            let repro = reproduce::run_all(&adjust)?;
+            reproduce::write_report(&repro, &out, &report, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            for e in &repro.runs {
+                let m = &e.result.metrics;
+                say!(
+                    "{:<22} max |e| {:8.3} mm  max ‖q̇‖ {:6.3} rad/s  {:.3} s",
+                    e.scenario.name,
+                    m.max_abs_error_m.max_axis() * 1e3,
+                    m.max_joint_speed.overall,
+                    m.wall_time_s
+                );
+            }
+            say!("wrote {} and {}/ in {:.1} s", report.display(), out.display(), started.elapsed().as_secs_f64());
+        }
+        Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
+    }
+    Ok(())
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(2);
+            }
+            // One line: clap's first line ("error: …"), without the usage block.
+            let text = e.render().to_string();
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: invalid arguments");
+            eprintln!("{} (see lwa4 --help)", first.trim_end());
+            return ExitCode::from(2);
+        }
+    };
+    // A panic is a bug; still, the user sees one line and exit code 2, no backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        eprintln!("error: internal error (please report): {}", one_line(&msg));
+    }));
+    match std::panic::catch_unwind(|| run(cli.command)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {}", one_line(&e.to_string()));
+            ExitCode::from(2)
+        }
+        Err(_) => ExitCode::from(2),
+    }
+}

@@ -1,0 +1,642 @@
+//! `lwa4 reproduce`: every experiment of thesis §6.3, next to what the thesis reports.
+//!
+//! [`run_all`] runs the eight built-in scenarios and the baselines the thesis compares
+//! against, in parallel (rayon):
+//!
+//! - `free_motion_full` — free motion with `N_c = C q̇ + G` instead of the thesis's gravity
+//!   only, to separate what the neglected Coriolis/centrifugal terms do;
+//! - `<obstacle run>_free` — free self-motion measured against the same obstacles;
+//! - `obstacle_moving_calm` — joint-motion minimisation (a calm arm that does not avoid)
+//!   against the moving sphere.
+//!
+//! [`write_report`] saves every run (metrics, scenario, plots, MCAP) under an output
+//! directory and writes a Markdown report: per experiment a table of the thesis's
+//! statements (DESIGN §6, thesis §6.3 with figure numbers) and our figures, each marked
+//! *holds* or *differs*, with the plots linked relative to the report. It writes files
+//! only; committing the report is left to the user.
+
+use std::fmt::Write as _;
+use std::path::{Component, Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::error::{Result, SimError};
+use crate::metrics::Metrics;
+use crate::output::{SaveOptions, save};
+use crate::record::{Quantity, plot_comparison};
+use crate::run::{RunResult, run};
+use crate::scenario::{BUILTIN, Scenario};
+
+/// One run of the reproduction.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// What ran.
+    pub scenario: Scenario,
+    /// What came out.
+    pub result: RunResult,
+}
+
+/// All runs of the reproduction, by name.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// The eight experiments, then the baselines.
+    pub runs: Vec<Experiment>,
+}
+
+impl Reproduction {
+    /// The run called `name`.
+    pub fn get(&self, name: &str) -> Option<&Experiment> {
+        self.runs.iter().find(|e| e.scenario.name == name)
+    }
+
+    fn metrics(&self, name: &str) -> Result<&Metrics> {
+        self.get(name)
+            .map(|e| &e.result.metrics)
+            .ok_or_else(|| SimError::invalid("reproduction", format!("run '{name}' is missing")))
+    }
+}
+
+/// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs). `adjust`
+/// is applied to each (e.g. a step override from the command line).
+pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
+    let mut list = BUILTIN.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>>>()?;
+    let mut full = Scenario::builtin("free_motion")?;
+    full.name = "free_motion_full".into();
+    full.description = "free self-motion with N_c = C q̇ + G (the full bias, not the thesis's gravity only)".into();
+    full.controller.model = lwa4_ctrl::BiasModel::Full;
+    list.push(full);
+    for name in ["obstacle_one", "obstacle_two", "obstacle_moving"] {
+        list.push(Scenario::builtin(name)?.free_motion_baseline());
+    }
+    let moving = Scenario::builtin("obstacle_moving")?;
+    let mut calm = Scenario::builtin("joint_motion_min")?;
+    calm.name = "obstacle_moving_calm".into();
+    calm.description = "joint-motion minimisation (no avoidance) with the moving sphere of obstacle_moving".into();
+    calm.controller.clearance = moving.obstacle_scene();
+    list.push(calm);
+    for s in &mut list {
+        adjust(s);
+    }
+    Ok(list)
+}
+
+/// Runs every scenario of [`scenarios`] in parallel.
+pub fn run_all(adjust: &dyn Fn(&mut Scenario)) -> Result<Reproduction> {
+    let list = scenarios(adjust)?;
+    let runs = list
+        .into_par_iter()
+        .map(|scenario| run(&scenario).map(|result| Experiment { scenario, result }))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Reproduction { runs })
+}
+
+/// `path` relative to the directory `base` (both relative to the same working directory,
+/// or both absolute), with `/` separators for Markdown links.
+fn relative(path: &Path, base: &Path) -> String {
+    let abs = |p: &Path| -> PathBuf {
+        let p = if p.is_absolute() { p.to_path_buf() } else { std::env::current_dir().unwrap_or_default().join(p) };
+        let mut out = PathBuf::new();
+        for c in p.components() {
+            match c {
+                Component::ParentDir => {
+                    out.pop();
+                }
+                Component::CurDir => {}
+                other => out.push(other),
+            }
+        }
+        out
+    };
+    let (p, b) = (abs(path), abs(base));
+    let pc: Vec<_> = p.components().collect();
+    let bc: Vec<_> = b.components().collect();
+    let common = pc.iter().zip(&bc).take_while(|(a, b)| a == b).count();
+    let mut parts: Vec<String> = std::iter::repeat_n("..".to_string(), bc.len() - common).collect();
+    parts.extend(pc[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    parts.join("/")
+}
+
+/// One row of an experiment's table.
+struct Row {
+    what: String,
+    thesis: String,
+    ours: String,
+    holds: Option<bool>,
+}
+
+fn row(what: &str, thesis: &str, ours: String, holds: Option<bool>) -> Row {
+    Row { what: what.into(), thesis: thesis.into(), ours, holds }
+}
+
+fn mm(v: f64) -> String {
+    format!("{:.3} mm", v * 1e3)
+}
+
+fn axes_mm(m: &Metrics) -> String {
+    let e = &m.max_abs_error_m;
+    format!("x {:.3}, y {:.3}, z {:.3} mm", e.x * 1e3, e.y * 1e3, e.z * 1e3)
+}
+
+fn peak_joint(v: &[f64]) -> (usize, f64) {
+    v.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, x)| if x > a.1 { (i, x) } else { a })
+}
+
+/// Time of the largest |q̇_j| in the recorded series.
+fn peak_time(e: &Experiment, joint: usize) -> f64 {
+    let s = &e.result.series;
+    let (mut best, mut tb) = (0.0, 0.0);
+    for i in 0..s.len() {
+        let v = s.qd.row(i)[joint].abs();
+        if v > best {
+            best = v;
+            tb = s.t[i];
+        }
+    }
+    tb
+}
+
+/// The tables: thesis statement vs our figure, experiment by experiment.
+fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
+    let free = r.metrics("free_motion")?;
+    let full = r.metrics("free_motion_full")?;
+    let jm = r.metrics("joint_motion_min")?;
+    let sing = r.metrics("singularity")?;
+    let imax = r.metrics("impact_max")?;
+    let imin = r.metrics("impact_min")?;
+    let mut out = vec![];
+
+    let (j, v) = peak_joint(&free.max_joint_speed.per_joint);
+    out.push((
+        "free_motion".to_string(),
+        "§6.3.1, Figs. 6.4–6.6, 6.15".to_string(),
+        vec![
+            row(
+                "max tracking error per axis",
+                "≤ 0.5 mm (Fig. 6.4)",
+                axes_mm(free),
+                Some(free.max_abs_error_m.max_axis() <= 0.5e-3),
+            ),
+            row(
+                "max joint speed",
+                "up to 1.2 rad/s (Fig. 6.5)",
+                format!("{v:.3} rad/s (joint {}); ‖q̇‖ {:.3} rad/s", j + 1, free.max_joint_speed.overall),
+                Some(v <= 1.2 * 1.1),
+            ),
+            row(
+                "max torque",
+                "up to 15 N·m (Fig. 6.6)",
+                format!("{:.2} N·m", free.max_abs_torque.overall),
+                Some(free.max_abs_torque.overall <= 15.0 * 1.1),
+            ),
+            row(
+                "manipulability",
+                "approaches zero after 12 s (Fig. 6.15)",
+                format!("min {:.4} at t = {:.2} s", free.manipulability_min, free.manipulability_min_time_s),
+                None,
+            ),
+            row(
+                "same run with N_c = C q̇ + G (ours)",
+                "— (the thesis neglects C q̇, §6.1)",
+                format!(
+                    "max ‖e‖ {} (gravity only: {}); max ‖q̇‖ {:.3} rad/s",
+                    mm(full.max_abs_error_m.norm),
+                    mm(free.max_abs_error_m.norm),
+                    full.max_joint_speed.overall
+                ),
+                None,
+            ),
+        ],
+    ));
+
+    out.push((
+        "joint_motion_min".to_string(),
+        "§6.3.2, Figs. 6.7–6.11".to_string(),
+        vec![
+            row(
+                "tracking error",
+                "less than free motion (Fig. 6.7)",
+                format!("max ‖e‖ {} vs {}", mm(jm.max_abs_error_m.norm), mm(free.max_abs_error_m.norm)),
+                Some(jm.max_abs_error_m.norm < free.max_abs_error_m.norm),
+            ),
+            row(
+                "joint motion",
+                "less than free motion (Figs. 6.8, 6.10)",
+                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", jm.max_joint_speed.overall, free.max_joint_speed.overall),
+                Some(jm.max_joint_speed.overall < free.max_joint_speed.overall),
+            ),
+            row(
+                "torque",
+                "less than free motion (Fig. 6.9)",
+                format!("max |τ| {:.2} vs {:.2} N·m", jm.max_abs_torque.overall, free.max_abs_torque.overall),
+                Some(jm.max_abs_torque.overall < free.max_abs_torque.overall),
+            ),
+            row(
+                "subtask error",
+                "bounded (Fig. 6.11)",
+                format!("max ‖ė_N‖ {:.4} rad/s", jm.subtask_error_max),
+                Some(jm.subtask_error_max.is_finite()),
+            ),
+        ],
+    ));
+
+    out.push((
+        "singularity".to_string(),
+        "§6.3.3, Figs. 6.12–6.16".to_string(),
+        vec![
+            row(
+                "max tracking error per axis",
+                "≤ 0.2 mm (Fig. 6.12)",
+                axes_mm(sing),
+                Some(sing.max_abs_error_m.max_axis() <= 0.2e-3),
+            ),
+            row(
+                "joint motion",
+                "less than free motion (Fig. 6.13)",
+                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", sing.max_joint_speed.overall, free.max_joint_speed.overall),
+                Some(sing.max_joint_speed.overall < free.max_joint_speed.overall),
+            ),
+            row(
+                "torque",
+                "smaller than free motion (Fig. 6.14)",
+                format!("max |τ| {:.2} vs {:.2} N·m", sing.max_abs_torque.overall, free.max_abs_torque.overall),
+                Some(sing.max_abs_torque.overall < free.max_abs_torque.overall),
+            ),
+            row(
+                "manipulability",
+                "kept up where free motion's falls (Fig. 6.15)",
+                format!(
+                    "min {:.4} vs {:.4}; mean {:.4} vs {:.4}",
+                    sing.manipulability_min,
+                    free.manipulability_min,
+                    sing.manipulability_mean,
+                    free.manipulability_mean
+                ),
+                Some(sing.manipulability_min > free.manipulability_min),
+            ),
+            row(
+                "subtask error",
+                "bounded (Fig. 6.16)",
+                format!("max ‖ė_N‖ {:.4} rad/s", sing.subtask_error_max),
+                Some(sing.subtask_error_max.is_finite()),
+            ),
+        ],
+    ));
+
+    let imax_run = r.get("impact_max").expect("checked above");
+    out.push((
+        "impact_max".to_string(),
+        "§6.3.4.1, Figs. 6.17–6.22".to_string(),
+        vec![
+            row(
+                "max tracking error per axis",
+                "≤ 1.5 mm (Fig. 6.17)",
+                axes_mm(imax),
+                Some(imax.max_abs_error_m.max_axis() <= 1.5e-3),
+            ),
+            row(
+                "max torque",
+                "≤ 13 N·m: below free motion, above joint-motion min. (Fig. 6.19)",
+                format!(
+                    "{:.2} N·m (free {:.2}, joint-motion min. {:.2})",
+                    imax.max_abs_torque.overall, free.max_abs_torque.overall, jm.max_abs_torque.overall
+                ),
+                Some(imax.max_abs_torque.overall <= 13.0),
+            ),
+            row(
+                "torque ordering",
+                "free > impact max > joint-motion min. (Fig. 6.19)",
+                format!(
+                    "{:.2} > {:.2} > {:.2}",
+                    free.max_abs_torque.overall, imax.max_abs_torque.overall, jm.max_abs_torque.overall
+                ),
+                Some(
+                    free.max_abs_torque.overall > imax.max_abs_torque.overall
+                        && imax.max_abs_torque.overall > jm.max_abs_torque.overall,
+                ),
+            ),
+            row(
+                "uᵀJJᵀu",
+                "minimised (Fig. 6.20)",
+                format!("mean {:.4} m² vs free {:.4}", imax.impact_index_mean, free.impact_index_mean),
+                Some(imax.impact_index_mean < free.impact_index_mean),
+            ),
+            row(
+                "configuration change",
+                "joints 1 and 3 fast at ≈ 2 s (Fig. 6.18)",
+                format!(
+                    "peak |q̇₁| {:.3} rad/s at {:.2} s, |q̇₃| {:.3} rad/s at {:.2} s",
+                    imax.max_joint_speed.per_joint[0],
+                    peak_time(imax_run, 0),
+                    imax.max_joint_speed.per_joint[2],
+                    peak_time(imax_run, 2)
+                ),
+                None,
+            ),
+            row(
+                "subtask error",
+                "bounded, largest at the change (Fig. 6.22)",
+                format!("max ‖ė_N‖ {:.4} rad/s", imax.subtask_error_max),
+                Some(imax.subtask_error_max.is_finite()),
+            ),
+        ],
+    ));
+
+    let (jt, _) = peak_joint(&imin.max_abs_torque.per_joint);
+    out.push((
+        "impact_min".to_string(),
+        "§6.3.4.2, Figs. 6.23–6.28".to_string(),
+        vec![
+            row(
+                "uᵀJJᵀu",
+                "maximised; above impact max's (Fig. 6.26)",
+                format!(
+                    "mean {:.4} m² vs free {:.4}, impact max {:.4}",
+                    imin.impact_index_mean, free.impact_index_mean, imax.impact_index_mean
+                ),
+                Some(
+                    imin.impact_index_mean > free.impact_index_mean && imin.impact_index_mean > imax.impact_index_mean,
+                ),
+            ),
+            row(
+                "largest torque",
+                "on joint 2 (Fig. 6.25)",
+                format!("joint {} ({:.2} N·m)", jt + 1, imin.max_abs_torque.overall),
+                Some(jt == 1),
+            ),
+            row(
+                "extended singularity",
+                "approached between 2 and 4 s (Figs. 6.24, 6.28)",
+                format!(
+                    "min manipulability {:.4} at t = {:.2} s",
+                    imin.manipulability_min, imin.manipulability_min_time_s
+                ),
+                None,
+            ),
+            row("tracking error", "small; rises during the change (Fig. 6.23)", axes_mm(imin), None),
+        ],
+    ));
+
+    for (name, figs, thesis_v) in [
+        ("obstacle_one", "§6.3.5, Figs. 6.29–6.34 (a)", "v_m = 50, X_o = (0, −0.05, 0.6)"),
+        ("obstacle_two", "§6.3.5, Figs. 6.29–6.34 (b)", "v_m = 30, two points"),
+    ] {
+        let m = r.metrics(name)?;
+        let b = r.metrics(&format!("{name}_free"))?;
+        let c = m.min_clearance_m.unwrap_or(f64::NAN);
+        let cb = b.min_clearance_m.unwrap_or(f64::NAN);
+        out.push((
+            name.to_string(),
+            figs.to_string(),
+            vec![
+                row("parameters", thesis_v, "the same (point obstacles, line links, eq. 5.41)".into(), None),
+                row("tracking error", "bounded (Fig. 6.30)", axes_mm(m), Some(m.max_abs_error_m.norm.is_finite())),
+                row(
+                    "joint speeds",
+                    "larger than in the previous runs (Fig. 6.31)",
+                    format!(
+                        "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
+                        m.max_joint_speed.overall, jm.max_joint_speed.overall
+                    ),
+                    Some(m.max_joint_speed.overall > jm.max_joint_speed.overall),
+                ),
+                row(
+                    "collision",
+                    "none (Fig. 6.34)",
+                    format!("min clearance {} (free motion: {})", mm(c), mm(cb)),
+                    Some(c > 0.0 && c > cb),
+                ),
+                row(
+                    "subtask error",
+                    "bounded, small (Fig. 6.33)",
+                    format!("max ‖ė_N‖ {:.4} rad/s", m.subtask_error_max),
+                    Some(m.subtask_error_max.is_finite()),
+                ),
+            ],
+        ));
+    }
+
+    let m = r.metrics("obstacle_moving")?;
+    let f = r.metrics("obstacle_moving_free")?;
+    let calm = r.metrics("obstacle_moving_calm")?;
+    let clear = |m: &Metrics| m.min_clearance_m.unwrap_or(f64::NAN);
+    out.push((
+        "obstacle_moving".to_string(),
+        "ours (the thesis's runs are static, §6.3.5)".to_string(),
+        vec![
+            row(
+                "collision",
+                "— (no moving-obstacle run)",
+                format!(
+                    "min clearance {} at t = {:.2} s; without avoidance: free motion {}, joint-motion min. {}",
+                    mm(clear(m)),
+                    m.min_clearance_time_s.unwrap_or(f64::NAN),
+                    mm(clear(f)),
+                    mm(clear(calm))
+                ),
+                Some(clear(m) > 0.0 && clear(f) < 0.0 && clear(calm) < 0.0),
+            ),
+            row("tracking error", "—", axes_mm(m), None),
+            row(
+                "joint speeds",
+                "—",
+                format!(
+                    "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
+                    m.max_joint_speed.overall, jm.max_joint_speed.overall
+                ),
+                None,
+            ),
+        ],
+    ));
+    Ok(out)
+}
+
+/// Plots embedded per experiment (file stems of `write_plots`).
+fn figures(name: &str) -> &'static [&'static str] {
+    match name {
+        "free_motion" => &["tracking_error", "joint_velocities", "torques"],
+        "joint_motion_min" => &["tracking_error", "joint_velocities", "torques", "subtask_error"],
+        "singularity" => &["tracking_error", "joint_velocities", "torques", "subtask_error"],
+        "impact_max" | "impact_min" => {
+            &["tracking_error", "joint_velocities", "torques", "objective", "snapshots", "subtask_error"]
+        }
+        _ => &["tracking_error", "joint_velocities", "torques", "clearance", "subtask_error", "snapshots"],
+    }
+}
+
+/// Saves every run under `out_dir/<name>/` and writes the Markdown report to `report`.
+/// Returns the report text.
+pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &SaveOptions) -> Result<String> {
+    for e in &r.runs {
+        save(&e.result, &e.scenario, &out_dir.join(&e.scenario.name), options)?;
+    }
+    let report_dir = report.parent().map(Path::to_path_buf).unwrap_or_default();
+    let link = |p: &Path| relative(p, &report_dir);
+    // Comparison figures (thesis Figs. 6.10, 6.15, 6.20/6.26 and the clearances).
+    let cmp = out_dir.join("comparisons");
+    std::fs::create_dir_all(&cmp)
+        .map_err(|e| SimError::Io { path: cmp.display().to_string(), reason: e.to_string() })?;
+    let series = |n: &str| r.get(n).map(|e| &e.result.series);
+    let mut comparisons: Vec<(String, PathBuf)> = vec![];
+    let mut compare = |file: &str, title: &str, q: Quantity, names: &[(&str, &str)]| -> Result<()> {
+        let runs: Vec<(&str, &crate::series::Series)> =
+            names.iter().filter_map(|(label, n)| series(n).map(|s| (*label, s))).collect();
+        if options.plots && runs.len() == names.len() {
+            let path = cmp.join(file);
+            plot_comparison(&runs, q, title, &path)?;
+            comparisons.push((title.to_string(), path));
+        }
+        Ok(())
+    };
+    compare(
+        "joint_speed_norm.png",
+        "Joint velocities vector norm (thesis Fig. 6.10)",
+        Quantity::JointSpeedNorm,
+        &[("free self-motion", "free_motion"), ("joint-motion minimisation", "joint_motion_min")],
+    )?;
+    compare(
+        "manipulability.png",
+        "Manipulability, free motion vs singularity avoidance (thesis Fig. 6.15)",
+        Quantity::Manipulability,
+        &[("free self-motion", "free_motion"), ("singularity avoidance", "singularity")],
+    )?;
+    compare(
+        "impact_index.png",
+        "uᵀJJᵀu, u = (1, 0, 0) (thesis Figs. 6.20, 6.26 without k)",
+        Quantity::ImpactIndex,
+        &[("free self-motion", "free_motion"), ("impact max", "impact_max"), ("impact min", "impact_min")],
+    )?;
+    compare(
+        "tracking_error_model.png",
+        "Tracking error, N_c = G vs N_c = C q̇ + G (free self-motion)",
+        Quantity::TrackingErrorNorm,
+        &[("N_c = G (thesis)", "free_motion"), ("N_c = C q̇ + G", "free_motion_full")],
+    )?;
+    for n in ["obstacle_one", "obstacle_two", "obstacle_moving"] {
+        let base = format!("{n}_free");
+        let mut names = vec![("avoidance", n), ("free self-motion", base.as_str())];
+        if n == "obstacle_moving" {
+            names.push(("joint-motion min. (no avoidance)", "obstacle_moving_calm"));
+        }
+        compare(
+            &format!("{n}_clearance.png"),
+            &format!("Minimum link–obstacle clearance, {n}"),
+            Quantity::MinClearance,
+            &names,
+        )?;
+    }
+
+    let mut md = String::new();
+    let _ = writeln!(md, "# Reproduction of the thesis's experiments (chapter 6)\n");
+    let _ = writeln!(
+        md,
+        "Generated by `lwa4 reproduce` (do not edit by hand). Every run: the built-in LWA4 \
+         (thesis Table 4.1 kinematics, our inertias, DESIGN §3), q0 = (0, −25, 0, −35, 0, 0, 0)° at rest, \
+         the reference trajectory of DESIGN §5, k_p = k_v = 100, K_N = 100 I, N_c = G(q), the exact J⁺ (eq. 5.7), \
+         Bogacki–Shampine RK3 with a fixed step of {} ms, the controller evaluated at every stage, 20 s. \
+         Metrics are taken at every step; the plots and recordings sample every {} ms. \
+         *holds* / *differs* compares our figure with the thesis's statement as written; the thesis gives \
+         figures (plots) rather than numbers, and its arm is the CAD model's, whose inertias we do not have.\n",
+        r.runs.first().map_or(1.0, |e| e.scenario.sim.dt * 1e3),
+        r.runs.first().map_or(10.0, |e| e.scenario.sim.record_interval * 1e3),
+    );
+    let _ = writeln!(
+        md,
+        "Each run's directory holds `metrics.json`, `scenario.json` (run it with `lwa4 run …/scenario.json`), the plots and `run.mcap` (open it in Foxglove).\n"
+    );
+    let _ = writeln!(md, "## Summary\n");
+    let _ = writeln!(
+        md,
+        "| run | max abs error (mm) | max ‖q̇‖ (rad/s) | max abs τ (N·m) | min √det(JJᵀ) | mean uᵀJJᵀu (m²) | max ‖ė_N‖ (rad/s) | min clearance (mm) | wall time (s) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for e in &r.runs {
+        let m = &e.result.metrics;
+        let _ = writeln!(
+            md,
+            "| `{}` | {:.3} | {:.3} | {:.2} | {:.4} | {:.4} | {:.4} | {} | {:.3} |",
+            e.scenario.name,
+            m.max_abs_error_m.max_axis() * 1e3,
+            m.max_joint_speed.overall,
+            m.max_abs_torque.overall,
+            m.manipulability_min,
+            m.impact_index_mean,
+            m.subtask_error_max,
+            m.min_clearance_m.map_or("—".to_string(), |c| format!("{:.1}", c * 1e3)),
+            m.wall_time_s
+        );
+    }
+    let _ = writeln!(md);
+    for (name, figs, rows) in tables(r)? {
+        let e = r.get(&name).expect("tables only name runs that exist");
+        let _ = writeln!(md, "## `{name}` — {}\n", e.scenario.description);
+        let _ = writeln!(md, "Thesis: {figs}.\n");
+        let _ = writeln!(md, "| | the thesis reports | ours | |");
+        let _ = writeln!(md, "|---|---|---|---|");
+        for r in rows {
+            let verdict = match r.holds {
+                Some(true) => "holds",
+                Some(false) => "**differs**",
+                None => "",
+            };
+            let _ = writeln!(md, "| {} | {} | {} | {} |", r.what, r.thesis, r.ours, verdict);
+        }
+        let _ = writeln!(md);
+        if options.plots {
+            let dir = out_dir.join(&name);
+            for stem in figures(&name) {
+                let p = dir.join(format!("{stem}.png"));
+                if p.exists() {
+                    let _ = writeln!(md, "![{name}: {stem}]({})", link(&p));
+                }
+            }
+            let _ = writeln!(md);
+        }
+    }
+    if !comparisons.is_empty() {
+        let _ = writeln!(md, "## Comparisons\n");
+        for (title, p) in &comparisons {
+            let _ = writeln!(md, "![{title}]({})\n", link(p));
+        }
+    }
+    if let Some(dir) = report.parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| SimError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
+    }
+    std::fs::write(report, &md)
+        .map_err(|e| SimError::Io { path: report.display().to_string(), reason: e.to_string() })?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_links() {
+        assert_eq!(relative(Path::new("out/a/b.png"), Path::new("docs")), "../out/a/b.png");
+        assert_eq!(relative(Path::new("docs/r/a.png"), Path::new("docs")), "r/a.png");
+        assert_eq!(relative(Path::new("a.png"), Path::new("")), "a.png");
+        assert_eq!(relative(Path::new("/x/y/a.png"), Path::new("/x/z")), "../y/a.png");
+    }
+
+    #[test]
+    fn the_reproduction_runs_the_eight_and_their_baselines() {
+        let list = scenarios(&|_| {}).unwrap();
+        let names: Vec<_> = list.iter().map(|s| s.name.as_str()).collect();
+        for b in BUILTIN {
+            assert!(names.contains(&b));
+        }
+        for extra in [
+            "free_motion_full",
+            "obstacle_one_free",
+            "obstacle_two_free",
+            "obstacle_moving_free",
+            "obstacle_moving_calm",
+        ] {
+            assert!(names.contains(&extra), "{extra}");
+        }
+        assert!(list.iter().all(|s| s.validate().is_ok()));
+    }
+}
