@@ -1,0 +1,200 @@
+//! The `lwa4` binary: every subcommand, and bad input gives one line on stderr and exit 2.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use lwa4_sim::{Metrics, Scenario};
+
+fn lwa4(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lwa4")).args(args).output().expect("the lwa4 binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh directory under cargo's per-target temporary directory.
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lwa4-cli").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Exit code 2 and exactly one line on stderr, starting with "error:", no panic.
+#[track_caller]
+fn assert_one_line_error(o: &Output, contains: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
+    assert!(err.starts_with("error:"), "{err}");
+    assert!(err.contains(contains), "expected '{contains}' in: {err}");
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{err}");
+    assert!(o.stdout.is_empty(), "stdout on error: {}", stdout(o));
+}
+
+#[test]
+fn list_names_the_eight_experiments() {
+    let o = lwa4(&["list"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    for name in lwa4_sim::BUILTIN {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{name} missing from:\n{text}");
+    }
+    assert_eq!(text.lines().count(), 8);
+}
+
+#[test]
+fn show_prints_the_scenario_as_json_and_toml() {
+    let o = lwa4(&["show", "impact_max"]);
+    assert!(o.status.success());
+    let s = Scenario::from_json(&stdout(&o)).unwrap();
+    assert_eq!(s, Scenario::builtin("impact_max").unwrap());
+    let o = lwa4(&["show", "obstacle_two", "--toml"]);
+    assert!(o.status.success());
+    assert_eq!(Scenario::from_toml(&stdout(&o)).unwrap(), Scenario::builtin("obstacle_two").unwrap());
+}
+
+#[test]
+fn urdf_prints_the_built_in_arm() {
+    let o = lwa4(&["urdf"]);
+    assert!(o.status.success());
+    let xml = stdout(&o);
+    let robot = lwa4_kin::Robot::from_urdf_str(&xml, &Default::default()).unwrap();
+    assert_eq!(robot.dof(), 7);
+    let mut ws = lwa4_kin::Workspace::new(&robot);
+    let p = lwa4_kin::tool_position(&robot, &mut ws, &lwa4_kin::LWA4_Q0).unwrap();
+    assert!((p - nalgebra::Vector3::new(0.478922, 0.0, 0.793743)).norm() < 1e-6);
+}
+
+#[test]
+fn run_writes_metrics_scenario_mcap_and_plots() {
+    let dir = tmp("run");
+    let out = dir.join("jm");
+    let o = lwa4(&["run", "joint_motion_min", "--duration", "0.5", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("tracking error") && text.contains("max ‖q̇‖"), "{text}");
+    let m: Metrics = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m.scenario, "joint_motion_min");
+    assert!((m.sim_time_s - 0.5).abs() < 1e-12);
+    let s = Scenario::load(out.join("scenario.json")).unwrap();
+    assert_eq!(s.sim.duration, 0.5);
+    assert!(std::fs::metadata(out.join("run.mcap")).unwrap().len() > 1000);
+    assert!(out.join("tracking_error.png").exists() && out.join("snapshots.png").exists());
+}
+
+#[test]
+fn run_json_with_overrides_and_a_scenario_file() {
+    let dir = tmp("json");
+    // A user's file: `lwa4 show`, edited.
+    let mut s = Scenario::builtin("singularity").unwrap();
+    s.name = "mine".into();
+    s.sim.duration = 0.3;
+    let file = dir.join("mine.json");
+    std::fs::write(&file, s.to_json().unwrap()).unwrap();
+    let out = dir.join("out");
+    let o = lwa4(&[
+        "run",
+        file.to_str().unwrap(),
+        "--dt",
+        "0.01",
+        "--model",
+        "full",
+        "--integrator",
+        "rk4",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-mcap",
+        "--no-plots",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: Metrics = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(m.scenario, "mine");
+    assert_eq!(m.steps, 30);
+    // RK4: four evaluations per step plus the final point.
+    assert_eq!(m.evaluations, 4 * 30 + 1);
+    assert!(!out.join("run.mcap").exists());
+    assert!(!out.join("tracking_error.png").exists());
+    let ran = Scenario::load(out.join("scenario.json")).unwrap();
+    assert_eq!(ran.sim.dt, 0.01);
+    assert_eq!(ran.controller.model, lwa4_ctrl::BiasModel::Full);
+    assert_eq!(ran.sim.integrator, lwa4_sim::IntegratorKind::Rk4);
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_code_2() {
+    let dir = tmp("bad");
+    assert_one_line_error(&lwa4(&["run", "no_such_experiment"]), "unknown scenario 'no_such_experiment'");
+    assert_one_line_error(&lwa4(&["show", "no_such_experiment"]), "unknown scenario");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{ \"name\": \"x\", ").unwrap();
+    assert_one_line_error(&lwa4(&["run", bad.to_str().unwrap()]), "cannot parse");
+    let unknown_field = dir.join("field.json");
+    std::fs::write(&unknown_field, r#"{"name": "x", "sim": {"dtt": 0.1}}"#).unwrap();
+    assert_one_line_error(&lwa4(&["run", unknown_field.to_str().unwrap()]), "unknown field");
+    let bad_toml = dir.join("bad.toml");
+    std::fs::write(&bad_toml, "name = \n").unwrap();
+    assert_one_line_error(&lwa4(&["run", bad_toml.to_str().unwrap()]), "cannot parse");
+    let missing = dir.join("missing.json");
+    assert_one_line_error(&lwa4(&["run", missing.to_str().unwrap()]), "cannot access");
+    let out = dir.join("o");
+    let o = out.to_str().unwrap();
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--dt", "-0.001", "--out", o]), "sim.dt");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--dt", "NaN", "--out", o]), "sim.dt");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--dt", "0", "--out", o]), "sim.dt");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--duration", "-5", "--out", o]), "sim.duration");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--dt", "abc"]), "invalid value 'abc'");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--integrator", "euler"]), "invalid value 'euler'");
+    assert_one_line_error(&lwa4(&["frobnicate"]), "unrecognized subcommand");
+    assert!(!out.exists(), "nothing is written for a rejected run");
+    // A URDF that does not exist, from a scenario file.
+    let urdf = dir.join("urdf.json");
+    std::fs::write(&urdf, r#"{"name": "u", "robot": {"type": "urdf", "path": "nowhere.urdf"}}"#).unwrap();
+    assert_one_line_error(&lwa4(&["run", urdf.to_str().unwrap(), "--out", o]), "nowhere.urdf");
+    // The exact pseudo-inverse fails at the straight arm: a typed error, not a panic.
+    let sing = dir.join("singular.json");
+    std::fs::write(&sing, r#"{"name": "s", "q0": [0, 0, 0, 0, 0, 0, 0], "sim": {"duration": 0.1}}"#).unwrap();
+    assert_one_line_error(&lwa4(&["run", sing.to_str().unwrap(), "--out", o]), "singular");
+}
+
+#[test]
+fn help_and_version_succeed() {
+    let o = lwa4(&["--help"]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("reproduce"));
+    let o = lwa4(&["--version"]);
+    assert!(o.status.success());
+}
+
+#[test]
+fn reproduce_writes_the_report() {
+    let dir = tmp("reproduce");
+    let out = dir.join("out");
+    let report = dir.join("docs").join("reproduction.md");
+    // The thesis's 10 ms step keeps this test fast in the debug profile.
+    let o = lwa4(&[
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--dt",
+        "0.01",
+        "--no-mcap",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    for name in lwa4_sim::BUILTIN {
+        assert!(md.contains(&format!("## `{name}`")), "{name} section missing");
+        assert!(out.join(name).join("metrics.json").exists());
+    }
+    assert!(md.contains("the thesis reports") && md.contains("holds"));
+    assert!(out.join("obstacle_moving_free").join("metrics.json").exists());
+}
