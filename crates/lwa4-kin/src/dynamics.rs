@@ -97,8 +97,22 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
 }
 
 /// Forward dynamics from the position stage: `q̈ = M⁻¹ (τ − C q̇ − G)` into `ws.qdd`.
-/// Also leaves `M` in `ws.mass`, its factor in `ws.chol` and the bias in `ws.tau`.
+/// Also leaves `M` in `ws.mass`, its factor in `ws.chol` and the bias in `ws.tau`. Checks
+/// the workspace and `qd`, `tau` (lengths, finite), unlike the other staged functions.
 pub fn forward_dynamics_from_state<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("qd", qd, robot.dof())?;
+    check_vec("tau", tau, robot.dof())?;
+    forward_dynamics_staged(robot, ws, qd, tau)
+}
+
+/// [`forward_dynamics_from_state`] after the checks.
+fn forward_dynamics_staged<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     qd: &[f64],
@@ -128,7 +142,7 @@ pub fn forward_dynamics<'w>(
     check_vec("qd", qd, robot.dof())?;
     check_vec("tau", tau, robot.dof())?;
     forward_kinematics_unchecked(robot, ws, q);
-    forward_dynamics_from_state(robot, ws, qd, tau)
+    forward_dynamics_staged(robot, ws, qd, tau)
 }
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇`, J.

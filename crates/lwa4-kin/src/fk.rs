@@ -11,6 +11,12 @@
 //! the [`Workspace`]; the `*_from_state` functions of the other modules then reuse them
 //! without recomputing (MuJoCo's `mj_fwdPosition`/`mj_fwdVelocity`). Every convenience
 //! function that takes `q` runs the stages itself.
+//!
+//! The staged functions trust their caller, for speed: the workspace must be the robot's
+//! (built by `Workspace::new(&robot)`) and hold the stages they read, slices must have
+//! length n and link indices be ≤ n. They check nothing (except
+//! [`crate::forward_dynamics_from_state`], which returns a `Result` anyway) and panic on an
+//! out-of-range index; the checked functions taking `q` are the safe entry points.
 
 use crate::error::{Result, check_vec};
 use crate::math::{Iso3, Vec3, iso_from};

@@ -44,6 +44,12 @@ fn calls() -> Vec<(&'static str, &'static [&'static str], CallFn)> {
         ("gravity_dot", &["q", "qd"], |r, w, i| gravity_dot(r, w, &i.q, &i.qd).map(|_| ())),
         ("crba", &["q"], |r, w, i| crba(r, w, &i.q).map(|_| ())),
         ("forward_dynamics", &["q", "qd", "tau"], |r, w, i| forward_dynamics(r, w, &i.q, &i.qd, &i.tau).map(|_| ())),
+        ("forward_dynamics_from_state", &["qd", "tau"], |r, w, i| {
+            if w.dof() == r.dof() {
+                forward_kinematics(r, w, &[0.1; 7])?;
+            }
+            forward_dynamics_from_state(r, w, &i.qd, &i.tau).map(|_| ())
+        }),
         ("kinetic_energy", &["q", "qd"], |r, w, i| kinetic_energy(r, w, &i.q, &i.qd).map(|_| ())),
         ("potential_energy", &["q"], |r, w, i| potential_energy(r, w, &i.q).map(|_| ())),
         ("det_jjt", &["q"], |r, w, i| det_jjt(r, w, &i.q).map(|_| ())),
