@@ -10,8 +10,8 @@
 //! | tool point, link frames | [`tool_position`], [`link_poses`] | eq. 4.3–4.7 |
 //! | 6×n point Jacobian (world-aligned) | [`tool_jacobian`], [`point_jacobian`] | eq. 4.8–4.15 |
 //! | `J̇`, `J̇ q̇` | [`tool_jacobian_dot`], [`tool_jdot_qd`] | eq. 5.3 |
-//! | `τ = M q̈ + C q̇ + G` | [`rnea`], [`bias`], [`gravity`] | eq. 4.34 |
-//! | `M(q)` | [`crba`] | eq. 4.21 |
+//! | `τ = M q̈ + C q̇ + G` | [`rnea()`], [`bias`], [`gravity`] | eq. 4.34 |
+//! | `M(q)` | [`crba()`] | eq. 4.21 |
 //! | `q̈ = M⁻¹(τ − C q̇ − G)` | [`forward_dynamics`] | eq. 5.8 |
 //! | energies | [`kinetic_energy`], [`potential_energy`] | eq. 4.21, 4.23 |
 //! | manipulability and gradients | [`measures`] | eq. 5.27, 5.29, 5.34 |

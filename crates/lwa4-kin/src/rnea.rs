@@ -20,7 +20,7 @@ use crate::spatial::{Force, Motion, SpatialInertia};
 use crate::workspace::Workspace;
 
 /// Fills `ws.inertia` with every body's spatial inertia about the world origin, from the
-/// position stage (used by [`crate::crba`]; RNEA works without it, see [`momentum`]).
+/// position stage (used by [`crate::crba()`]; RNEA works without it, from body momenta).
 pub fn world_inertias_from_state(robot: &Robot, ws: &mut Workspace) {
     for (k, link) in robot.links.iter().enumerate() {
         let b = k + 1;

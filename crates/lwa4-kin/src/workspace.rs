@@ -49,11 +49,11 @@ pub struct Workspace {
     pub point_jacobian: Jacobian,
     /// 6×n time derivative of the point Jacobian ([`crate::point_jacobian_dot`]).
     pub point_jacobian_dot: Jacobian,
-    /// Joint torques `τ`, n ([`crate::rnea`], [`crate::bias`]).
+    /// Joint torques `τ`, n ([`crate::rnea()`], [`crate::bias`]).
     pub tau: DVector<f64>,
     /// Gravity torques `G(q)`, n ([`crate::gravity`]).
     pub gravity: DVector<f64>,
-    /// Joint-space mass matrix `M(q)`, n×n ([`crate::crba`]).
+    /// Joint-space mass matrix `M(q)`, n×n ([`crate::crba()`]).
     pub mass: DMatrix<f64>,
     /// Cholesky factor `L` of `M` (lower triangle), n×n ([`crate::forward_dynamics`]).
     pub chol: DMatrix<f64>,
