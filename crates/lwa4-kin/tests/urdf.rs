@@ -269,6 +269,7 @@ fn lwa4d_with_thesis_lengths_is_the_dh_model() {
             * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&s));
         worst = worst.max(max_abs(&(jd - ju)));
     }
+    println!("LWA4D with thesis lengths vs DH model, 1000 configurations: worst difference {worst:e}");
     assert!(worst < 1e-12, "worst difference {worst:e}");
 }
 
