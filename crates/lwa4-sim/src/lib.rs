@@ -5,6 +5,7 @@
 
 #![warn(missing_docs)]
 
+pub mod aba;
 pub mod error;
 pub mod integrator;
 pub mod metrics;

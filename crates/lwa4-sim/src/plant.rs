@@ -7,8 +7,9 @@
 //! q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − F(q̇) − ξ_d(t))
 //! ```
 //!
-//! by `lwa4-kin`: `C q̇ + G` by recursive Newton–Euler, `M` by the composite rigid body
-//! algorithm, then a Cholesky solve (`lwa4_kin::forward_dynamics_from_state`). The plant
+//! by the articulated-body algorithm ([`crate::aba`], the default) or by `lwa4-kin`:
+//! `C q̇ + G` by recursive Newton–Euler, `M` by the composite rigid body algorithm, then a
+//! Cholesky solve (`lwa4_kin::forward_dynamics_from_state`). The plant
 //! owns its own [`Robot`] and [`Workspace`]: its model may differ from the one the
 //! controller computes with (masses scaled, friction the controller does not know, a
 //! disturbance), which is how robustness is studied (thesis §5.2: "unknown but bounded").
@@ -32,6 +33,7 @@ use lwa4_kin::{Robot, Workspace, forward_dynamics_from_state, forward_kinematics
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
+use crate::aba::{Aba, ForwardDynamics};
 use crate::error::{Result, SimError};
 
 /// Viscous plus smoothed Coulomb friction, `F_i = b_i q̇_i + f_c,i tanh(q̇_i / v_s)`.
@@ -192,6 +194,8 @@ pub struct Plant {
     ws: Workspace,
     friction: Option<Friction>,
     disturbance: Option<Disturbance>,
+    method: ForwardDynamics,
+    aba: Aba,
     /// `τ − F(q̇) − ξ_d(t)`, n.
     tau_net: DVector<f64>,
     /// `ξ_d(t)` scratch, n.
@@ -199,8 +203,19 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// A plant for `robot`; friction and disturbance are checked against its size.
+    /// A plant for `robot` solving eq. 5.8 by the articulated-body algorithm; friction and
+    /// disturbance are checked against its size.
     pub fn new(robot: Robot, friction: Option<Friction>, disturbance: Option<Disturbance>) -> Result<Plant> {
+        Plant::with_method(robot, friction, disturbance, ForwardDynamics::Aba)
+    }
+
+    /// [`Plant::new`] with a choice of forward-dynamics algorithm.
+    pub fn with_method(
+        robot: Robot,
+        friction: Option<Friction>,
+        disturbance: Option<Disturbance>,
+        method: ForwardDynamics,
+    ) -> Result<Plant> {
         let n = robot.dof();
         if let Some(f) = &friction {
             f.validate(n)?;
@@ -209,7 +224,8 @@ impl Plant {
             d.validate(n)?;
         }
         let ws = Workspace::new(&robot);
-        Ok(Plant { robot, ws, friction, disturbance, tau_net: DVector::zeros(n), xi: vec![0.0; n] })
+        let aba = Aba::new(&robot)?;
+        Ok(Plant { robot, ws, friction, disturbance, method, aba, tau_net: DVector::zeros(n), xi: vec![0.0; n] })
     }
 
     /// The plant's robot model.
@@ -219,7 +235,8 @@ impl Plant {
 
     /// The plant's workspace: after [`Plant::kinematics`] it holds the position stage at
     /// the last `q` (world frames, joint axes, tool point); after [`Plant::dynamics`] also
-    /// `M`, its Cholesky factor, `C q̇ + G` and `q̈`.
+    /// the body velocities `ws.vel` (and, with [`ForwardDynamics::Crba`], `M`, its
+    /// Cholesky factor, `C q̇ + G` and `q̈`).
     pub fn workspace(&self) -> &Workspace {
         &self.ws
     }
@@ -254,10 +271,21 @@ impl Plant {
             self.tau_net[i] = tau[i] - f - self.xi[i];
         }
         // q̈ = M⁻¹ (τ_net − C q̇ − G)
-        let qdd_ws = forward_dynamics_from_state(&self.robot, &mut self.ws, qd, self.tau_net.as_slice())
-            .map_err(|source| SimError::Dynamics { t, source })?;
-        qdd.copy_from_slice(qdd_ws.as_slice());
-        Ok(())
+        match self.method {
+            ForwardDynamics::Aba => self
+                .aba
+                .forward_dynamics(&self.robot, &mut self.ws, qd, self.tau_net.as_slice(), qdd)
+                .map_err(|e| match e {
+                    SimError::Dynamics { source, .. } => SimError::Dynamics { t, source },
+                    other => other,
+                }),
+            ForwardDynamics::Crba => {
+                let qdd_ws = forward_dynamics_from_state(&self.robot, &mut self.ws, qd, self.tau_net.as_slice())
+                    .map_err(|source| SimError::Dynamics { t, source })?;
+                qdd.copy_from_slice(qdd_ws.as_slice());
+                Ok(())
+            }
+        }
     }
 
     /// [`Plant::kinematics`] then [`Plant::dynamics`].

@@ -222,7 +222,12 @@ impl Simulation {
         } else {
             robot.with_scaled_masses(scenario.plant.mass_scale)?
         };
-        let plant = Plant::new(plant_robot, scenario.plant.friction.clone(), scenario.plant.disturbance.clone())?;
+        let plant = Plant::with_method(
+            plant_robot,
+            scenario.plant.friction.clone(),
+            scenario.plant.disturbance.clone(),
+            scenario.plant.dynamics,
+        )?;
 
         let scene_spec = scenario.obstacle_scene();
         let scene = match &scene_spec {

@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 pub use lwa4_ctrl::ControllerSpec;
 
+use crate::aba::ForwardDynamics;
 use crate::error::{Result, SimError};
 use crate::integrator::Tolerance;
 use crate::plant::{Disturbance, Friction};
@@ -208,6 +209,9 @@ pub struct PlantSpec {
     /// Disturbance torque `ξ_d(t)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disturbance: Option<Disturbance>,
+    /// Forward-dynamics algorithm (default: articulated-body).
+    #[serde(default)]
+    pub dynamics: ForwardDynamics,
 }
 
 impl PlantSpec {
@@ -218,7 +222,7 @@ impl PlantSpec {
 
 impl Default for PlantSpec {
     fn default() -> Self {
-        PlantSpec { mass_scale: 1.0, friction: None, disturbance: None }
+        PlantSpec { mass_scale: 1.0, friction: None, disturbance: None, dynamics: ForwardDynamics::Aba }
     }
 }
 
