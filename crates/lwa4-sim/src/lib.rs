@@ -1,7 +1,38 @@
 //! # lwa4-sim: closed-loop simulation of the thesis experiments
 //!
-//! Work in progress (issue 4): the recorded [`series::Series`] type is defined first so
-//! outputs can be written against it.
+//! The thesis (chapter 6) simulates its controller in Simulink against a model of the arm;
+//! this crate does the same in Rust. A [`Scenario`] — plain serde data — names the robot,
+//! the controller (`lwa4-ctrl`'s spec: gains, objective, obstacles, trajectory), how the
+//! plant differs from the controller's model, and the integration settings; [`run()`] runs
+//! it and returns a [`RunResult`]: the recorded [`series::Series`], full-rate [`Metrics`]
+//! and the [`record::RunInfo`] the outputs read.
+//!
+//! ```
+//! let mut s = lwa4_sim::Scenario::builtin("impact_max")?; // thesis §6.3.4.1
+//! s.sim.duration = 1.0;
+//! let r = lwa4_sim::run(&s)?;
+//! assert!(r.metrics.max_abs_error_m.norm < 2e-3);
+//! println!("{}", r.metrics.table());
+//! # Ok::<(), lwa4_sim::SimError>(())
+//! ```
+//!
+//! | concern | module | thesis |
+//! |---|---|---|
+//! | the arm: `M q̈ + C q̇ + G + F + ξ_d = τ`, friction, disturbance, scaled masses | [`plant`], [`aba`] | eq. 5.8 |
+//! | Bogacki–Shampine RK3 (fixed, FSAL), RK4, adaptive BS 3(2) as tableaux | [`integrator`] | §6.1 |
+//! | the experiments as data, by name | [`scenario`] | §6.3, DESIGN §6 |
+//! | the run loop: control, kinematics, dynamics, record, integrate | [`mod@run`] | eq. 5.9–5.14 |
+//! | metrics at every step (`metrics.json`) | [`metrics`] | DESIGN §6 |
+//! | recorded time series | [`series`] | — |
+//! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
+//! | writing a run to a directory | [`output`] | — |
+//! | every experiment next to the thesis's figures | [`reproduce`] | §6.3 |
+//!
+//! The `lwa4` binary (feature `cli`, on by default) wraps these: `lwa4 list`,
+//! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`.
+//!
+//! The run loop allocates nothing after [`Simulation::new`]; the `alloc` test counts
+//! allocations to prove it.
 
 #![warn(missing_docs)]
 

@@ -61,7 +61,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     Simulation::new(scenario)?.run_to_end(&mut |_| {})
 }
 
-/// [`run`], calling `progress(t / duration)` about a hundred times.
+/// [`run()`], calling `progress(t / duration)` about a hundred times.
 pub fn run_with_progress(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult> {
     Simulation::new(scenario)?.run_to_end(progress)
 }

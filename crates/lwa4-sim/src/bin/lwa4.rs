@@ -71,7 +71,7 @@ enum Command {
         /// Integration method.
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
-        /// Output directory (default out/<name>).
+        /// Output directory (default `out/<name>`).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Do not write run.mcap.
