@@ -141,18 +141,33 @@ fn peak_joint(v: &[f64]) -> (usize, f64) {
     v.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, x)| if x > a.1 { (i, x) } else { a })
 }
 
-/// Time of the largest |q̇_j| in the recorded series.
-fn peak_time(e: &Experiment, joint: usize) -> f64 {
+/// The largest |q̇_j| over the recorded samples with `t ≤ until`, and when it occurred.
+fn peak(e: &Experiment, joint: usize, until: f64) -> (f64, f64) {
     let s = &e.result.series;
     let (mut best, mut tb) = (0.0, 0.0);
     for i in 0..s.len() {
+        if s.t[i] > until {
+            break;
+        }
         let v = s.qd.row(i)[joint].abs();
         if v > best {
             best = v;
             tb = s.t[i];
         }
     }
-    tb
+    (best, tb)
+}
+
+/// "|q̇_j| peaks at v rad/s at t s" for the given joints (1-based), over `t ≤ until`.
+fn peaks(e: &Experiment, joints: &[usize], until: f64) -> String {
+    joints
+        .iter()
+        .map(|&j| {
+            let (v, t) = peak(e, j - 1, until);
+            format!("|q̇{j}| {v:.3} rad/s at {t:.2} s")
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The tables: thesis statement vs our figure, experiment by experiment.
@@ -323,13 +338,7 @@ fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
             row(
                 "configuration change",
                 "joints 1 and 3 fast at ≈ 2 s (Fig. 6.18)",
-                format!(
-                    "peak |q̇₁| {:.3} rad/s at {:.2} s, |q̇₃| {:.3} rad/s at {:.2} s",
-                    imax.max_joint_speed.per_joint[0],
-                    peak_time(imax_run, 0),
-                    imax.max_joint_speed.per_joint[2],
-                    peak_time(imax_run, 2)
-                ),
+                format!("peaks in the first 4 s: {}", peaks(imax_run, &[1, 2, 3], 4.0)),
                 None,
             ),
             row(
@@ -342,6 +351,7 @@ fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
     ));
 
     let (jt, _) = peak_joint(&imin.max_abs_torque.per_joint);
+    let imin_run = r.get("impact_min").expect("checked above");
     out.push((
         "impact_min".to_string(),
         "§6.3.4.2, Figs. 6.23–6.28".to_string(),
@@ -370,6 +380,12 @@ fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
                     "min manipulability {:.4} at t = {:.2} s",
                     imin.manipulability_min, imin.manipulability_min_time_s
                 ),
+                None,
+            ),
+            row(
+                "configuration change",
+                "joints 2, 4 and 6 fast between 2 and 4 s (Fig. 6.24)",
+                format!("peaks in the first 5 s: {}", peaks(imin_run, &[2, 4, 6], 5.0)),
                 None,
             ),
             row("tracking error", "small; rises during the change (Fig. 6.23)", axes_mm(imin), None),
@@ -541,7 +557,13 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
     );
     let _ = writeln!(
         md,
-        "Each run's directory holds `metrics.json`, `scenario.json` (run it with `lwa4 run …/scenario.json`), the plots and `run.mcap` (open it in Foxglove).\n"
+        "Each run's directory under `{}` holds `metrics.json`, `scenario.json` (run it again with \
+         `lwa4 run <dir>/scenario.json`), the plots and `run.mcap` (open it in Foxglove). The plots below \
+         are links into that directory, written by the same command; it is not part of the repository, so \
+         run `lwa4 reproduce` (or `cargo run --release -p lwa4-sim --bin lwa4 -- reproduce`) to see them. \
+         Where the thesis reads a bound off a plot (\"up to 1.2 rad/s\", \"up to 15 N·m\") our figure holds \
+         within 10 %; its stated bounds (\"within 0.5 mm\") are taken as written.\n",
+        link(out_dir)
     );
     let _ = writeln!(md, "## Summary\n");
     let _ = writeln!(
@@ -578,7 +600,8 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
                 Some(false) => "**differs**",
                 None => "",
             };
-            let _ = writeln!(md, "| {} | {} | {} | {} |", r.what, r.thesis, r.ours, verdict);
+            let cell = |t: &str| t.replace('|', "\\|");
+            let _ = writeln!(md, "| {} | {} | {} | {} |", cell(&r.what), cell(&r.thesis), cell(&r.ours), verdict);
         }
         let _ = writeln!(md);
         if options.plots {
