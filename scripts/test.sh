@@ -12,7 +12,8 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step prints the time elapsed since the start (bash's SECONDS).
+step() { printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
 
 step "cargo fmt --all --check"
 cargo fmt --all --check
@@ -45,3 +46,5 @@ MYPY_CACHE_DIR="$VENV/.mypy_cache" "$PY" -m mypy.stubtest lwa4
 
 step "pytest crates/lwa4-py/tests"
 "$PY" -m pytest crates/lwa4-py/tests
+
+step "all tests passed"

@@ -1,4 +1,4 @@
-//! Batch calls: one `lwa4_kin` call per row of `(N, n)` inputs, on all cores, GIL released.
+//! Batch calls: one Rust call per row of `(N, n)` inputs, on all cores, GIL released.
 //!
 //! [`run`] copies nothing itself: the inputs arrive as owned row-major buffers (see
 //! [`crate::conversion::rows`]), the output is one owned buffer that becomes the numpy
@@ -21,7 +21,8 @@ use crate::error;
 /// more in scheduling than they compute.
 const MIN_ROWS_PER_TASK: usize = 32;
 
-/// Runs `f(robot, ws, inputs_of_row_i, output_of_row_i)` for every row `i < n_rows`.
+/// Runs `f(robot, ws, inputs_of_row_i, output_of_row_i)` for every row `i < n_rows`,
+/// with one [`Workspace`] per rayon task.
 ///
 /// `inputs[k] = (data, width)`: row `i` of input `k` is `data[i·width .. (i+1)·width]`.
 /// Each row writes `out_width ≥ 1` values.
@@ -34,7 +35,34 @@ pub fn run<const K: usize, F>(
     f: F,
 ) -> PyResult<Vec<f64>>
 where
-    F: Fn(&Robot, &mut Workspace, [&[f64]; K], &mut [f64]) -> Result<(), KinError> + Sync,
+    F: Fn(&Robot, &mut Workspace, [&[f64]; K], &mut [f64]) -> Result<(), KinError> + Sync + Send,
+{
+    run_with(
+        py,
+        n_rows,
+        inputs,
+        out_width,
+        || Workspace::new(robot),
+        |ws, row, o| f(robot, ws, row, o),
+        error::kin_err_at,
+    )
+}
+
+/// The general form of [`run`], for any per-task scratch `W` (a controller's or a
+/// simulator's workspace) and any error type `E`, mapped to Python by `err(e, row)`.
+pub fn run_with<const K: usize, W, E, I, F>(
+    py: Python<'_>,
+    n_rows: usize,
+    inputs: [(&[f64], usize); K],
+    out_width: usize,
+    init: I,
+    f: F,
+    err: fn(E, usize) -> PyErr,
+) -> PyResult<Vec<f64>>
+where
+    I: Fn() -> W + Sync + Send,
+    F: Fn(&mut W, [&[f64]; K], &mut [f64]) -> Result<(), E> + Sync + Send,
+    E: Send,
 {
     let out_width = out_width.max(1);
     let mut out = vec![0.0; n_rows * out_width];
@@ -42,18 +70,15 @@ where
         out.par_chunks_mut(out_width)
             .enumerate()
             .with_min_len(MIN_ROWS_PER_TASK)
-            .map_init(
-                || Workspace::new(robot),
-                |ws, (i, o)| {
-                    let row = inputs.map(|(data, w)| &data[i * w..(i + 1) * w]);
-                    f(robot, ws, row, o).map_err(|e| (i, e))
-                },
-            )
+            .map_init(&init, |ws, (i, o)| {
+                let row = inputs.map(|(data, w)| &data[i * w..(i + 1) * w]);
+                f(ws, row, o).map_err(|e| (i, e))
+            })
             .filter_map(Result::err)
             .min_by_key(|(i, _)| *i)
     });
     match failure {
-        Some((i, e)) => Err(error::kin_err_at(e, i)),
+        Some((i, e)) => Err(err(e, i)),
         None => Ok(out),
     }
 }

@@ -154,6 +154,15 @@ def test_strided_and_fortran_inputs(r):
     np.testing.assert_array_equal(r.gravity(Q0.astype(">f8")), r.gravity(Q0))
 
 
+def test_read_only_inputs(r):
+    q = Q0.copy()
+    q.flags.writeable = False
+    np.testing.assert_array_equal(r.jacobian(q), r.jacobian(Q0))
+    qs = np.tile(Q0, (3, 1))
+    qs.flags.writeable = False
+    np.testing.assert_array_equal(r.gravity_batch(qs)[1], r.gravity(Q0))
+
+
 @pytest.mark.parametrize(
     "bad",
     [
