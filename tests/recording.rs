@@ -147,3 +147,24 @@ fn model_mismatch_degrades_tracking_in_proportion() {
     let m = run(&rough).unwrap().metrics;
     assert!(m.max_abs_error_m.norm > e10 && m.max_abs_error_m.norm.is_finite());
 }
+
+/// Reusing the controller's forward kinematics in the plant (the default) changes no
+/// number: the recorded series are bitwise equal with and without it, in both control
+/// modes and for an objective that queries the kinematics further (obstacles).
+#[test]
+fn shared_kinematics_change_nothing() {
+    for control in [ControlMode::Continuous, ControlMode::Zoh { period: 2e-3 }] {
+        for name in ["impact_min", "obstacle_moving"] {
+            let mut on = short(name, 2.0);
+            on.sim.control = control;
+            let mut off = on.clone();
+            off.sim.share_kinematics = false;
+            let (a, b) = (run(&on).unwrap(), run(&off).unwrap());
+            // Compared through JSON: NaN objectives (obstacle avoidance defines none) are
+            // equal there, and every float prints as its shortest round-trip form.
+            let json = |s: &lwa4::sim::series::Series| serde_json::to_string(s).unwrap();
+            assert!(json(&a.series) == json(&b.series), "{name}, {control:?}");
+            assert_eq!(a.metrics.max_abs_error_m, b.metrics.max_abs_error_m);
+        }
+    }
+}

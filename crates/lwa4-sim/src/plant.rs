@@ -257,6 +257,20 @@ impl Plant {
         forward_kinematics(&self.robot, &mut self.ws, q).map_err(SimError::Kin)
     }
 
+    /// The **kinematics** stage taken from another workspace that holds the position stage
+    /// of a robot with the same kinematics at the same `q` (the controller's, just
+    /// evaluated): copies the world body frames, joint axes, motion subspaces and tool point
+    /// instead of recomputing them. Bitwise the same result as [`Plant::kinematics`] when
+    /// the two robots differ only in inertias (as a plant built by [`Robot::with_scaled_masses`]
+    /// does); the caller guarantees that, and the `q`.
+    pub fn kinematics_from(&mut self, other: &Workspace) {
+        self.ws.rot.copy_from_slice(&other.rot);
+        self.ws.pos.copy_from_slice(&other.pos);
+        self.ws.axis.copy_from_slice(&other.axis);
+        self.ws.motion.copy_from_slice(&other.motion);
+        self.ws.tool = other.tool;
+    }
+
     /// The named **dynamics** stage, after [`Plant::kinematics`] at the same `q`: thesis
     /// eq. 5.8 solved for `q̈` into `qdd`.
     pub fn dynamics(&mut self, t: f64, qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<()> {

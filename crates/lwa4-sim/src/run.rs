@@ -76,6 +76,10 @@ struct ClosedLoop {
     tau: Vec<f64>,
     control_evaluations: u64,
     timers: Option<StageTimes>,
+    /// Reuse the controller's forward kinematics when it has just run at the same `q`.
+    share_kinematics: bool,
+    /// The `q` of the controller's last evaluation (to know when sharing is valid).
+    control_q: Vec<f64>,
 }
 
 /// A controller error during the run: a non-finite state means divergence.
@@ -107,6 +111,7 @@ impl ClosedLoop {
         let mut clock = self.timers.is_some().then(Instant::now);
         let out = self.controller.step(t, q, qd).map_err(|e| control_error(t, e))?;
         self.tau.copy_from_slice(out.tau.as_slice());
+        self.control_q.copy_from_slice(q);
         self.control_evaluations += 1;
         if let Some(tm) = self.timers.as_mut() {
             tm.control += lap(&mut clock);
@@ -133,8 +138,13 @@ impl OdeSystem for ClosedLoop {
             self.control(t, q, qd)?;
         }
         let mut clock = self.timers.is_some().then(Instant::now);
-        // Kinematics: plant forward kinematics at q.
-        self.plant.kinematics(q)?;
+        // Kinematics: plant forward kinematics at q — or the controller's, when it has just
+        // computed them at this very q (same kinematic model, bitwise the same numbers).
+        if self.share_kinematics && self.control_q.as_slice() == q {
+            self.plant.kinematics_from(self.controller.workspace());
+        } else {
+            self.plant.kinematics(q)?;
+        }
         let tk = lap(&mut clock);
         // Dynamics: q̈ = M⁻¹ (τ − C q̇ − G − F(q̇) − ξ_d) (eq. 5.8).
         let (dq, dqd) = dy.split_at_mut(n);
@@ -299,6 +309,8 @@ impl Simulation {
                 tau: vec![0.0; n],
                 control_evaluations: 0,
                 timers: sim.stage_timers.then(StageTimes::default),
+                share_kinematics: sim.share_kinematics,
+                control_q: vec![f64::NAN; n],
             },
             stepper: RkStepper::new(tableau, 2 * n),
             kind: sim.integrator,

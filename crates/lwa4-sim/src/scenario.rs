@@ -157,6 +157,13 @@ pub struct SimSpec {
     /// record); reported in the metrics. Off by default (it costs a clock read per stage).
     #[serde(default)]
     pub stage_timers: bool,
+    /// Let the plant reuse the controller's forward kinematics when the controller has just
+    /// evaluated at the same `q` (every stage in continuous mode, the first stage after a
+    /// hold update): the two share one kinematic model (the plant differs only in inertias,
+    /// friction and disturbance), so the numbers are bitwise the same and a forward-
+    /// kinematics pass per evaluation is saved. Default on; off recomputes them.
+    #[serde(default = "SimSpec::yes")]
+    pub share_kinematics: bool,
 }
 
 impl SimSpec {
@@ -171,6 +178,9 @@ impl SimSpec {
     }
     fn default_record() -> f64 {
         0.01
+    }
+    fn yes() -> bool {
+        true
     }
 
     /// Switches to the thesis's 10 ms step (record interval at least one step).
@@ -191,6 +201,7 @@ impl Default for SimSpec {
             tolerance: Tolerance::default(),
             max_step: None,
             stage_timers: false,
+            share_kinematics: true,
         }
     }
 }
