@@ -83,6 +83,15 @@ enum Command {
         /// Print the metrics as JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Stream the run to the Foxglove app (websocket, ws://127.0.0.1:PORT) at real-time
+        /// speed while it runs (built with the `live` feature).
+        #[cfg(feature = "live")]
+        #[arg(long)]
+        live: bool,
+        /// Port of the live view.
+        #[cfg(feature = "live")]
+        #[arg(long, default_value_t = 8765)]
+        port: u16,
     },
     /// Print a scenario as JSON (or TOML), to copy and edit.
     Show {
@@ -146,6 +155,40 @@ impl Progress {
     }
 }
 
+/// Runs `s` with a progress bar.
+fn run_with_bar(s: &Scenario) -> Result<lwa4_sim::RunResult, SimError> {
+    let mut progress = Progress::new(&s.name);
+    let result = lwa4_sim::run_with_progress(s, &mut |f| progress.update(f));
+    progress.finish();
+    result
+}
+
+/// Runs `s` at real-time speed, publishing every recorded sample to the Foxglove app.
+#[cfg(feature = "live")]
+fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
+    let mut sim = lwa4_sim::Simulation::new(s)?;
+    let mut view = lwa4_sim::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
+    eprintln!("live view: connect the Foxglove app to ws://127.0.0.1:{} (Ctrl-C stops)", view.port());
+    let started = Instant::now();
+    let mut published = 0;
+    loop {
+        let more = sim.step()?;
+        while published < sim.series().len() {
+            // Real time: wait until the wall clock reaches the sample's time.
+            let t = sim.series().t[published];
+            let wait = Duration::from_secs_f64(t).saturating_sub(started.elapsed());
+            std::thread::sleep(wait);
+            view.publish(sim.series(), published)?;
+            published += 1;
+        }
+        if !more {
+            break;
+        }
+    }
+    view.stop();
+    Ok(sim.finish())
+}
+
 /// Writes `text` to stdout; a closed pipe (`lwa4 urdf | head`) is not an error.
 fn emit(text: &str) {
     use std::io::Write;
@@ -165,7 +208,22 @@ fn run(command: Command) -> Result<(), SimError> {
                 say!("{name:<18} {}", s.description);
             }
         }
-        Command::Run { scenario, dt, duration, model, integrator, out, no_mcap, no_plots, json } => {
+        #[cfg_attr(not(feature = "live"), allow(unused_variables))]
+        Command::Run {
+            scenario,
+            dt,
+            duration,
+            model,
+            integrator,
+            out,
+            no_mcap,
+            no_plots,
+            json,
+            #[cfg(feature = "live")]
+            live,
+            #[cfg(feature = "live")]
+            port,
+        } => {
             let mut s = Scenario::resolve(&scenario)?;
             if let Some(dt) = dt {
                 s.sim.dt = dt;
@@ -190,10 +248,10 @@ fn run(command: Command) -> Result<(), SimError> {
                 };
             }
             s.validate()?;
-            let mut progress = Progress::new(&s.name);
-            let result = lwa4_sim::run_with_progress(&s, &mut |f| progress.update(f));
-            progress.finish();
-            let result = result?;
+            #[cfg(feature = "live")]
+            let result = if live { run_live(&s, port)? } else { run_with_bar(&s)? };
+            #[cfg(not(feature = "live"))]
+            let result = run_with_bar(&s)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
             let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
             if json {
