@@ -12,7 +12,9 @@
 //! 3. **record** — after the step's first stage (which is at the step's start state, so
 //!    nothing is recomputed): the tool point and `J` of the plant, `e = x_d − x`,
 //!    manipulability, `uᵀ J Jᵀ u`, clearances; then the full-rate metrics and, every
-//!    record interval, one sample of the [`Series`];
+//!    record interval, one sample of the [`Series`] (τ, `ė_N` and the objective value are
+//!    those of the controller's last evaluation: at the step's start in continuous mode,
+//!    at the last update under a hold);
 //! 4. **integrate** — the remaining Runge–Kutta stages and the update of `y`.
 //!
 //! Nothing allocates after [`Simulation::new`]: stage buffers live in the
