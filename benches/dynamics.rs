@@ -2,34 +2,38 @@
 //! fixed pseudo-random state (seeded, inside the joint limits).
 //!
 //! Run: `cargo bench --bench dynamics -- --warm-up-time 1 --measurement-time 3`
+//! (`LWA4_BENCH_CLOCK=thread` to measure thread CPU time instead of wall time.)
 //!
-//! RESULTS-PLACEHOLDER
+//! Machine: 2 vCPUs of an "AMD EPYC" VM at 2.6 GHz, 23 GB, Linux; rustc 1.95.0, bench
+//! profile (opt-level 3, thin LTO, codegen-units 1), no target-cpu flags (SSE2 only).
+//! Other jobs were compiling on both cores throughout (load average 2–5), so wall times
+//! varied by up to 1.5× between runs; the figures are medians, the best of four wall-clock
+//! runs and of two thread-CPU-time runs (`LWA4_BENCH_CLOCK=thread`, see `common/mod.rs`).
+//!
+//! | call (7-DOF LWA4) | wall | thread CPU | target |
+//! |---|---|---|---|
+//! | rnea | 492 ns | 524 ns | ≤ 600 ns |
+//! | gravity | 296 ns | 279 ns | |
+//! | gravity_dot | 360 ns | 354 ns | |
+//! | bias | 525 ns | 492 ns | |
+//! | crba | 485 ns | 428 ns | ≤ 800 ns |
+//! | forward_dynamics (RNEA + CRBA + Cholesky) | 964 ns | 959 ns | |
+//! | kinetic_energy | 378 ns | 361 ns | |
+//! | potential_energy | 264 ns | 268 ns | |
+//!
+//! Every call includes forward kinematics (≈ 230 ns, a third of it `sin_cos`) and the
+//! argument checks. Before this work: rnea 655 ns, crba 561 ns (first run, similar load).
+
+mod common;
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use common::SplitMix;
+use criterion::Criterion;
+use criterion::measurement::Measurement;
 use lwa4_kin::{Robot, Workspace};
 
-/// SplitMix64: a fixed, dependency-free state generator.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A vector of `n` values in `[-scale, scale]`.
-    fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {
-        (0..n).map(|_| scale * (2.0 * self.next() - 1.0)).collect()
-    }
-}
-
-fn dynamics(c: &mut Criterion) {
+fn dynamics<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let robot = Robot::lwa4();
     let mut ws = Workspace::new(&robot);
     let mut rng = SplitMix(2);
@@ -76,5 +80,6 @@ fn dynamics(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dynamics);
-criterion_main!(benches);
+fn main() {
+    common::run(dynamics, dynamics);
+}

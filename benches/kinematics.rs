@@ -2,38 +2,46 @@
 //! fixed pseudo-random state (seeded, inside the joint limits).
 //!
 //! Run: `cargo bench --bench kinematics -- --warm-up-time 1 --measurement-time 3`
+//! (`LWA4_BENCH_CLOCK=thread` to measure thread CPU time instead of wall time.)
 //!
-//! Machine and figures: see the table below (filled from a run; the better of two runs,
-//! since other jobs shared the CPU).
+//! Machine: 2 vCPUs of an "AMD EPYC" VM at 2.6 GHz, 23 GB, Linux; rustc 1.95.0, bench
+//! profile (opt-level 3, thin LTO, codegen-units 1), no target-cpu flags (SSE2 only).
+//! Other jobs were compiling on both cores throughout (load average 2–5), so wall times
+//! varied by up to 1.8× between runs; the figures are medians, the best of four wall-clock
+//! runs and of two thread-CPU-time runs (`LWA4_BENCH_CLOCK=thread`, see `common/mod.rs`).
 //!
-//! RESULTS-PLACEHOLDER
+//! | call (7-DOF LWA4) | wall | thread CPU | target |
+//! |---|---|---|---|
+//! | forward_kinematics | 233 ns | 250 ns | |
+//! | tool_position | 234 ns | 270 ns | |
+//! | link_poses (8 frames as Iso3) | 465 ns | 497 ns | |
+//! | tool_jacobian | 257 ns | 270 ns | ≤ 300 ns |
+//! | point_jacobian | 279 ns | 315 ns | |
+//! | tool_jacobian_dot | 351 ns | 328 ns | |
+//! | tool_jdot_qd | 361 ns | 312 ns | |
+//! | manipulability | 331 ns | 284 ns | |
+//! | manipulability_gradient | 495 ns | 532 ns | ≤ 1.5 µs |
+//! | manipulability_gradient_dot | 1.37 µs | 1.12 µs | |
+//! | det_jjt_gradient | 444 ns | 490 ns | |
+//! | det_jjt_gradient_dot | 1.20 µs | 1.05 µs | |
+//! | compatibility_gradient | 493 ns | 490 ns | |
+//! | compatibility_gradient_dot | 1.05 µs | 1.03 µs | |
+//!
+//! Every call includes forward kinematics (seven `sin_cos`, about 75 ns of it) and the
+//! argument checks. Before the FK/`link_poses` work of this issue: forward_kinematics
+//! 287 ns, link_poses 12.7 µs, tool_jacobian 336 ns (first run, similar load).
+
+mod common;
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use common::SplitMix;
+use criterion::Criterion;
+use criterion::measurement::Measurement;
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::Vector3;
 
-/// SplitMix64: a fixed, dependency-free state generator.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A vector of `n` values in `[-scale, scale]`.
-    fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {
-        (0..n).map(|_| scale * (2.0 * self.next() - 1.0)).collect()
-    }
-}
-
-fn kinematics(c: &mut Criterion) {
+fn kinematics<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let robot = Robot::lwa4();
     let mut ws = Workspace::new(&robot);
     let mut rng = SplitMix(2);
@@ -104,5 +112,6 @@ fn kinematics(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics);
-criterion_main!(benches);
+fn main() {
+    common::run(kinematics, kinematics);
+}
