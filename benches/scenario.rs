@@ -11,8 +11,20 @@
 //! Targets (issue 4): ≤ 120 ms continuous, ≤ 60 ms with the 1 kHz hold (≥ 160× and ≥ 330×
 //! real time).
 //!
-//! RESULTS: see the table below (criterion median; 2 shared cores, other builds running,
-//! so figures vary by ±20 % between runs).
+//! Measured (criterion median; 2 shared cores of an AMD EPYC with other helpers' builds
+//! running — load average 1.5–2 for these figures, 4–5 doubles them):
+//!
+//! | run | ms | target | per step |
+//! |---|---|---|---|
+//! | continuous (3 control + 3 plant evaluations per step) | 119 | ≤ 120 | 5.9 µs |
+//! | 1 kHz hold (1 control + 3 plant evaluations per step) | 82 | ≤ 60 | 4.1 µs |
+//!
+//! Where a step's time goes (stage timers, `sim.stage_timers`, hold run): plant dynamics
+//! (articulated-body algorithm) ≈ 0.65 µs per evaluation, plant forward kinematics
+//! ≈ 0.26 µs (skipped when the controller has just computed it at the same `q`), one
+//! control step ≈ 1.1 µs, recording and metrics ≈ 0.25 µs, Runge–Kutta arithmetic
+//! ≈ 0.15 µs. The hold target needs the plant's kinematics and dynamics together near
+//! 0.5 µs per evaluation; they take ≈ 0.9 µs.
 
 use std::hint::black_box;
 
