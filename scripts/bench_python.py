@@ -57,7 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=10_000, help="batch size N (default 10000)")
     ap.add_argument("--calls", type=int, default=20_000, help="calls per per-call timing run")
-    ap.add_argument("--repeat", type=int, default=5, help="timing runs; the best is kept")
+    ap.add_argument("--repeat", type=int, default=7, help="timing runs; the best is kept")
     args = ap.parse_args()
 
     r = lwa4.Robot.lwa4()
@@ -133,7 +133,7 @@ def main() -> None:
         ("crba / mass_matrix", lambda: r.mass_matrix_batch(qs), loop_pin_crba, loop_lwa4_crba),
         ("frame Jacobian (LWA)", lambda: r.jacobian_batch(qs), loop_pin_jac, loop_lwa4_jac),
     ]
-    reps = max(3, args.repeat // 2)
+    reps = args.repeat
     print(f"Batch of N = {n} (ms per batch, best of {reps})")
     print(f"{'':24}{'lwa4 *_batch':>14}{'pin loop':>11}{'lwa4 loop':>11}{'pin loop / batch':>18}")
     for name, ours, pin_loop, our_loop in batch:
