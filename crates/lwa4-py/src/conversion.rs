@@ -113,9 +113,10 @@ pub fn vector<'py>(ob: &Bound<'py, PyAny>, what: &str, n: usize) -> PyResult<Vec
 
 /// Reads a 3-vector (a point, a direction, an offset, gravity).
 pub fn vec3(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec3> {
-    let v = vector(ob, what, 3)?;
-    let s = v.as_slice();
-    Ok(Vec3::new(s[0], s[1], s[2]))
+    match *vector(ob, what, 3)?.as_slice() {
+        [x, y, z] => Ok(Vec3::new(x, y, z)),
+        _ => Err(error::dimension(format!("{what}: expected 3 elements"))),
+    }
 }
 
 /// Reads a 3×3 matrix.
