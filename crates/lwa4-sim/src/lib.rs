@@ -28,8 +28,12 @@
 //! | writing a run to a directory | [`output`] | — |
 //! | every experiment next to the thesis's figures | [`reproduce`] | §6.3 |
 //!
-//! The `lwa4` binary (feature `cli`, on by default) wraps these: `lwa4 list`,
-//! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`.
+//! The `lwa4` command line wraps these: `lwa4 list`, `lwa4 run NAME|FILE`,
+//! `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`. Its implementation is [`cli`] (feature
+//! `cli`, on by default: clap and indicatif); the binary is the root package's
+//! (`cargo run --release -- list` from the repository root, `cargo install --path .`).
+//! The `live` feature adds `record::live` (and `lwa4 run NAME --live`): the Foxglove
+//! websocket server.
 //!
 //! The run loop allocates nothing after [`Simulation::new`]; the `alloc` test counts
 //! allocations to prove it.
@@ -37,6 +41,8 @@
 #![warn(missing_docs)]
 
 pub mod aba;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod error;
 pub mod integrator;
 pub mod metrics;

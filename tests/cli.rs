@@ -1,9 +1,10 @@
-//! The `lwa4` binary: every subcommand, and bad input gives one line on stderr and exit 2.
+//! The `lwa4` binary (src/bin/lwa4.rs, `lwa4_sim::cli`): every subcommand, and bad input
+//! gives one line on stderr and exit 2.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-use lwa4_sim::{Metrics, Scenario};
+use lwa4::sim::{Metrics, Scenario};
 
 fn lwa4(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lwa4")).args(args).output().expect("the lwa4 binary runs")
@@ -42,7 +43,7 @@ fn list_names_the_eight_experiments() {
     let o = lwa4(&["list"]);
     assert!(o.status.success());
     let text = stdout(&o);
-    for name in lwa4_sim::BUILTIN {
+    for name in lwa4::sim::BUILTIN {
         assert!(text.lines().any(|l| l.starts_with(name)), "{name} missing from:\n{text}");
     }
     assert_eq!(text.lines().count(), 8);
@@ -64,10 +65,10 @@ fn urdf_prints_the_built_in_arm() {
     let o = lwa4(&["urdf"]);
     assert!(o.status.success());
     let xml = stdout(&o);
-    let robot = lwa4_kin::Robot::from_urdf_str(&xml, &Default::default()).unwrap();
+    let robot = lwa4::kin::Robot::from_urdf_str(&xml, &Default::default()).unwrap();
     assert_eq!(robot.dof(), 7);
-    let mut ws = lwa4_kin::Workspace::new(&robot);
-    let p = lwa4_kin::tool_position(&robot, &mut ws, &lwa4_kin::LWA4_Q0).unwrap();
+    let mut ws = lwa4::kin::Workspace::new(&robot);
+    let p = lwa4::kin::tool_position(&robot, &mut ws, &lwa4::kin::LWA4_Q0).unwrap();
     assert!((p - nalgebra::Vector3::new(0.478922, 0.0, 0.793743)).norm() < 1e-6);
 }
 
@@ -123,8 +124,8 @@ fn run_json_with_overrides_and_a_scenario_file() {
     assert!(!out.join("tracking_error.png").exists());
     let ran = Scenario::load(out.join("scenario.json")).unwrap();
     assert_eq!(ran.sim.dt, 0.01);
-    assert_eq!(ran.controller.model, lwa4_ctrl::BiasModel::Full);
-    assert_eq!(ran.sim.integrator, lwa4_sim::IntegratorKind::Rk4);
+    assert_eq!(ran.controller.model, lwa4::ctrl::BiasModel::Full);
+    assert_eq!(ran.sim.integrator, lwa4::sim::IntegratorKind::Rk4);
 }
 
 #[test]
@@ -191,7 +192,7 @@ fn reproduce_writes_the_report() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let md = std::fs::read_to_string(&report).unwrap();
-    for name in lwa4_sim::BUILTIN {
+    for name in lwa4::sim::BUILTIN {
         assert!(md.contains(&format!("## `{name}`")), "{name} section missing");
         assert!(out.join(name).join("metrics.json").exists());
     }

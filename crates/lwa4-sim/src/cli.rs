@@ -1,15 +1,22 @@
-//! `lwa4`: run the thesis's experiments from the command line.
+//! The `lwa4` command line (feature `cli`, on by default): run the thesis's experiments.
 //!
 //! ```text
 //! lwa4 list                         the built-in scenarios
 //! lwa4 run impact_max               run one, print its metrics, write out/impact_max/
 //! lwa4 run my.json --dt 0.01        a scenario file, with overrides
 //! lwa4 show impact_max > my.json    a scenario as JSON, to copy and edit
-//! lwa4 reproduce                    all eight, and docs/reproduction.md
+//! lwa4 reproduce                    all eight, and docs/reproduction.md with its figures
 //! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
 //! ```
 //!
-//! Errors are one line on stderr and exit code 2.
+//! The binary itself lives in the root package `lwa4` (`src/bin/lwa4.rs`, one line calling
+//! [`main`]), so from the repository root `cargo run --release -- list` and
+//! `cargo install --path .` work; this crate only holds the implementation, behind the
+//! `cli` feature, so that library users (the Python module) can turn clap and indicatif
+//! off. With the `live` feature as well, `lwa4 run NAME --live` streams the run to the
+//! Foxglove app.
+//!
+//! Errors are one line on stderr and exit code 2, never a backtrace.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -19,7 +26,8 @@ use std::time::{Duration, Instant};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use lwa4_ctrl::BiasModel;
-use lwa4_sim::{IntegratorKind, SaveOptions, Scenario, SimError, reproduce};
+
+use crate::{IntegratorKind, SaveOptions, Scenario, SimError, reproduce};
 
 #[derive(Parser)]
 #[command(
@@ -156,18 +164,18 @@ impl Progress {
 }
 
 /// Runs `s` with a progress bar.
-fn run_with_bar(s: &Scenario) -> Result<lwa4_sim::RunResult, SimError> {
+fn run_with_bar(s: &Scenario) -> Result<crate::RunResult, SimError> {
     let mut progress = Progress::new(&s.name);
-    let result = lwa4_sim::run_with_progress(s, &mut |f| progress.update(f));
+    let result = crate::run_with_progress(s, &mut |f| progress.update(f));
     progress.finish();
     result
 }
 
 /// Runs `s` at real-time speed, publishing every recorded sample to the Foxglove app.
 #[cfg(feature = "live")]
-fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
-    let mut sim = lwa4_sim::Simulation::new(s)?;
-    let mut view = lwa4_sim::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
+fn run_live(s: &Scenario, port: u16) -> Result<crate::RunResult, SimError> {
+    let mut sim = crate::Simulation::new(s)?;
+    let mut view = crate::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
     eprintln!("live view: connect the Foxglove app to ws://127.0.0.1:{} (Ctrl-C stops)", view.port());
     let started = Instant::now();
     let mut published = 0;
@@ -203,7 +211,7 @@ macro_rules! say {
 fn run(command: Command) -> Result<(), SimError> {
     match command {
         Command::List => {
-            for name in lwa4_sim::BUILTIN {
+            for name in crate::BUILTIN {
                 let s = Scenario::builtin(name)?;
                 say!("{name:<18} {}", s.description);
             }
@@ -253,7 +261,7 @@ fn run(command: Command) -> Result<(), SimError> {
             #[cfg(not(feature = "live"))]
             let result = run_with_bar(&s)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-            let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            let saved = crate::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
             if json {
                 let text = serde_json::to_string_pretty(&result.metrics)
                     .map_err(|e| SimError::Parse { what: "metrics (to JSON)".into(), reason: e.to_string() })?;
@@ -305,7 +313,9 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn main() -> ExitCode {
+/// Parses the command line (`std::env::args`), runs the subcommand and returns the exit
+/// code: success, or 2 after one line on stderr for bad arguments, bad input or a failed run.
+pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
