@@ -16,11 +16,22 @@
 //! | `InertiaError` | non-positive mass, inertia not positive definite | `InvalidInertia` |
 //! | `ParameterError` | a parameter out of its domain (zero direction, bad limits, ...) | `InvalidParameter` |
 //! | `SingularError` | a quantity undefined at this configuration | `Singular` |
+//! | `ScenarioError` | a scenario that cannot run: bad field, unknown name or override, unparsable text | — |
+//! | `SimulationError` | a run that failed on its way: divergence, adaptive step too small | — |
+//!
+//! `lwa4_ctrl::CtrlError` and `lwa4_sim::SimError` map onto the same classes
+//! ([`ctrl_err`], [`sim_err`]): a wrong length is a `DimensionError`, NaN a
+//! `NonFiniteError`, a bad gain or radius a `ParameterError`, the exact pseudo-inverse at a
+//! singularity a `SingularError` (also when it stops a run: the message then says when), a
+//! scenario field out of range a `ScenarioError`, a file that cannot be read an `OSError`.
 //!
 //! A Rust panic would surface as `pyo3_runtime.PanicException`; none is reachable from
 //! Python input (the tests feed garbage to every method to check that).
 
+use lwa4_ctrl::CtrlError;
 use lwa4_kin::KinError;
+use lwa4_sim::SimError;
+use lwa4_sim::record::SimOutputError;
 use pyo3::create_exception;
 use pyo3::exceptions::{
     PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyNotADirectoryError, PyOSError, PyPermissionError,
@@ -48,6 +59,18 @@ create_exception!(lwa4, ModelError, Error, "The model is invalid, or a joint or 
 create_exception!(lwa4, InertiaError, Error, "Inertial parameters are not physical (mass, positive definiteness).");
 create_exception!(lwa4, ParameterError, Error, "A parameter is outside its domain (zero direction, bad limits, ...).");
 create_exception!(lwa4, SingularError, Error, "The configuration is singular for the requested quantity.");
+create_exception!(
+    lwa4,
+    ScenarioError,
+    Error,
+    "A scenario cannot run: a field out of range, an unknown name or override, unparsable JSON/TOML."
+);
+create_exception!(
+    lwa4,
+    SimulationError,
+    Error,
+    "A run failed on its way: the closed loop diverged, or the adaptive step fell below its minimum."
+);
 
 /// Adds the exception classes to the module (called from the module initialiser).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -62,6 +85,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InertiaError", py.get_type::<InertiaError>())?;
     m.add("ParameterError", py.get_type::<ParameterError>())?;
     m.add("SingularError", py.get_type::<SingularError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
     Ok(())
 }
 
@@ -77,6 +102,11 @@ pub fn kin_err_at(e: KinError, row: usize) -> PyErr {
 
 fn kin_err_prefixed(e: KinError, prefix: &str) -> PyErr {
     let msg = format!("{prefix}{e}");
+    kin_class(&e, msg)
+}
+
+/// The class of a `KinError`, raised with the message `msg`.
+fn kin_class(e: &KinError, msg: String) -> PyErr {
     match e {
         KinError::DimensionMismatch { .. } | KinError::WorkspaceMismatch { .. } => DimensionError::new_err(msg),
         KinError::NonFinite { .. } => NonFiniteError::new_err(msg),
@@ -93,6 +123,69 @@ fn kin_err_prefixed(e: KinError, prefix: &str) -> PyErr {
         // `KinError` is non-exhaustive: a variant added later is still an lwa4.Error.
         _ => Error::new_err(msg),
     }
+}
+
+/// Maps a `lwa4_ctrl` error to its Python class; the message is the Rust error's text.
+pub fn ctrl_err(e: CtrlError) -> PyErr {
+    let msg = e.to_string();
+    ctrl_class(&e, msg)
+}
+
+/// [`ctrl_err`] for row `row` of a batch call: the message starts with `row {row}: `.
+pub fn ctrl_err_at(e: CtrlError, row: usize) -> PyErr {
+    let msg = format!("row {row}: {e}");
+    ctrl_class(&e, msg)
+}
+
+/// The class of a `CtrlError`, raised with the message `msg`.
+fn ctrl_class(e: &CtrlError, msg: String) -> PyErr {
+    match e {
+        CtrlError::Kin(k) => kin_class(k, msg),
+        CtrlError::InvalidParameter { .. } => ParameterError::new_err(msg),
+        CtrlError::DimensionMismatch { .. } => DimensionError::new_err(msg),
+        CtrlError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        CtrlError::Singular { .. } => SingularError::new_err(msg),
+        CtrlError::Geometry(_) => ModelError::new_err(msg),
+        // NotPrepared cannot reach Python (the binding always builds through a controller);
+        // a variant added later is still an lwa4.Error.
+        _ => Error::new_err(msg),
+    }
+}
+
+/// Maps a `lwa4_sim` error to its Python class; the message is the Rust error's text.
+pub fn sim_err(e: SimError) -> PyErr {
+    let msg = e.to_string();
+    sim_class(&e, msg)
+}
+
+/// [`sim_err`] for item `i` of a `run_many` call: the message starts with `item {i}: `.
+pub fn sim_err_at(e: SimError, i: usize) -> PyErr {
+    let msg = format!("item {i}: {e}");
+    sim_class(&e, msg)
+}
+
+fn sim_class(e: &SimError, msg: String) -> PyErr {
+    match e {
+        SimError::InvalidScenario { .. } | SimError::UnknownScenario { .. } | SimError::Parse { .. } => {
+            ScenarioError::new_err(msg)
+        }
+        SimError::Io { .. } => PyOSError::new_err(msg),
+        SimError::Kin(k) | SimError::Dynamics { source: k, .. } => kin_class(k, msg),
+        SimError::Ctrl(c) | SimError::Control { source: c, .. } => ctrl_class(c, msg),
+        SimError::Output(SimOutputError::Io { path, source }) => io(&path.display().to_string(), source),
+        SimError::Diverged { .. } | SimError::StepTooSmall { .. } => SimulationError::new_err(msg),
+        _ => Error::new_err(msg),
+    }
+}
+
+/// A scenario field or override that is out of range or unknown.
+pub fn scenario(msg: String) -> PyErr {
+    ScenarioError::new_err(msg)
+}
+
+/// A parameter out of its domain, found by the binding (an unknown policy name, ...).
+pub fn parameter(msg: String) -> PyErr {
+    ParameterError::new_err(msg)
 }
 
 /// A shape or length error raised by the conversion layer.

@@ -14,28 +14,49 @@
 //! | `conversion.rs` | numpy ↔ Rust: dtype conversion, shape and NaN checks, output arrays |
 //! | `batch.rs` | `(N, n)` batch calls: GIL released, rows spread over cores by rayon |
 //! | `robot.rs` | `lwa4.Robot` (kinematics, dynamics, measures) |
+//! | `controller.rs` | `lwa4.Controller` and the trajectories (`ReferenceTrajectory`, ...) |
+//! | `objectives.rs` | `lwa4.objectives.*` (thesis §5.5) and `lwa4.Sphere` |
+//! | `sim.rs` | `lwa4.Scenario`, `lwa4.Run`, `lwa4.run`, `lwa4.run_many` |
 //!
-//! Controllers and simulation bindings join as `controller.rs` and `sim.rs`, each adding
-//! its classes to the export list below.
+//! The objective classes are exported here and re-exported by `python/lwa4/objectives.py`
+//! as the public `lwa4.objectives` (their `__module__`).
 
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod controller;
 pub mod conversion;
 pub mod error;
+pub mod objectives;
 pub mod robot;
+pub mod sim;
 
 use pyo3::prelude::*;
 
 /// lwa4: self-motion (null-space) control of kinematically redundant arms, with the SCHUNK
 /// LWA4 built in. Kinematics and dynamics of serial chains (built-in arm, DH table or
-/// URDF) with numpy arrays in and out.
+/// URDF), the thesis's controller and objectives, and closed-loop simulations, with numpy
+/// arrays in and out.
 #[pymodule(name = "_lwa4")]
 pub mod lwa4_module {
     use pyo3::prelude::*;
 
     #[pymodule_export]
     use crate::robot::PyRobot;
+
+    #[pymodule_export]
+    use crate::controller::{
+        PyConstantTarget, PyController, PyPathSegment, PyPathTrajectory, PyReferenceTrajectory, PySampledTrajectory,
+        PyTrajectory,
+    };
+
+    #[pymodule_export]
+    use crate::objectives::{
+        ImpactForce, JointLimits, JointMotion, Manipulability, Obstacles, PotentialEnergy, PyObjective, PySphere, Sum,
+    };
+
+    #[pymodule_export]
+    use crate::sim::{PyRun, PyScenario, run, run_many, scenario, scenarios};
 
     /// The thesis start configuration q0 = (0, −25, 0, −35, 0, 0, 0)° in rad.
     #[pymodule_export]

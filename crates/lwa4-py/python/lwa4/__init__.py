@@ -10,16 +10,35 @@ GIL and uses all cores.
 >>> r.jacobian(lwa4.LWA4_Q0).shape
 (6, 7)
 
+The thesis's controller (eq. 5.9 with the null-space subtask of eq. 5.14) and its
+objectives (``lwa4.objectives``, thesis §5.5):
+
+>>> traj = lwa4.ReferenceTrajectory(r, lwa4.LWA4_Q0)
+>>> ctrl = lwa4.Controller(r, traj, kp=100, kv=100, kn=100,
+...                        objective=lwa4.objectives.Manipulability(k=50))
+>>> tau, diag = ctrl.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
+>>> tau.shape, sorted(diag)[:3]
+((7,), ['compatibility', 'damping', 'det_jjt'])
+
+Closed-loop simulations of the thesis experiments (``lwa4.scenarios()``):
+
+>>> run = lwa4.run("singularity", duration=0.2)
+>>> run.q.shape, run.metrics["max_abs_error_m"]["norm"] < 1e-3
+((21, 7), True)
+
 Errors: every error lwa4 raises on purpose is a ``lwa4.Error`` (a ``ValueError``):
 ``DimensionError``, ``NonFiniteError``, ``InputError``, ``UrdfError``,
 ``UnknownLinkError``, ``ModelError``, ``InertiaError``, ``ParameterError``,
-``SingularError``; a file that cannot be read raises ``FileNotFoundError`` (an
-``OSError``).
+``SingularError``, ``ScenarioError``, ``SimulationError``; a file that cannot be read
+raises ``FileNotFoundError`` (an ``OSError``).
 """
 
+from lwa4 import objectives as objectives
 from lwa4._lwa4 import (
     LWA4_Q0 as LWA4_Q0,
     LWA4_TOOL as LWA4_TOOL,
+    ConstantTarget as ConstantTarget,
+    Controller as Controller,
     DimensionError as DimensionError,
     Error as Error,
     InertiaError as InertiaError,
@@ -27,16 +46,32 @@ from lwa4._lwa4 import (
     ModelError as ModelError,
     NonFiniteError as NonFiniteError,
     ParameterError as ParameterError,
+    PathSegment as PathSegment,
+    PathTrajectory as PathTrajectory,
+    ReferenceTrajectory as ReferenceTrajectory,
     Robot as Robot,
+    Run as Run,
+    SampledTrajectory as SampledTrajectory,
+    Scenario as Scenario,
+    ScenarioError as ScenarioError,
+    SimulationError as SimulationError,
     SingularError as SingularError,
+    Sphere as Sphere,
+    Trajectory as Trajectory,
     UnknownLinkError as UnknownLinkError,
     UrdfError as UrdfError,
     __version__ as __version__,
+    run as run,
+    run_many as run_many,
+    scenario as scenario,
+    scenarios as scenarios,
 )
 
 __all__ = [
     "LWA4_Q0",
     "LWA4_TOOL",
+    "ConstantTarget",
+    "Controller",
     "DimensionError",
     "Error",
     "InertiaError",
@@ -44,9 +79,24 @@ __all__ = [
     "ModelError",
     "NonFiniteError",
     "ParameterError",
+    "PathSegment",
+    "PathTrajectory",
+    "ReferenceTrajectory",
     "Robot",
+    "Run",
+    "SampledTrajectory",
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
     "SingularError",
+    "Sphere",
+    "Trajectory",
     "UnknownLinkError",
     "UrdfError",
     "__version__",
+    "objectives",
+    "run",
+    "run_many",
+    "scenario",
+    "scenarios",
 ]

@@ -1,0 +1,664 @@
+//! `lwa4.Controller` and the trajectories it tracks.
+//!
+//! - The trajectory classes wrap an `Arc<dyn lwa4_ctrl::Trajectory>`:
+//!   `ReferenceTrajectory` (DESIGN §5, from the tool point at `q0`), `PathTrajectory`
+//!   (lines, arcs and holds with quintic timing, built from `PathSegment`s),
+//!   `ConstantTarget` and `SampledTrajectory` (a clamped cubic spline through samples).
+//!   All derive from `lwa4.Trajectory`, whose `sample(t)` returns `(x_d, ẋ_d, ẍ_d)`.
+//! - `Controller` wraps one [`lwa4_ctrl::Controller`]: thesis eq. 5.9 with the subtask of
+//!   eq. 5.14. `step(t, q, qd)` returns the torque and a dict with every field of
+//!   [`lwa4_ctrl::StepOutput`]; `torque(t, q, qd)` only the torque (cheaper);
+//!   `torque_batch` takes `(N,)`, `(N, n)`, `(N, n)` arrays, releases the GIL and uses all
+//!   cores.
+//!
+//! # Threads
+//!
+//! As `lwa4.Robot` (see [`crate::robot`]): the class is `frozen`; the working controller
+//! sits behind a `Mutex` that is only `try_lock`ed; a thread that finds it taken steps a
+//! fresh clone of the pristine `template` instead of waiting. A step depends only on its
+//! inputs (the controller keeps no history between steps), so every path gives the same
+//! numbers. Batch calls clone the template once per rayon task.
+
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
+
+use lwa4_ctrl::{
+    BiasModel, ConstantTarget, Controller, ControllerConfig, GainValue, GainsSpec, Path, PathSegment, PinvPolicy,
+    ReferenceTrajectory, SampledTrajectory, Setpoint, StepOutput, Trajectory,
+};
+use lwa4_kin::math::Vec3;
+use numpy::{PyArray1, PyArrayDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::batch;
+use crate::conversion::{any_vector, array_out, gain, points, rows, vec_out, vec3, vector};
+use crate::error::{self, ctrl_err, ctrl_err_at};
+use crate::objectives::{PySphere, objective_arg, objective_object};
+use crate::robot::PyRobot;
+
+type Vector1<'py> = Bound<'py, PyArray1<f64>>;
+type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
+// ---------------------------------------------------------------------- trajectories
+
+/// Base class of the desired tool trajectories ``x_d(t)`` with analytic ``ẋ_d``, ``ẍ_d``
+/// (world frame, m, m/s, m/s²). Before its start and after its end a trajectory holds its
+/// end points at rest.
+#[pyclass(module = "lwa4", name = "Trajectory", frozen, subclass)]
+pub struct PyTrajectory {
+    /// The Rust trajectory, shared with the controllers built on it.
+    pub inner: Arc<dyn Trajectory>,
+}
+
+fn setpoint<'py>(py: Python<'py>, sp: &Setpoint) -> (Vector1<'py>, Vector1<'py>, Vector1<'py>) {
+    (vec_out(py, sp.x.as_slice()), vec_out(py, sp.x_dot.as_slice()), vec_out(py, sp.x_ddot.as_slice()))
+}
+
+#[pymethods]
+impl PyTrajectory {
+    /// ``(x_d, ẋ_d, ẍ_d)`` at time ``t`` (each (3,)).
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> PyResult<(Vector1<'py>, Vector1<'py>, Vector1<'py>)> {
+        if !t.is_finite() {
+            return Err(error::non_finite(format!("t is not finite ({t})")));
+        }
+        Ok(setpoint(py, &self.inner.sample(t)))
+    }
+
+    /// ``(x_d, ẋ_d, ẍ_d)`` at every time of ``t`` (N,): three (N, 3) arrays.
+    fn sample_many<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<(Array<'py>, Array<'py>, Array<'py>)> {
+        let ts = any_vector(t, "t")?;
+        if let Some(i) = ts.iter().position(|x| !x.is_finite()) {
+            return Err(error::non_finite(format!("t[{i}] is not finite ({})", ts[i])));
+        }
+        let (mut x, mut v, mut a) = (Vec::with_capacity(3 * ts.len()), Vec::new(), Vec::new());
+        for &ti in &ts {
+            let sp = self.inner.sample(ti);
+            x.extend_from_slice(sp.x.as_slice());
+            v.extend_from_slice(sp.x_dot.as_slice());
+            a.extend_from_slice(sp.x_ddot.as_slice());
+        }
+        let n = ts.len();
+        Ok((array_out(py, &[n, 3], x)?, array_out(py, &[n, 3], v)?, array_out(py, &[n, 3], a)?))
+    }
+
+    /// First time at which the trajectory moves, s.
+    #[getter]
+    fn start_time(&self) -> f64 {
+        self.inner.start_time()
+    }
+
+    /// Time after which it holds still, s (may be ``inf``).
+    #[getter]
+    fn end_time(&self) -> f64 {
+        self.inner.end_time()
+    }
+}
+
+fn trajectory(t: impl Trajectory + 'static) -> PyTrajectory {
+    PyTrajectory { inner: Arc::new(t) }
+}
+
+/// The reference path of the thesis experiments (DESIGN §5; thesis Fig. 6.3), starting at
+/// the tool point of ``robot`` at ``q0`` (default: ``lwa4.LWA4_Q0``): 20 s of lines and a
+/// half circle, quintic timing, at rest at every corner. ``ReferenceTrajectory.at(p0)``
+/// starts it at a given point.
+#[pyclass(module = "lwa4", name = "ReferenceTrajectory", extends = PyTrajectory, frozen)]
+pub struct PyReferenceTrajectory {
+    p0: Vec3,
+}
+
+#[pymethods]
+impl PyReferenceTrajectory {
+    #[new]
+    #[pyo3(signature = (robot, q0=None))]
+    fn new(robot: &PyRobot, q0: Option<&Bound<'_, PyAny>>) -> PyResult<PyClassInitializer<Self>> {
+        let model = robot.model();
+        let q0 = match q0 {
+            Some(q) => vector(q, "q0", model.dof())?.as_slice().to_vec(),
+            None if model.dof() == lwa4_kin::LWA4_Q0.len() => lwa4_kin::LWA4_Q0.to_vec(),
+            None => return Err(error::dimension(format!("q0: required for a robot with {} joints", model.dof()))),
+        };
+        let r = ReferenceTrajectory::from_robot(&model, &q0).map_err(ctrl_err)?;
+        let p0 = r.start_point();
+        Ok(PyClassInitializer::from(trajectory(r)).add_subclass(PyReferenceTrajectory { p0 }))
+    }
+
+    /// The reference path starting at the world point ``p0`` (3,).
+    #[staticmethod]
+    fn at(py: Python<'_>, p0: &Bound<'_, PyAny>) -> PyResult<Py<PyReferenceTrajectory>> {
+        let p0 = vec3(p0, "p0")?;
+        let r = ReferenceTrajectory::new(p0).map_err(ctrl_err)?;
+        Py::new(py, PyClassInitializer::from(trajectory(r)).add_subclass(PyReferenceTrajectory { p0 }))
+    }
+
+    /// The start (and end) point ``p0`` (3,).
+    #[getter]
+    fn start_point<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.p0.as_slice())
+    }
+
+    /// Times of the corners, s: ``[0, 4, 8, 14, 17, 20]``.
+    #[getter]
+    fn corner_times(&self) -> Vec<f64> {
+        lwa4_ctrl::trajectory::REFERENCE_CORNERS.to_vec()
+    }
+}
+
+/// One segment of a ``PathTrajectory``: ``PathSegment.line(to, duration)``,
+/// ``PathSegment.arc(center, axis, angle, duration)`` or ``PathSegment.hold(duration)``
+/// (world points, m; angles rad; durations s > 0).
+#[pyclass(module = "lwa4", name = "PathSegment", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyPathSegment {
+    seg: PathSegment,
+}
+
+#[pymethods]
+impl PyPathSegment {
+    /// A straight line from the current point to ``to`` (3,).
+    #[staticmethod]
+    fn line(to: &Bound<'_, PyAny>, duration: f64) -> PyResult<Self> {
+        Ok(PyPathSegment { seg: PathSegment::Line { to: vec3(to, "to")?, duration } })
+    }
+
+    /// The current point turned by ``angle`` about the line through ``center`` (3,) along
+    /// ``axis`` (3,) (right-hand rule).
+    #[staticmethod]
+    fn arc(center: &Bound<'_, PyAny>, axis: &Bound<'_, PyAny>, angle: f64, duration: f64) -> PyResult<Self> {
+        Ok(PyPathSegment {
+            seg: PathSegment::Arc { center: vec3(center, "center")?, axis: vec3(axis, "axis")?, angle, duration },
+        })
+    }
+
+    /// Stay at the current point.
+    #[staticmethod]
+    fn hold(duration: f64) -> Self {
+        PyPathSegment { seg: PathSegment::Hold { duration } }
+    }
+
+    /// ``"line"``, ``"arc"`` or ``"hold"``.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.seg {
+            PathSegment::Line { .. } => "line",
+            PathSegment::Arc { .. } => "arc",
+            PathSegment::Hold { .. } => "hold",
+        }
+    }
+
+    /// Duration, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.seg.duration()
+    }
+
+    fn __repr__(&self) -> String {
+        match self.seg {
+            PathSegment::Line { to, duration } => {
+                format!("PathSegment.line([{}, {}, {}], {duration})", to.x, to.y, to.z)
+            }
+            PathSegment::Arc { center: c, axis: a, angle, duration } => format!(
+                "PathSegment.arc([{}, {}, {}], [{}, {}, {}], {angle}, {duration})",
+                c.x, c.y, c.z, a.x, a.y, a.z
+            ),
+            PathSegment::Hold { duration } => format!("PathSegment.hold({duration})"),
+        }
+    }
+}
+
+/// A piecewise path from ``start`` (3,) at time ``t0``: ``segments`` is a list of
+/// ``PathSegment``, each timed by the quintic ``s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`` (at rest at
+/// every corner).
+#[pyclass(module = "lwa4", name = "PathTrajectory", extends = PyTrajectory, frozen)]
+pub struct PyPathTrajectory {
+    path: Path,
+}
+
+#[pymethods]
+impl PyPathTrajectory {
+    #[new]
+    #[pyo3(signature = (start, segments, t0=0.0))]
+    fn new(start: &Bound<'_, PyAny>, segments: &Bound<'_, PyAny>, t0: f64) -> PyResult<PyClassInitializer<Self>> {
+        let start = vec3(start, "start")?;
+        let mut segs = Vec::new();
+        for (i, s) in segments
+            .try_iter()
+            .map_err(|_| error::input("segments: expected a list of lwa4.PathSegment".into()))?
+            .enumerate()
+        {
+            let s = s?;
+            let seg = s
+                .cast::<PyPathSegment>()
+                .map_err(|_| error::input(format!("segments[{i}]: expected an lwa4.PathSegment")))?;
+            segs.push(seg.get().seg);
+        }
+        let path = Path::new(start, t0, &segs).map_err(ctrl_err)?;
+        Ok(PyClassInitializer::from(trajectory(path.clone())).add_subclass(PyPathTrajectory { path }))
+    }
+
+    /// First point (3,).
+    #[getter]
+    fn start_point<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.path.start_point().as_slice())
+    }
+
+    /// Last point (3,).
+    #[getter]
+    fn end_point<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.path.end_point().as_slice())
+    }
+
+    /// ``t0`` and the end time of every segment, s.
+    #[getter]
+    fn corner_times(&self) -> Vec<f64> {
+        self.path.corner_times()
+    }
+}
+
+/// Regulation to a fixed point ``x`` (3,): ``x_d = x``, ``ẋ_d = ẍ_d = 0``.
+#[pyclass(module = "lwa4", name = "ConstantTarget", extends = PyTrajectory, frozen)]
+pub struct PyConstantTarget {
+    x: Vec3,
+}
+
+#[pymethods]
+impl PyConstantTarget {
+    #[new]
+    fn new(x: &Bound<'_, PyAny>) -> PyResult<PyClassInitializer<Self>> {
+        let x = vec3(x, "x")?;
+        let c = ConstantTarget::new(x).map_err(ctrl_err)?;
+        Ok(PyClassInitializer::from(trajectory(c)).add_subclass(PyConstantTarget { x }))
+    }
+
+    /// The target (3,).
+    #[getter]
+    fn point<'py>(&self, py: Python<'py>) -> Vector1<'py> {
+        vec_out(py, self.x.as_slice())
+    }
+}
+
+/// Through user samples: points ``x`` (N, 3) at strictly increasing times ``t`` (N,),
+/// N ≥ 2, by a clamped cubic spline (C² inside, zero end velocities).
+#[pyclass(module = "lwa4", name = "SampledTrajectory", extends = PyTrajectory, frozen)]
+pub struct PySampledTrajectory;
+
+#[pymethods]
+impl PySampledTrajectory {
+    #[new]
+    fn new(t: &Bound<'_, PyAny>, x: &Bound<'_, PyAny>) -> PyResult<PyClassInitializer<Self>> {
+        let times = any_vector(t, "t")?;
+        let pts = points(x, "x")?;
+        let s = SampledTrajectory::new(&times, &pts).map_err(ctrl_err)?;
+        Ok(PyClassInitializer::from(trajectory(s)).add_subclass(PySampledTrajectory))
+    }
+}
+
+// ------------------------------------------------------------------------ controller
+
+/// Reads `model=`: "gravity" or "full".
+pub fn bias_model(s: &str) -> PyResult<BiasModel> {
+    match s {
+        "gravity" => Ok(BiasModel::Gravity),
+        "full" => Ok(BiasModel::Full),
+        other => Err(error::parameter(format!("model: expected 'gravity' or 'full', got '{other}'"))),
+    }
+}
+
+/// The name of a bias model.
+pub fn bias_model_name(m: BiasModel) -> &'static str {
+    match m {
+        BiasModel::Gravity => "gravity",
+        BiasModel::Full => "full",
+    }
+}
+
+/// Reads `pinv=` with its `threshold=`/`damping=` (None: the policy's default).
+pub fn pinv_policy(name: &str, threshold: Option<f64>, damping: Option<f64>) -> PyResult<PinvPolicy> {
+    let p = match name {
+        "exact" => {
+            if threshold.is_some() || damping.is_some() {
+                return Err(error::parameter(
+                    "pinv='exact' takes no threshold or damping (they belong to 'damped' and 'svd')".into(),
+                ));
+            }
+            PinvPolicy::Exact
+        }
+        "damped" => {
+            let PinvPolicy::Damped { threshold: t0, max_damping: d0 } = PinvPolicy::damped() else {
+                return Err(error::parameter("internal: damped default".into()));
+            };
+            PinvPolicy::Damped { threshold: threshold.unwrap_or(t0), max_damping: damping.unwrap_or(d0) }
+        }
+        "svd" => {
+            if damping.is_some() {
+                return Err(error::parameter("pinv='svd' takes no damping (only threshold)".into()));
+            }
+            let PinvPolicy::Svd { threshold: t0 } = PinvPolicy::svd() else {
+                return Err(error::parameter("internal: svd default".into()));
+            };
+            PinvPolicy::Svd { threshold: threshold.unwrap_or(t0) }
+        }
+        other => return Err(error::parameter(format!("pinv: expected 'exact', 'damped' or 'svd', got '{other}'"))),
+    };
+    p.validate().map_err(ctrl_err)?;
+    Ok(p)
+}
+
+/// `(name, threshold, damping)` of a policy.
+pub fn pinv_parts(p: &PinvPolicy) -> (&'static str, Option<f64>, Option<f64>) {
+    match *p {
+        PinvPolicy::Exact => ("exact", None, None),
+        PinvPolicy::Damped { threshold, max_damping } => ("damped", Some(threshold), Some(max_damping)),
+        PinvPolicy::Svd { threshold } => ("svd", Some(threshold), None),
+    }
+}
+
+/// The thesis's controller (eq. 5.9 with the subtask of eq. 5.14) for one robot.
+///
+/// ``Controller(robot, trajectory, kp=100, kv=100, kn=100, objective=None,
+/// model="gravity", pinv="exact", threshold=None, damping=None,
+/// compatibility_direction=(1, 0, 0), clearance=None, clearance_link_radius=0.0)``
+///
+/// - ``kp``, ``kv``: diagonal task gains (a number, or 3 values); ``kn``: the subtask gain
+///   ``K_N`` (a number, or n values); finite and ≥ 0;
+/// - ``objective``: an ``lwa4.objectives`` object (None: free self-motion, θ̈_N = 0);
+/// - ``model``: ``N_c`` = ``"gravity"`` (the thesis) or ``"full"`` (C q̇ + G);
+/// - ``pinv``: ``"exact"`` (J⁺ = Jᵀ(JJᵀ)⁻¹, eq. 5.7; ``lwa4.SingularError`` at a singular
+///   configuration), ``"damped"`` (damped least squares below ``threshold`` = ε on σ_min,
+///   with ``damping`` = λ_max; defaults 0.04, 0.04) or ``"svd"`` (singular values ≤
+///   ``threshold`` dropped; default 0.01);
+/// - ``compatibility_direction``: ``u`` of the ``uᵀ J Jᵀ u`` diagnostic;
+/// - ``clearance``: a list of ``lwa4.Sphere`` to report clearances against instead of the
+///   objective's obstacles (does not change the control law).
+///
+/// ``step(t, q, qd)`` returns ``(tau, diag)``; ``torque(t, q, qd)`` only ``tau``.
+///
+/// >>> import lwa4
+/// >>> r = lwa4.Robot.lwa4()
+/// >>> c = lwa4.Controller(r, lwa4.ReferenceTrajectory(r), objective=lwa4.objectives.Manipulability(50))
+/// >>> tau, diag = c.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
+/// >>> round(float(tau[1]), 1), float(diag["e"][0])
+/// (14.2, 0.0)
+#[pyclass(module = "lwa4", name = "Controller", frozen)]
+pub struct PyController {
+    dof: usize,
+    template: Mutex<Controller>,
+    state: Mutex<Controller>,
+    gains: GainsSpec,
+    objective: Option<lwa4_ctrl::ObjectiveSpec>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    // Every holder only runs Rust code that does not panic on valid input; a poisoned
+    // lock still holds a usable controller (each step overwrites all its scratch).
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl PyController {
+    /// Runs `f` with the working controller when free, else with a fresh clone of the
+    /// template (see the module docs).
+    fn with_ctrl<T>(&self, f: impl FnOnce(&mut Controller) -> T) -> T {
+        match self.state.try_lock() {
+            Ok(mut c) => f(&mut c),
+            Err(TryLockError::Poisoned(p)) => f(&mut p.into_inner()),
+            Err(TryLockError::WouldBlock) => {
+                let mut c = lock(&self.template).clone();
+                f(&mut c)
+            }
+        }
+    }
+}
+
+/// Every field of a step's output as a dict (arrays are new float64 arrays).
+fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let v = |s: &[f64]| vec_out(py, s);
+    d.set_item("t", o.t)?;
+    d.set_item("tau", v(o.tau.as_slice()))?;
+    d.set_item("x", v(o.x.as_slice()))?;
+    d.set_item("x_dot", v(o.x_dot.as_slice()))?;
+    d.set_item("x_d", v(o.x_d.as_slice()))?;
+    d.set_item("x_d_dot", v(o.x_d_dot.as_slice()))?;
+    d.set_item("x_d_ddot", v(o.x_d_ddot.as_slice()))?;
+    d.set_item("e", v(o.e.as_slice()))?;
+    d.set_item("e_dot", v(o.e_dot.as_slice()))?;
+    d.set_item("qdd_ref", v(o.qdd_ref.as_slice()))?;
+    d.set_item("g", v(o.g.as_slice()))?;
+    d.set_item("g_dot", v(o.g_dot.as_slice()))?;
+    d.set_item("e_n_dot", v(o.e_n_dot.as_slice()))?;
+    d.set_item("theta_n_dot", v(o.theta_n_dot.as_slice()))?;
+    d.set_item("theta_n_ddot", v(o.theta_n_ddot.as_slice()))?;
+    d.set_item("objective", o.objective)?;
+    d.set_item("manipulability", o.manipulability)?;
+    d.set_item("det_jjt", o.det_jjt)?;
+    d.set_item("compatibility", o.compatibility)?;
+    d.set_item("sigma_min", o.sigma_min)?;
+    d.set_item("damping", o.damping)?;
+    d.set_item("clearance", v(&o.clearance))?;
+    d.set_item("min_clearance", o.min_clearance)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (
+        robot, trajectory, kp=None, kv=None, kn=None, objective=None, model="gravity", pinv="exact",
+        threshold=None, damping=None, compatibility_direction=None, clearance=None, clearance_link_radius=0.0
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        robot: &PyRobot,
+        trajectory: &PyTrajectory,
+        kp: Option<&Bound<'_, PyAny>>,
+        kv: Option<&Bound<'_, PyAny>>,
+        kn: Option<&Bound<'_, PyAny>>,
+        objective: Option<&Bound<'_, PyAny>>,
+        model: &str,
+        pinv: &str,
+        threshold: Option<f64>,
+        damping: Option<f64>,
+        compatibility_direction: Option<&Bound<'_, PyAny>>,
+        clearance: Option<&Bound<'_, PyAny>>,
+        clearance_link_radius: f64,
+    ) -> PyResult<Self> {
+        let r = robot.model();
+        let n = r.dof();
+        let g = |ob: Option<&Bound<'_, PyAny>>, what: &str| match ob {
+            Some(o) => gain(o, what),
+            None => Ok(GainValue::Scalar(100.0)),
+        };
+        let gains = GainsSpec { kp: g(kp, "kp")?, kv: g(kv, "kv")?, kn: g(kn, "kn")? };
+        let config = ControllerConfig {
+            gains: gains.build(n).map_err(ctrl_err)?,
+            pinv: pinv_policy(pinv, threshold, damping)?,
+            model: bias_model(model)?,
+            compatibility_direction: match compatibility_direction {
+                Some(u) => vec3(u, "compatibility_direction")?,
+                None => Vec3::x(),
+            },
+        };
+        let spec = objective_arg(objective)?;
+        let built = spec.as_ref().map(|s| s.build()).transpose().map_err(ctrl_err)?;
+        let mut c = Controller::new(&r, Arc::clone(&trajectory.inner), built, config).map_err(ctrl_err)?;
+        if let Some(list) = clearance
+            && !list.is_none()
+        {
+            let mut spheres = Vec::new();
+            for (i, s) in list
+                .try_iter()
+                .map_err(|_| error::input("clearance: expected a list of lwa4.Sphere".into()))?
+                .enumerate()
+            {
+                let s = s?;
+                let s = s
+                    .cast::<PySphere>()
+                    .map_err(|_| error::input(format!("clearance[{i}]: expected an lwa4.Sphere")))?;
+                spheres.push(s.get().spec.build().map_err(ctrl_err)?);
+            }
+            c.set_clearance_monitor(spheres, clearance_link_radius).map_err(ctrl_err)?;
+        }
+        Ok(PyController { dof: n, template: Mutex::new(c.clone()), state: Mutex::new(c), gains, objective: spec })
+    }
+
+    /// One control step at time ``t`` (s), positions ``q`` and velocities ``qd`` (n,):
+    /// ``(tau, diag)`` with ``tau`` (n,) N·m and ``diag`` a dict of every quantity of the
+    /// step: ``t``, ``tau``, ``x``, ``x_dot``, ``x_d``, ``x_d_dot``, ``x_d_ddot``, ``e``,
+    /// ``e_dot`` (3,); ``qdd_ref``, ``g``, ``g_dot``, ``e_n_dot``, ``theta_n_dot``,
+    /// ``theta_n_ddot`` (n,); ``objective`` (NaN where undefined), ``manipulability``,
+    /// ``det_jjt``, ``compatibility``, ``sigma_min``, ``damping`` (floats); ``clearance``
+    /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles).
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<(Vector1<'py>, Bound<'py, PyDict>)> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ctrl(|c| {
+            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
+            Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?))
+        })
+    }
+
+    /// The torque of ``step`` alone (n,), without the diagnostics dict.
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Vector1<'py>> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ctrl(|c| {
+            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
+            Ok(vec_out(py, out.tau.as_slice()))
+        })
+    }
+
+    /// ``torque`` for every row: times ``t`` (N,), ``q`` and ``qd`` (N, n); returns
+    /// (N, n). Releases the GIL and uses all cores; results equal per-call ones bit for bit.
+    fn torque_batch<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Array<'py>> {
+        let n = self.dof;
+        let (rows_n, q) = rows(q, "q", n, None)?;
+        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let ts = any_vector(t, "t")?;
+        if ts.len() != rows_n {
+            return Err(error::dimension(format!(
+                "t: expected shape ({rows_n},) (as many rows as q), got ({},)",
+                ts.len()
+            )));
+        }
+        let template = &self.template;
+        let inputs = [(&ts[..], 1), (&q[..], n), (&qd[..], n)];
+        let out = batch::run_with(
+            py,
+            rows_n,
+            inputs,
+            n,
+            || lock(template).clone(),
+            |c: &mut Controller, [t, q, qd], o| {
+                o.copy_from_slice(c.step(t[0], q, qd)?.tau.as_slice());
+                Ok(())
+            },
+            ctrl_err_at,
+        )?;
+        array_out(py, &[rows_n, n], out)
+    }
+
+    /// Number of joints n.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// A copy of the robot model the controller computes with.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot::new(lock(&self.template).robot().clone())
+    }
+
+    /// ``K_p`` as given (a float or an array).
+    #[getter]
+    fn kp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::conversion::gain_out(py, &self.gains.kp)
+    }
+
+    /// ``K_v`` as given (a float or an array).
+    #[getter]
+    fn kv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::conversion::gain_out(py, &self.gains.kv)
+    }
+
+    /// ``K_N`` as given (a float or an array).
+    #[getter]
+    fn kn<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::conversion::gain_out(py, &self.gains.kn)
+    }
+
+    /// ``"gravity"`` or ``"full"``.
+    #[getter]
+    fn model(&self) -> &'static str {
+        bias_model_name(lock(&self.template).config().model)
+    }
+
+    /// ``"exact"``, ``"damped"`` or ``"svd"``.
+    #[getter]
+    fn pinv(&self) -> &'static str {
+        pinv_parts(&lock(&self.template).config().pinv).0
+    }
+
+    /// The policy's threshold (ε or σ_c), None for ``"exact"``.
+    #[getter]
+    fn threshold(&self) -> Option<f64> {
+        pinv_parts(&lock(&self.template).config().pinv).1
+    }
+
+    /// ``λ_max`` of ``"damped"``, else None.
+    #[getter]
+    fn damping(&self) -> Option<f64> {
+        pinv_parts(&lock(&self.template).config().pinv).2
+    }
+
+    /// Bound on ‖J⁺‖₂ of the policy (``inf`` for ``"exact"``).
+    #[getter]
+    fn pinv_norm_bound(&self) -> f64 {
+        lock(&self.template).config().pinv.pinv_norm_bound()
+    }
+
+    /// The objective (None: free self-motion).
+    #[getter]
+    fn objective(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        self.objective.clone().map(|s| objective_object(py, s)).transpose()
+    }
+
+    /// ``(link, obstacle)`` of every entry of ``diag["clearance"]``.
+    #[getter]
+    fn clearance_pairs(&self) -> Vec<(usize, usize)> {
+        lock(&self.template).clearance_pairs()
+    }
+
+    fn __repr__(&self) -> String {
+        let c = lock(&self.template);
+        let obj = c.objective().map_or("None", |o| o.name());
+        format!(
+            "Controller(dof={}, objective={obj}, model='{}', pinv='{}')",
+            self.dof,
+            bias_model_name(c.config().model),
+            pinv_parts(&c.config().pinv).0
+        )
+    }
+}

@@ -1,0 +1,859 @@
+//! `lwa4.Scenario`, `lwa4.Run` and `lwa4.run` / `lwa4.run_many`: the closed-loop
+//! simulations of `lwa4-sim` (thesis chapter 6).
+//!
+//! - [`PyScenario`] wraps one [`lwa4_sim::Scenario`] (plain serde data). The common knobs
+//!   are attributes with checked setters (a failed setter changes nothing); everything
+//!   else is reachable through `to_dict()` / `from_dict()` (the JSON form `lwa4 show`
+//!   prints), `to_json()` / `from_json()`, `to_toml()` / `from_toml()`.
+//! - [`run`] and [`run_many`] copy the scenarios, apply the keyword overrides (the same
+//!   names as the attributes; an unknown one raises `lwa4.ScenarioError` naming it) and
+//!   run with the GIL released; `run_many` spreads the runs over all cores with rayon. A
+//!   run is deterministic: `run_many` gives bit for bit the series of sequential runs.
+//! - [`PyRun`] holds the result: every recorded signal as a read-only numpy array (made
+//!   once), the metrics as a dict, and the writers of `lwa4-sim` (`save_mcap`, `plot`,
+//!   `save`), also with the GIL released.
+
+use std::path::PathBuf;
+
+use lwa4_ctrl::{GainValue, PinvPolicy};
+use lwa4_sim::record::{write_mcap, write_plots};
+use lwa4_sim::series::Trace;
+use lwa4_sim::{ControlMode, IntegratorKind, RunResult, SaveOptions, Scenario};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use rayon::prelude::*;
+
+use crate::controller::{bias_model, bias_model_name, pinv_parts, pinv_policy};
+use crate::conversion::{any_vector, array_out, from_py, gain, gain_out, scalar, to_py, vec_out};
+use crate::error::{self, sim_err, sim_err_at};
+use crate::objectives::{objective_arg, objective_object};
+use crate::robot::PyRobot;
+
+// --------------------------------------------------------------------------- scenario
+
+/// One closed-loop experiment as data (``lwa4-sim``'s ``Scenario``).
+///
+/// ``lwa4.scenario("impact_max")`` gives a built-in one (``lwa4.scenarios()`` lists
+/// them); ``Scenario(name)`` the thesis's free-motion set-up under another name. The
+/// common fields are attributes (``dt``, ``duration``, ``model``, ``pinv``, ``objective``,
+/// ``kp``, ...; see ``Scenario.OVERRIDES``), checked when set; the whole value is
+/// ``to_dict()`` / ``from_dict()``.
+///
+/// >>> import lwa4
+/// >>> s = lwa4.scenario("singularity")
+/// >>> s.objective
+/// Manipulability(k=50)
+/// >>> s.duration = 1.0
+/// >>> lwa4.Scenario.from_json(s.to_json()) == s
+/// True
+#[pyclass(module = "lwa4", name = "Scenario", eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyScenario {
+    /// The scenario.
+    pub inner: Scenario,
+}
+
+/// Names accepted by [`PyScenario::replace`], `lwa4.run` and `lwa4.run_many`.
+pub const OVERRIDES: [&str; 21] = [
+    "name",
+    "description",
+    "dt",
+    "duration",
+    "record_interval",
+    "integrator",
+    "control_period",
+    "model",
+    "pinv",
+    "pinv_threshold",
+    "pinv_damping",
+    "kp",
+    "kv",
+    "kn",
+    "objective",
+    "q0",
+    "qd0",
+    "mass_scale",
+    "compatibility_direction",
+    "stage_timers",
+    "share_kinematics",
+];
+
+fn integrator(s: &str) -> PyResult<IntegratorKind> {
+    match s {
+        "rk3" => Ok(IntegratorKind::Rk3),
+        "rk4" => Ok(IntegratorKind::Rk4),
+        "bs23" => Ok(IntegratorKind::Bs23),
+        other => Err(error::scenario(format!("integrator: expected 'rk3', 'rk4' or 'bs23', got '{other}'"))),
+    }
+}
+
+fn opt_vector(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<Vec<f64>>> {
+    if ob.is_none() { Ok(None) } else { any_vector(ob, what).map(Some) }
+}
+
+fn string(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+    ob.cast::<PyString>()
+        .map(|s| s.to_string())
+        .map_err(|_| error::input(format!("{what}: expected a str, got {}", type_name(ob))))
+}
+
+fn flag(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<bool> {
+    ob.cast::<pyo3::types::PyBool>()
+        .map(|b| b.is_true())
+        .map_err(|_| error::input(format!("{what}: expected a bool, got {}", type_name(ob))))
+}
+
+fn type_name(ob: &Bound<'_, PyAny>) -> String {
+    ob.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into())
+}
+
+/// Applies one override to `s` (not yet validated).
+fn apply(s: &mut Scenario, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    let c = &mut s.controller;
+    match key {
+        "name" => s.name = string(value, key)?,
+        "description" => s.description = string(value, key)?,
+        "dt" => s.sim.dt = scalar(value, key)?,
+        "duration" => s.sim.duration = scalar(value, key)?,
+        "record_interval" => s.sim.record_interval = scalar(value, key)?,
+        "integrator" => s.sim.integrator = integrator(&string(value, key)?)?,
+        "control_period" => {
+            s.sim.control =
+                if value.is_none() { ControlMode::Continuous } else { ControlMode::Zoh { period: scalar(value, key)? } }
+        }
+        "model" => c.model = bias_model(&string(value, key)?)?,
+        "pinv" => c.pinv = pinv_policy(&string(value, key)?, None, None)?,
+        "pinv_threshold" | "pinv_damping" => {
+            let x = if value.is_none() { None } else { Some(scalar(value, key)?) };
+            let (name, t, d) = pinv_parts(&c.pinv);
+            c.pinv = if key == "pinv_threshold" { pinv_policy(name, x, d)? } else { pinv_policy(name, t, x)? };
+        }
+        "kp" => c.gains.kp = gain(value, key)?,
+        "kv" => c.gains.kv = gain(value, key)?,
+        "kn" => c.gains.kn = gain(value, key)?,
+        "objective" => c.objective = objective_arg(Some(value))?,
+        "q0" => s.q0 = opt_vector(value, key)?,
+        "qd0" => s.qd0 = opt_vector(value, key)?,
+        "mass_scale" => s.plant.mass_scale = scalar(value, key)?,
+        "compatibility_direction" => c.compatibility_direction = crate::conversion::vec3(value, key)?,
+        "stage_timers" => s.sim.stage_timers = flag(value, key)?,
+        "share_kinematics" => s.sim.share_kinematics = flag(value, key)?,
+        other => {
+            return Err(error::scenario(format!("unknown override '{other}'; known: {}", OVERRIDES.join(", "))));
+        }
+    }
+    Ok(())
+}
+
+/// Checks what can be checked without building the robot: the simulator's fields and the
+/// gains' signs (their lengths need the robot and are checked when the run starts).
+fn check(s: &Scenario) -> PyResult<()> {
+    s.validate().map_err(sim_err)?;
+    let g = &s.controller.gains;
+    for (what, v) in [("kp", &g.kp), ("kv", &g.kv), ("kn", &g.kn)] {
+        let values: &[f64] = match v {
+            GainValue::Scalar(x) => std::slice::from_ref(x),
+            GainValue::Vector(v) => v,
+        };
+        if let Some(x) = values.iter().find(|x| !x.is_finite() || **x < 0.0) {
+            return Err(error::parameter(format!("{what}: gains must be finite and ≥ 0, got {x}")));
+        }
+    }
+    Ok(())
+}
+
+/// `s` with `overrides` applied and checked; `s` itself is unchanged.
+fn with_overrides(s: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+    let mut out = s.clone();
+    if let Some(kw) = overrides {
+        for (k, v) in kw.iter() {
+            let key: String = k.extract()?;
+            apply(&mut out, &key, &v)?;
+        }
+    }
+    check(&out)?;
+    Ok(out)
+}
+
+impl PyScenario {
+    /// Sets one field through a checked copy (a failed setter changes nothing).
+    fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut s = self.inner.clone();
+        apply(&mut s, key, value)?;
+        check(&s)?;
+        self.inner = s;
+        Ok(())
+    }
+}
+
+/// Reads a scenario argument: a name (built-in, or a `.json`/`.toml` path), a path, a
+/// `Scenario` or its dict.
+fn scenario_arg(ob: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = ob.cast::<PyScenario>() {
+        return Ok(s.borrow().inner.clone());
+    }
+    if let Ok(name) = ob.cast::<PyString>() {
+        return Scenario::resolve(name.to_str()?).map_err(sim_err);
+    }
+    if ob.cast::<PyDict>().is_ok() {
+        return from_py(ob, "scenario");
+    }
+    if let Ok(p) = ob.extract::<PathBuf>() {
+        return Scenario::load(p).map_err(sim_err);
+    }
+    Err(error::input(format!("scenario: expected a name, a path, an lwa4.Scenario or its dict, got {}", type_name(ob))))
+}
+
+#[pymethods]
+impl PyScenario {
+    /// The names ``run``/``replace`` accept as keyword overrides.
+    #[classattr]
+    #[allow(non_snake_case)]
+    fn OVERRIDES() -> Vec<&'static str> {
+        OVERRIDES.to_vec()
+    }
+
+    /// The thesis's free-motion set-up (every default) called ``name``.
+    #[new]
+    #[pyo3(signature = (name="scenario"))]
+    fn new(name: &str) -> PyResult<Self> {
+        let s = Scenario::new(name);
+        s.validate().map_err(sim_err)?;
+        Ok(PyScenario { inner: s })
+    }
+
+    /// The built-in scenario ``name`` (one of ``lwa4.scenarios()``).
+    #[staticmethod]
+    fn builtin(name: &str) -> PyResult<Self> {
+        Ok(PyScenario { inner: Scenario::builtin(name).map_err(sim_err)? })
+    }
+
+    /// Reads a ``.json`` or ``.toml`` scenario file (a relative URDF path in it is taken
+    /// relative to the file).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<Self> {
+        Ok(PyScenario { inner: Scenario::load(&path).map_err(sim_err)? })
+    }
+
+    /// Writes the scenario to ``path``: TOML for a ``.toml`` name, JSON otherwise.
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        let text = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => self.inner.to_toml(),
+            _ => self.inner.to_json().map(|j| j + "\n"),
+        }
+        .map_err(sim_err)?;
+        std::fs::write(&path, text).map_err(|e| error::io(&path.display().to_string(), &e))
+    }
+
+    /// The scenario from JSON text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(PyScenario { inner: Scenario::from_json(text).map_err(sim_err)? })
+    }
+
+    /// Pretty JSON text (what ``lwa4 show`` prints).
+    fn to_json(&self) -> PyResult<String> {
+        self.inner.to_json().map_err(sim_err)
+    }
+
+    /// The scenario from TOML text.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        Ok(PyScenario { inner: Scenario::from_toml(text).map_err(sim_err)? })
+    }
+
+    /// TOML text.
+    fn to_toml(&self) -> PyResult<String> {
+        self.inner.to_toml().map_err(sim_err)
+    }
+
+    /// The scenario as plain data (dicts, lists, floats, strings): its JSON form.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner, "scenario")
+    }
+
+    /// The scenario of a ``to_dict()`` form (unknown keys raise ``lwa4.ScenarioError``).
+    #[staticmethod]
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PyScenario { inner: from_py(d, "scenario")? })
+    }
+
+    /// A copy with keyword overrides applied (names: ``Scenario.OVERRIDES``).
+    #[pyo3(signature = (**overrides))]
+    fn replace(&self, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Ok(PyScenario { inner: with_overrides(&self.inner, overrides)? })
+    }
+
+    /// The same scenario with the subtask off (free self-motion), still measuring
+    /// clearance against its obstacles: the baseline the thesis compares against.
+    fn free_motion_baseline(&self) -> Self {
+        PyScenario { inner: self.inner.free_motion_baseline() }
+    }
+
+    /// Checks the simulator's fields (raises ``lwa4.ScenarioError``).
+    fn validate(&self) -> PyResult<()> {
+        check(&self.inner)
+    }
+
+    /// The robot model of the scenario (the built-in LWA4 or its URDF).
+    fn build_robot(&self) -> PyResult<PyRobot> {
+        Ok(PyRobot::new(self.inner.robot.build().map_err(sim_err)?))
+    }
+
+    /// An independent copy.
+    fn copy(&self) -> Self {
+        self.clone()
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        let obj = s.controller.objective.as_ref().map_or("None".to_string(), |o| {
+            serde_json::to_value(o).ok().and_then(|v| v["type"].as_str().map(str::to_string)).unwrap_or_default()
+        });
+        format!(
+            "Scenario(name={:?}, objective={obj}, dt={}, duration={}, model='{}', pinv='{}')",
+            s.name,
+            s.sim.dt,
+            s.sim.duration,
+            bias_model_name(s.controller.model),
+            pinv_parts(&s.controller.pinv).0
+        )
+    }
+
+    // ------------------------------------------------------------------ attributes
+
+    /// Name (the output directory and plot titles).
+    #[getter]
+    fn get_name(&self) -> String {
+        self.inner.name.clone()
+    }
+    #[setter]
+    fn set_name(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("name", v)
+    }
+
+    /// One line on what the experiment shows.
+    #[getter]
+    fn get_description(&self) -> String {
+        self.inner.description.clone()
+    }
+    #[setter]
+    fn set_description(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("description", v)
+    }
+
+    /// Integration step, s (default 1 ms; the thesis's 10 ms).
+    #[getter]
+    fn get_dt(&self) -> f64 {
+        self.inner.sim.dt
+    }
+    #[setter]
+    fn set_dt(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("dt", v)
+    }
+
+    /// Simulated time, s (default 20).
+    #[getter]
+    fn get_duration(&self) -> f64 {
+        self.inner.sim.duration
+    }
+    #[setter]
+    fn set_duration(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("duration", v)
+    }
+
+    /// Time between recorded samples, s (default 10 ms; metrics use every step).
+    #[getter]
+    fn get_record_interval(&self) -> f64 {
+        self.inner.sim.record_interval
+    }
+    #[setter]
+    fn set_record_interval(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("record_interval", v)
+    }
+
+    /// ``"rk3"`` (Bogacki–Shampine, the thesis's), ``"rk4"`` or ``"bs23"`` (adaptive).
+    #[getter]
+    fn get_integrator(&self) -> &'static str {
+        self.inner.sim.integrator.name()
+    }
+    #[setter]
+    fn set_integrator(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("integrator", v)
+    }
+
+    /// None: the controller runs at every integrator stage (continuous time, the
+    /// thesis's); a period in s: zero-order hold (a whole number of steps).
+    #[getter]
+    fn get_control_period(&self) -> Option<f64> {
+        match self.inner.sim.control {
+            ControlMode::Zoh { period } => Some(period),
+            _ => None,
+        }
+    }
+    #[setter]
+    fn set_control_period(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("control_period", v)
+    }
+
+    /// ``N_c`` of eq. 5.9: ``"gravity"`` (the thesis's) or ``"full"``.
+    #[getter]
+    fn get_model(&self) -> &'static str {
+        bias_model_name(self.inner.controller.model)
+    }
+    #[setter]
+    fn set_model(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("model", v)
+    }
+
+    /// ``"exact"``, ``"damped"`` or ``"svd"`` (setting one uses its default threshold and
+    /// damping; then set ``pinv_threshold``, ``pinv_damping``).
+    #[getter]
+    fn get_pinv(&self) -> &'static str {
+        pinv_parts(&self.inner.controller.pinv).0
+    }
+    #[setter]
+    fn set_pinv(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("pinv", v)
+    }
+
+    /// Threshold of ``"damped"`` (ε) or ``"svd"`` (σ_c), None for ``"exact"``.
+    #[getter]
+    fn get_pinv_threshold(&self) -> Option<f64> {
+        pinv_parts(&self.inner.controller.pinv).1
+    }
+    #[setter]
+    fn set_pinv_threshold(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("pinv_threshold", v)
+    }
+
+    /// ``λ_max`` of ``"damped"``, else None.
+    #[getter]
+    fn get_pinv_damping(&self) -> Option<f64> {
+        match self.inner.controller.pinv {
+            PinvPolicy::Damped { max_damping, .. } => Some(max_damping),
+            _ => None,
+        }
+    }
+    #[setter]
+    fn set_pinv_damping(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("pinv_damping", v)
+    }
+
+    /// ``K_p``: a float or a list of 3.
+    #[getter]
+    fn get_kp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        gain_out(py, &self.inner.controller.gains.kp)
+    }
+    #[setter]
+    fn set_kp(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("kp", v)
+    }
+
+    /// ``K_v``: a float or a list of 3.
+    #[getter]
+    fn get_kv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        gain_out(py, &self.inner.controller.gains.kv)
+    }
+    #[setter]
+    fn set_kv(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("kv", v)
+    }
+
+    /// ``K_N``: a float or a list of n.
+    #[getter]
+    fn get_kn<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        gain_out(py, &self.inner.controller.gains.kn)
+    }
+    #[setter]
+    fn set_kn(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("kn", v)
+    }
+
+    /// The subtask objective (an ``lwa4.objectives`` object; None: free self-motion).
+    #[getter]
+    fn get_objective(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        self.inner.controller.objective.clone().map(|s| objective_object(py, s)).transpose()
+    }
+    #[setter]
+    fn set_objective(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("objective", v)
+    }
+
+    /// Start configuration (n,), rad; None: the thesis's q0 for the LWA4.
+    #[getter]
+    fn get_q0<'py>(&self, py: Python<'py>) -> Option<Bound<'py, numpy::PyArray1<f64>>> {
+        self.inner.q0.as_ref().map(|q| vec_out(py, q))
+    }
+    #[setter]
+    fn set_q0(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("q0", v)
+    }
+
+    /// Start velocities (n,), rad/s; None: at rest.
+    #[getter]
+    fn get_qd0<'py>(&self, py: Python<'py>) -> Option<Bound<'py, numpy::PyArray1<f64>>> {
+        self.inner.qd0.as_ref().map(|q| vec_out(py, q))
+    }
+    #[setter]
+    fn set_qd0(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("qd0", v)
+    }
+
+    /// The plant's masses and inertias are the controller's times this (default 1).
+    #[getter]
+    fn get_mass_scale(&self) -> f64 {
+        self.inner.plant.mass_scale
+    }
+    #[setter]
+    fn set_mass_scale(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("mass_scale", v)
+    }
+
+    /// Direction ``u`` of the recorded ``uᵀ J Jᵀ u`` (3,).
+    #[getter]
+    fn get_compatibility_direction<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, self.inner.controller.compatibility_direction.as_slice())
+    }
+    #[setter]
+    fn set_compatibility_direction(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("compatibility_direction", v)
+    }
+
+    /// Time the named stages of every step (reported in ``metrics["stage_times_s"]``).
+    #[getter]
+    fn get_stage_timers(&self) -> bool {
+        self.inner.sim.stage_timers
+    }
+    #[setter]
+    fn set_stage_timers(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("stage_timers", v)
+    }
+
+    /// Let the plant reuse the controller's forward kinematics at the same ``q`` (bitwise
+    /// the same numbers; default on).
+    #[getter]
+    fn get_share_kinematics(&self) -> bool {
+        self.inner.sim.share_kinematics
+    }
+    #[setter]
+    fn set_share_kinematics(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("share_kinematics", v)
+    }
+}
+
+// -------------------------------------------------------------------------------- run
+
+/// The result of one run: the recorded series (read-only numpy arrays, one row per
+/// sample every ``record_interval``), the metrics and the scenario that ran.
+///
+/// Arrays: ``t`` (N,); ``q``, ``qd``, ``tau``, ``e_n`` (N, n); ``x``, ``x_d``, ``e``
+/// (N, 3); ``manipulability``, ``impact_index``, ``objective`` (N,); ``clearance``
+/// (N, pairs) with ``clearance_labels``; ``frames`` (N, n + 1, 7) of world link frames
+/// (``x y z qx qy qz qw``, base first); ``obstacles`` (N, k, 3) of obstacle centres.
+#[pyclass(module = "lwa4", name = "Run", frozen)]
+pub struct PyRun {
+    result: RunResult,
+    scenario: Scenario,
+    arrays: Py<PyDict>,
+    metrics: Py<PyAny>,
+}
+
+fn trace_array<'py>(py: Python<'py>, tr: &Trace, n: usize, inner: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
+    let shape = match inner {
+        Some(k) => vec![n, tr.width / k.max(1), k],
+        None => vec![n, tr.width],
+    };
+    let mut data = tr.data.clone();
+    data.resize(shape.iter().product(), f64::NAN);
+    Ok(array_out(py, &shape, data)?.into_any())
+}
+
+fn read_only<'py>(a: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let kw = PyDict::new(a.py());
+    kw.set_item("write", false)?;
+    a.call_method("setflags", (), Some(&kw))?;
+    Ok(a)
+}
+
+impl PyRun {
+    fn new(py: Python<'_>, result: RunResult, scenario: Scenario) -> PyResult<PyRun> {
+        let s = &result.series;
+        let n = s.len();
+        let d = PyDict::new(py);
+        let put = |k: &str, a: Bound<'_, PyAny>| d.set_item(k, read_only(a)?);
+        put("t", vec_out(py, &s.t).into_any())?;
+        put("q", trace_array(py, &s.q, n, None)?)?;
+        put("qd", trace_array(py, &s.qd, n, None)?)?;
+        put("tau", trace_array(py, &s.tau, n, None)?)?;
+        put("x", trace_array(py, &s.x, n, None)?)?;
+        put("x_d", trace_array(py, &s.x_d, n, None)?)?;
+        put("e", trace_array(py, &s.e, n, None)?)?;
+        put("e_n", trace_array(py, &s.e_n, n, None)?)?;
+        put("manipulability", vec_out(py, &s.manipulability).into_any())?;
+        put("impact_index", vec_out(py, &s.impact_index).into_any())?;
+        put("objective", vec_out(py, &s.objective).into_any())?;
+        put("clearance", trace_array(py, &s.clearance, n, None)?)?;
+        put("frames", trace_array(py, &s.frames, n, Some(7))?)?;
+        put("obstacles", trace_array(py, &s.obstacles, n, Some(3))?)?;
+        put("obstacle_radii", vec_out(py, &s.obstacle_radii).into_any())?;
+        let metrics = to_py(py, &result.metrics, "metrics")?.unbind();
+        Ok(PyRun { result, scenario, arrays: d.unbind(), metrics })
+    }
+
+    fn array<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.arrays.bind(py).get_item(key)?.ok_or_else(|| error::input(format!("internal: no array {key}")))
+    }
+}
+
+fn pathlib<'py>(py: Python<'py>, p: &std::path::Path) -> PyResult<Bound<'py, PyAny>> {
+    py.import("pathlib")?.getattr("Path")?.call1((p.display().to_string(),))
+}
+
+#[pymethods]
+impl PyRun {
+    /// Sample times (N,), s.
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "t")
+    }
+    /// Joint positions (N, n), rad.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "q")
+    }
+    /// Joint velocities (N, n), rad/s.
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "qd")
+    }
+    /// Applied torques (N, n), N·m.
+    #[getter]
+    fn tau<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "tau")
+    }
+    /// Tool positions (N, 3), m.
+    #[getter]
+    fn x<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "x")
+    }
+    /// Desired tool positions (N, 3), m.
+    #[getter]
+    fn x_d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "x_d")
+    }
+    /// Tracking error ``e = x_d − x`` (N, 3), m.
+    #[getter]
+    fn e<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "e")
+    }
+    /// Subtask error ``ė_N`` (eq. 5.13) (N, n), rad/s.
+    #[getter]
+    fn e_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "e_n")
+    }
+    /// Manipulability ``√det(J Jᵀ)`` (N,).
+    #[getter]
+    fn manipulability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "manipulability")
+    }
+    /// ``uᵀ J Jᵀ u`` along the scenario's direction (N,), m².
+    #[getter]
+    fn impact_index<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "impact_index")
+    }
+    /// Objective value ``f`` (N,) (NaN where undefined).
+    #[getter]
+    fn objective<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "objective")
+    }
+    /// Signed link–obstacle clearances (N, pairs), m.
+    #[getter]
+    fn clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "clearance")
+    }
+    /// World link frames (N, n + 1, 7): ``x y z qx qy qz qw``, base first.
+    #[getter]
+    fn frames<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "frames")
+    }
+    /// Obstacle centres (N, k, 3), m.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "obstacles")
+    }
+    /// Obstacle radii (k,), m.
+    #[getter]
+    fn obstacle_radii<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, "obstacle_radii")
+    }
+    /// ``"<segment>/<obstacle>"`` of every clearance column.
+    #[getter]
+    fn clearance_labels(&self) -> Vec<String> {
+        self.result.series.clearance_labels.clone()
+    }
+    /// Joint names.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.result.info.joint_names.clone()
+    }
+    /// Number of samples N.
+    fn __len__(&self) -> usize {
+        self.result.series.len()
+    }
+
+    /// The metrics (``metrics.json``: errors, speeds, torques, manipulability, clearance,
+    /// limit violations, wall time, ...), computed at every integration step.
+    #[getter]
+    fn metrics(&self, py: Python<'_>) -> Py<PyAny> {
+        self.metrics.clone_ref(py)
+    }
+
+    /// The metrics as the table ``lwa4 run`` prints.
+    fn metrics_table(&self) -> String {
+        self.result.metrics.table()
+    }
+
+    /// A copy of the scenario that ran (overrides applied).
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario { inner: self.scenario.clone() }
+    }
+
+    /// What the outputs know about the run (names, link segments, labels) as a dict.
+    #[getter]
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.result.info, "info")
+    }
+
+    /// Writes the Foxglove MCAP recording to ``path`` and returns the messages per topic
+    /// (``tf``, ``scene``, ``path``, ``trace``, ``signals``). Releases the GIL.
+    fn save_mcap<'py>(&self, py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.result;
+        let summary =
+            py.detach(|| write_mcap(&r.series, &r.info, &path)).map_err(|e| sim_err(lwa4_sim::SimError::Output(e)))?;
+        let d = PyDict::new(py);
+        d.set_item("tf", summary.tf)?;
+        d.set_item("scene", summary.scene)?;
+        d.set_item("path", summary.path)?;
+        d.set_item("trace", summary.trace)?;
+        d.set_item("signals", summary.signals)?;
+        Ok(d)
+    }
+
+    /// Writes the thesis-style PNG plots into ``dir`` (created if needed) and returns
+    /// their paths. Releases the GIL.
+    fn plot<'py>(&self, py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyList>> {
+        let r = &self.result;
+        let files = py
+            .detach(|| {
+                std::fs::create_dir_all(&dir)
+                    .map_err(|e| lwa4_sim::SimError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
+                write_plots(&r.series, &r.info, &dir).map_err(lwa4_sim::SimError::Output)
+            })
+            .map_err(sim_err)?;
+        let list = PyList::empty(py);
+        for f in files {
+            list.append(pathlib(py, &f)?)?;
+        }
+        Ok(list)
+    }
+
+    /// Writes ``metrics.json``, ``scenario.json``, ``run.mcap`` (unless ``mcap=False``)
+    /// and the plots (unless ``plots=False``) into ``dir``; returns a dict of the paths
+    /// (``dir``, ``metrics``, ``scenario``, ``mcap`` or None, ``plots``).
+    #[pyo3(signature = (dir, mcap=true, plots=true))]
+    fn save<'py>(&self, py: Python<'py>, dir: PathBuf, mcap: bool, plots: bool) -> PyResult<Bound<'py, PyDict>> {
+        let (r, s) = (&self.result, &self.scenario);
+        let saved = py.detach(|| lwa4_sim::save(r, s, &dir, &SaveOptions { mcap, plots })).map_err(sim_err)?;
+        let d = PyDict::new(py);
+        d.set_item("dir", pathlib(py, &saved.dir)?)?;
+        d.set_item("metrics", pathlib(py, &saved.metrics)?)?;
+        d.set_item("scenario", pathlib(py, &saved.scenario)?)?;
+        d.set_item("mcap", saved.mcap.as_ref().map(|(p, _)| pathlib(py, p)).transpose()?)?;
+        let list = PyList::empty(py);
+        for f in &saved.plots {
+            list.append(pathlib(py, f)?)?;
+        }
+        d.set_item("plots", list)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.result.metrics;
+        format!(
+            "Run(scenario={:?}, samples={}, max_abs_error_m={:.3e}, wall_time_s={:.3})",
+            self.scenario.name,
+            self.result.series.len(),
+            m.max_abs_error_m.norm,
+            m.wall_time_s
+        )
+    }
+}
+
+// --------------------------------------------------------------------------- functions
+
+/// Names of the built-in scenarios (DESIGN §6), in the thesis's order.
+#[pyfunction]
+pub fn scenarios() -> Vec<&'static str> {
+    lwa4_sim::BUILTIN.to_vec()
+}
+
+/// The scenario ``name``: a built-in one (``lwa4.scenarios()``) or a ``.json``/``.toml``
+/// file.
+#[pyfunction]
+pub fn scenario(name: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
+    Ok(PyScenario { inner: scenario_arg(name)? })
+}
+
+/// Runs a scenario (a name, a file, an ``lwa4.Scenario`` or its dict) to its end with the
+/// keyword overrides applied (``Scenario.OVERRIDES``: ``dt``, ``duration``, ``model``,
+/// ``integrator``, ``pinv``, ``record_interval``, ``control_period``, ``objective``, ...;
+/// an unknown name raises ``lwa4.ScenarioError``). Releases the GIL while it runs.
+///
+/// >>> import lwa4
+/// >>> r = lwa4.run("impact_max", duration=0.5)
+/// >>> r.q.shape, r.metrics["max_abs_error_m"]["norm"] < 1e-3
+/// ((51, 7), True)
+#[pyfunction]
+#[pyo3(signature = (scenario, **overrides))]
+pub fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
+    let s = with_overrides(&scenario_arg(scenario)?, overrides)?;
+    let result = py.detach(|| lwa4_sim::run(&s)).map_err(sim_err)?;
+    PyRun::new(py, result, s)
+}
+
+/// Runs several scenarios in parallel (rayon, all cores; ``RAYON_NUM_THREADS``
+/// overrides) with the GIL released, each with the same keyword overrides; returns the
+/// runs in order. Every run is deterministic: the series equal sequential ``run`` calls
+/// bit for bit. The first failing item's error is raised, its message prefixed
+/// ``item {i}: ``.
+#[pyfunction]
+#[pyo3(signature = (scenarios, **overrides))]
+pub fn run_many(
+    py: Python<'_>,
+    scenarios: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Vec<PyRun>> {
+    let mut list = Vec::new();
+    let items = scenarios.try_iter().map_err(|_| {
+        error::input("scenarios: expected a list of names, paths, lwa4.Scenario objects or dicts".into())
+    })?;
+    for item in items {
+        list.push(with_overrides(&scenario_arg(&item?)?, overrides)?);
+    }
+    let results: Vec<_> = py.detach(|| list.par_iter().map(lwa4_sim::run).collect());
+    let mut out = Vec::with_capacity(results.len());
+    for (i, (r, s)) in results.into_iter().zip(list).enumerate() {
+        out.push(PyRun::new(py, r.map_err(|e| sim_err_at(e, i))?, s)?);
+    }
+    Ok(out)
+}
