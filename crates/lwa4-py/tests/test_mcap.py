@@ -18,7 +18,9 @@ Where the recordings come from (each source skips with its reason when unavailab
 - ``fixture``: ``target/tmp/lwa4-record/fixture.mcap`` (+ ``fixture.json``), written by
   ``cargo test -p lwa4-sim --test record_mcap``;
 - ``cli``: the ``lwa4`` binary (``$LWA4_BIN`` or ``target/{release,debug}/lwa4``), running
-  ``lwa4 run free_motion --duration 2 --no-plots --out DIR``.
+  ``lwa4 run free_motion --duration 2 --no-plots --out DIR``;
+- ``python``: ``lwa4.run("obstacle_two", duration=2).save_mcap(path)`` (never skips), its
+  returned message counts the expectation.
 """
 
 from __future__ import annotations
@@ -119,9 +121,22 @@ def _cli(tmp_path: Path) -> tuple[Path, dict]:
     return found[0], {}
 
 
-@pytest.fixture(params=["fixture", "cli"])
+def _python(tmp_path: Path) -> tuple[Path, dict]:
+    import lwa4
+
+    run = lwa4.run("obstacle_two", duration=2.0)
+    path = tmp_path / "python.mcap"
+    c = run.save_mcap(path)
+    counts = {"/tf": c["tf"], "/scene": c["scene"], "/scene/path": c["path"], "/scene/trace": c["trace"]}
+    counts["/signals"] = c["signals"]
+    return path, {"samples": len(run), "counts": counts, "joints": run.q.shape[1], "frames": run.frames.shape[1]}
+
+
+@pytest.fixture(params=["fixture", "cli", "python"])
 def recording(request, tmp_path) -> tuple[Path, dict]:
-    return _fixture() if request.param == "fixture" else _cli(tmp_path)
+    if request.param == "fixture":
+        return _fixture()
+    return _cli(tmp_path) if request.param == "cli" else _python(tmp_path)
 
 
 def read(path: Path):
