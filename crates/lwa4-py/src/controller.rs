@@ -382,7 +382,7 @@ pub fn pinv_parts(p: &PinvPolicy) -> (&'static str, Option<f64>, Option<f64>) {
 /// >>> c = lwa4.Controller(r, lwa4.ReferenceTrajectory(r), objective=lwa4.objectives.Manipulability(50))
 /// >>> tau, diag = c.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
 /// >>> round(float(tau[1]), 1), float(diag["e"][0])
-/// (14.2, 0.0)
+/// (14.3, 0.0)
 #[pyclass(module = "lwa4", name = "Controller", frozen)]
 pub struct PyController {
     dof: usize,

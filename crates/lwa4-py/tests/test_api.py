@@ -16,7 +16,7 @@ Q0 = np.array(lwa4.LWA4_Q0)
 
 def test_docstring_examples_run():
     """The ``>>>`` examples in the module and class docstrings are correct."""
-    for obj in (lwa4, lwa4.Robot):
+    for obj in (lwa4, lwa4.Robot, lwa4.Controller, lwa4.Sphere, lwa4.Scenario, lwa4.objectives, lwa4.run):
         finder = doctest.DocTestFinder(recurse=False)
         runner = doctest.DocTestRunner()
         tests = finder.find(obj, obj.__name__, globs={"lwa4": lwa4})
@@ -26,10 +26,42 @@ def test_docstring_examples_run():
         assert runner.failures == 0
 
 
-def test_every_public_method_is_documented():
-    for name in dir(lwa4.Robot):
-        if not name.startswith("_"):
-            assert getattr(lwa4.Robot, name).__doc__, name
+PUBLIC_CLASSES = [
+    lwa4.Robot,
+    lwa4.Controller,
+    lwa4.Trajectory,
+    lwa4.ReferenceTrajectory,
+    lwa4.PathTrajectory,
+    lwa4.PathSegment,
+    lwa4.ConstantTarget,
+    lwa4.SampledTrajectory,
+    lwa4.Sphere,
+    lwa4.Scenario,
+    lwa4.Run,
+    lwa4.objectives.Objective,
+    lwa4.objectives.JointMotion,
+    lwa4.objectives.Manipulability,
+    lwa4.objectives.ImpactForce,
+    lwa4.objectives.Obstacles,
+    lwa4.objectives.JointLimits,
+    lwa4.objectives.PotentialEnergy,
+    lwa4.objectives.Sum,
+]
+
+
+@pytest.mark.parametrize("cls", PUBLIC_CLASSES, ids=lambda c: c.__name__)
+def test_every_public_method_is_documented(cls):
+    assert cls.__doc__
+    for name in dir(cls):
+        if not name.startswith("_") and name != "OVERRIDES":
+            assert getattr(cls, name).__doc__, f"{cls.__name__}.{name}"
+
+
+def test_every_public_function_is_documented():
+    for fn in (lwa4.run, lwa4.run_many, lwa4.scenario, lwa4.scenarios):
+        assert fn.__doc__, fn.__name__
+    assert lwa4.objectives.Manipulability.__module__ == "lwa4.objectives"
+    assert lwa4.Controller.__module__ == "lwa4"
 
 
 def test_properties():

@@ -18,7 +18,7 @@ objectives (``lwa4.objectives``, thesis §5.5):
 ...                        objective=lwa4.objectives.Manipulability(k=50))
 >>> tau, diag = ctrl.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
 >>> tau.shape, sorted(diag)[:3]
-((7,), ['compatibility', 'damping', 'det_jjt'])
+((7,), ['clearance', 'compatibility', 'damping'])
 
 Closed-loop simulations of the thesis experiments (``lwa4.scenarios()``):
 
