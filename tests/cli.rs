@@ -199,3 +199,51 @@ fn reproduce_writes_the_report() {
     assert!(md.contains("the thesis reports") && md.contains("holds"));
     assert!(out.join("obstacle_moving_free").join("metrics.json").exists());
 }
+
+#[test]
+fn reproduce_puts_the_embedded_figures_beside_the_report() {
+    let dir = tmp("reproduce_figures");
+    let out = dir.join("out");
+    let report = dir.join("docs").join("reproduction.md");
+    // A stale figure of an earlier report is removed.
+    let stale = dir.join("docs").join("reproduction").join("free_motion").join("old.png");
+    std::fs::create_dir_all(stale.parent().unwrap()).unwrap();
+    std::fs::write(&stale, b"old").unwrap();
+    let o = lwa4(&[
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--dt",
+        "0.01",
+        "--no-mcap",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stale.exists(), "a stale figure survived");
+    let md = std::fs::read_to_string(&report).unwrap();
+    let docs = report.parent().unwrap();
+    let links: Vec<&str> =
+        md.match_indices("](").map(|(i, _)| &md[i + 2..i + 2 + md[i + 2..].find(')').unwrap()]).collect();
+    assert!(links.len() >= 20, "{} figures embedded", links.len());
+    for link in &links {
+        // Relative, inside the report's own figure directory, and present.
+        assert!(link.starts_with("reproduction/") && !link.contains(".."), "{link}");
+        let p = docs.join(link);
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{link}: {e}"));
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{link}");
+    }
+    for (section, figure) in [
+        ("joint_motion_min", "joint_speed_norm.png"),
+        ("singularity", "manipulability.png"),
+        ("impact_max", "impact_index.png"),
+        ("obstacle_moving", "obstacle_moving_clearance.png"),
+        ("impact_min", "snapshots.png"),
+    ] {
+        assert!(links.contains(&format!("reproduction/{section}/{figure}").as_str()), "{section}/{figure}");
+    }
+    let total: u64 = links.iter().map(|l| std::fs::metadata(docs.join(l)).unwrap().len()).sum();
+    assert!(total < 5_000_000, "the report's figures take {total} bytes");
+    // The full plots of every run still go to --out.
+    assert!(out.join("free_motion").join("joint_positions.png").exists());
+}

@@ -109,7 +109,8 @@ enum Command {
         #[arg(long)]
         toml: bool,
     },
-    /// Run every experiment and write the reproduction report.
+    /// Run every experiment and write the reproduction report (its figures beside it, in
+    /// the directory named like the report without `.md`; every run's files under --out).
     #[command(allow_negative_numbers = true)]
     Reproduce {
         /// Where the runs' files go.
@@ -302,7 +303,17 @@ fn run(command: Command) -> Result<(), SimError> {
                     m.wall_time_s
                 );
             }
-            say!("wrote {} and {}/ in {:.1} s", report.display(), out.display(), started.elapsed().as_secs_f64());
+            let figures = if no_plots {
+                String::new()
+            } else {
+                format!(" (figures in {}/)", reproduce::figure_dir(&report).display())
+            };
+            say!(
+                "wrote {}{figures} and {}/ in {:.1} s",
+                report.display(),
+                out.display(),
+                started.elapsed().as_secs_f64()
+            );
         }
         Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
     }

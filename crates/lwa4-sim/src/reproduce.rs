@@ -10,10 +10,13 @@
 //!   against the moving sphere.
 //!
 //! [`write_report`] saves every run (metrics, scenario, plots, MCAP) under an output
-//! directory and writes a Markdown report: per experiment a table of the thesis's
-//! statements (DESIGN §6, thesis §6.3 with figure numbers) and our figures, each marked
-//! *holds* or *differs*, with the plots linked relative to the report. It writes files
-//! only; committing the report is left to the user.
+//! directory (`out/`, not committed) and writes a Markdown report: per experiment a table
+//! of the thesis's statements (DESIGN §6, thesis §6.3 with figure numbers) and our figures,
+//! each marked *holds* or *differs*, and a few figures — the run's own and the thesis's
+//! comparison figures (Figs. 6.10, 6.15, 6.20/6.26, clearances) — drawn smaller into a
+//! directory beside the report (`docs/reproduction/`) and linked relative to it, so the
+//! report and its figures are committed together and read on a fresh clone. It writes
+//! files only; committing is left to the user.
 
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -23,9 +26,10 @@ use rayon::prelude::*;
 use crate::error::{Result, SimError};
 use crate::metrics::Metrics;
 use crate::output::{SaveOptions, save};
-use crate::record::{Quantity, plot_comparison};
+use crate::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
 use crate::run::{RunResult, run};
 use crate::scenario::{BUILTIN, Scenario};
+use crate::series::Series;
 
 /// One run of the reproduction.
 #[derive(Debug, Clone)]
@@ -466,80 +470,198 @@ fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
     Ok(out)
 }
 
-/// Plots embedded per experiment (file stems of `write_plots`).
-fn figures(name: &str) -> &'static [&'static str] {
+/// A figure embedded in the report.
+enum Figure {
+    /// One of the run's own plots (a file stem of [`crate::record::write_plots`]).
+    Own(&'static str),
+    /// One quantity of several runs on one axis: file stem, title, quantity, (legend, run).
+    Compare(&'static str, &'static str, Quantity, &'static [(&'static str, &'static str)]),
+}
+
+/// The figures each section embeds: a few of the run's own plots (the thesis's figure types)
+/// and the thesis's comparison figures.
+fn figures(name: &str) -> Vec<Figure> {
+    use Figure::{Compare, Own};
+    const FREE: (&str, &str) = ("free self-motion", "free_motion");
     match name {
-        "free_motion" => &["tracking_error", "joint_velocities", "torques"],
-        "joint_motion_min" => &["tracking_error", "joint_velocities", "torques", "subtask_error"],
-        "singularity" => &["tracking_error", "joint_velocities", "torques", "subtask_error"],
-        "impact_max" | "impact_min" => {
-            &["tracking_error", "joint_velocities", "torques", "objective", "snapshots", "subtask_error"]
-        }
-        _ => &["tracking_error", "joint_velocities", "torques", "clearance", "subtask_error", "snapshots"],
+        "free_motion" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Own("torques"),
+            Compare(
+                "tracking_error_model",
+                "Tracking error, free self-motion: N_c = G (thesis) vs N_c = C q̇ + G",
+                Quantity::TrackingErrorNorm,
+                &[("N_c = G (thesis)", "free_motion"), ("N_c = C q̇ + G", "free_motion_full")],
+            ),
+        ],
+        "joint_motion_min" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Own("torques"),
+            Compare(
+                "joint_speed_norm",
+                "Joint velocities vector norm (thesis Fig. 6.10)",
+                Quantity::JointSpeedNorm,
+                &[FREE, ("joint-motion minimisation", "joint_motion_min")],
+            ),
+        ],
+        "singularity" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Compare(
+                "manipulability",
+                "Manipulability, free motion vs singularity avoidance (thesis Fig. 6.15)",
+                Quantity::Manipulability,
+                &[FREE, ("singularity avoidance", "singularity")],
+            ),
+        ],
+        "impact_max" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Own("snapshots"),
+            Compare(
+                "impact_index",
+                "uᵀJJᵀu, u = (1, 0, 0) (thesis Figs. 6.20, 6.26 without k)",
+                Quantity::ImpactIndex,
+                &[FREE, ("impact max", "impact_max"), ("impact min", "impact_min")],
+            ),
+        ],
+        "impact_min" => vec![Own("tracking_error"), Own("joint_velocities"), Own("snapshots")],
+        "obstacle_one" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Own("snapshots"),
+            Compare(
+                "obstacle_one_clearance",
+                "Minimum link–obstacle clearance, obstacle_one",
+                Quantity::MinClearance,
+                &[("avoidance", "obstacle_one"), ("free self-motion", "obstacle_one_free")],
+            ),
+        ],
+        "obstacle_two" => vec![
+            Own("tracking_error"),
+            Own("joint_velocities"),
+            Own("snapshots"),
+            Compare(
+                "obstacle_two_clearance",
+                "Minimum link–obstacle clearance, obstacle_two",
+                Quantity::MinClearance,
+                &[("avoidance", "obstacle_two"), ("free self-motion", "obstacle_two_free")],
+            ),
+        ],
+        "obstacle_moving" => vec![
+            Own("joint_velocities"),
+            Own("snapshots"),
+            Compare(
+                "obstacle_moving_clearance",
+                "Minimum link–obstacle clearance, obstacle_moving",
+                Quantity::MinClearance,
+                &[
+                    ("avoidance", "obstacle_moving"),
+                    ("free self-motion", "obstacle_moving_free"),
+                    ("joint-motion min. (no avoidance)", "obstacle_moving_calm"),
+                ],
+            ),
+        ],
+        _ => vec![],
     }
 }
 
-/// Saves every run under `out_dir/<name>/` and writes the Markdown report to `report`.
-/// Returns the report text.
-pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &SaveOptions) -> Result<String> {
-    for e in &r.runs {
-        save(&e.result, &e.scenario, &out_dir.join(&e.scenario.name), options)?;
+/// Size of the time plots embedded in the report, px.
+pub const REPORT_PLOT_SIZE: (u32, u32) = (1000, 560);
+/// Size of the arm snapshots embedded in the report, px.
+pub const REPORT_SNAPSHOT_SIZE: (u32, u32) = (1500, 600);
+
+/// The directory of the report's figures: `docs/reproduction.md` → `docs/reproduction/`.
+pub fn figure_dir(report: &Path) -> PathBuf {
+    report.with_extension("")
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
+    move |e| SimError::Io { path: path.display().to_string(), reason: e.to_string() }
+}
+
+/// Removes the `.png` files directly in `dir` (a figure directory this module manages), so a
+/// figure dropped from the report does not linger beside it.
+fn clear_pngs(dir: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for entry in entries.flatten() {
+        let p = entry.path();
+        if p.extension().is_some_and(|e| e == "png") && p.is_file() {
+            std::fs::remove_file(&p).map_err(io_error(&p))?;
+        }
     }
+    Ok(())
+}
+
+/// A section's embedded figures: (alt text, file).
+type SectionFigures = (String, Vec<(String, PathBuf)>);
+
+/// Draws the figures of every section into `fig_dir/<section>/` and returns, per section,
+/// (alt text, path) of each.
+fn draw_figures(r: &Reproduction, fig_dir: &Path) -> Result<Vec<SectionFigures>> {
+    let sections: Vec<&str> = BUILTIN.to_vec();
+    let options = PlotOptions { size: REPORT_PLOT_SIZE, snapshot_size: REPORT_SNAPSHOT_SIZE, only: Vec::new() };
+    sections
+        .par_iter()
+        .map(|&name| {
+            let dir = fig_dir.join(name);
+            clear_pngs(&dir)?;
+            std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
+            let mut out = vec![];
+            let figs = figures(name);
+            let own: Vec<String> = figs
+                .iter()
+                .filter_map(|f| if let Figure::Own(stem) = f { Some(stem.to_string()) } else { None })
+                .collect();
+            if let Some(e) = r.get(name)
+                && !own.is_empty()
+            {
+                // Titled by the run's name: the section heading gives the description.
+                let info = RunInfo { title: name.to_string(), ..e.result.info.clone() };
+                write_plots_with(&e.result.series, &info, &dir, &PlotOptions { only: own, ..options.clone() })?;
+            }
+            for f in &figs {
+                match f {
+                    Figure::Own(stem) => {
+                        let p = dir.join(format!("{stem}.png"));
+                        if p.exists() {
+                            out.push((format!("{name}: {}", stem.replace('_', " ")), p));
+                        }
+                    }
+                    Figure::Compare(stem, title, quantity, names) => {
+                        let runs: Vec<(&str, &Series)> = names
+                            .iter()
+                            .filter_map(|(label, n)| r.get(n).map(|e| (*label, &e.result.series)))
+                            .collect();
+                        if runs.len() == names.len() {
+                            let p = dir.join(format!("{stem}.png"));
+                            plot_comparison_with(&runs, *quantity, title, &p, &options)?;
+                            out.push((title.to_string(), p));
+                        }
+                    }
+                }
+            }
+            Ok((name.to_string(), out))
+        })
+        .collect()
+}
+
+/// Saves every run under `out_dir/<name>/` (metrics, scenario, every plot, MCAP, as
+/// `options` says) and writes the Markdown report to `report`, with the figures it embeds
+/// (a few per experiment, smaller, and the thesis's comparison figures) in the directory
+/// beside it ([`figure_dir`]: `docs/reproduction/<experiment>/*.png` for
+/// `docs/reproduction.md`), linked relative to the report, so the report and its figures can
+/// be committed together. Returns the report text.
+pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &SaveOptions) -> Result<String> {
+    r.runs
+        .par_iter()
+        .try_for_each(|e| save(&e.result, &e.scenario, &out_dir.join(&e.scenario.name), options).map(|_| ()))?;
     let report_dir = report.parent().map(Path::to_path_buf).unwrap_or_default();
     let link = |p: &Path| relative(p, &report_dir);
-    // Comparison figures (thesis Figs. 6.10, 6.15, 6.20/6.26 and the clearances).
-    let cmp = out_dir.join("comparisons");
-    std::fs::create_dir_all(&cmp)
-        .map_err(|e| SimError::Io { path: cmp.display().to_string(), reason: e.to_string() })?;
-    let series = |n: &str| r.get(n).map(|e| &e.result.series);
-    let mut comparisons: Vec<(String, PathBuf)> = vec![];
-    let mut compare = |file: &str, title: &str, q: Quantity, names: &[(&str, &str)]| -> Result<()> {
-        let runs: Vec<(&str, &crate::series::Series)> =
-            names.iter().filter_map(|(label, n)| series(n).map(|s| (*label, s))).collect();
-        if options.plots && runs.len() == names.len() {
-            let path = cmp.join(file);
-            plot_comparison(&runs, q, title, &path)?;
-            comparisons.push((title.to_string(), path));
-        }
-        Ok(())
-    };
-    compare(
-        "joint_speed_norm.png",
-        "Joint velocities vector norm (thesis Fig. 6.10)",
-        Quantity::JointSpeedNorm,
-        &[("free self-motion", "free_motion"), ("joint-motion minimisation", "joint_motion_min")],
-    )?;
-    compare(
-        "manipulability.png",
-        "Manipulability, free motion vs singularity avoidance (thesis Fig. 6.15)",
-        Quantity::Manipulability,
-        &[("free self-motion", "free_motion"), ("singularity avoidance", "singularity")],
-    )?;
-    compare(
-        "impact_index.png",
-        "uᵀJJᵀu, u = (1, 0, 0) (thesis Figs. 6.20, 6.26 without k)",
-        Quantity::ImpactIndex,
-        &[("free self-motion", "free_motion"), ("impact max", "impact_max"), ("impact min", "impact_min")],
-    )?;
-    compare(
-        "tracking_error_model.png",
-        "Tracking error, N_c = G vs N_c = C q̇ + G (free self-motion)",
-        Quantity::TrackingErrorNorm,
-        &[("N_c = G (thesis)", "free_motion"), ("N_c = C q̇ + G", "free_motion_full")],
-    )?;
-    for n in ["obstacle_one", "obstacle_two", "obstacle_moving"] {
-        let base = format!("{n}_free");
-        let mut names = vec![("avoidance", n), ("free self-motion", base.as_str())];
-        if n == "obstacle_moving" {
-            names.push(("joint-motion min. (no avoidance)", "obstacle_moving_calm"));
-        }
-        compare(
-            &format!("{n}_clearance.png"),
-            &format!("Minimum link–obstacle clearance, {n}"),
-            Quantity::MinClearance,
-            &names,
-        )?;
-    }
+    let fig_dir = figure_dir(report);
+    let section_figures = if options.plots { draw_figures(r, &fig_dir)? } else { Vec::new() };
 
     let mut md = String::new();
     let _ = writeln!(md, "# Reproduction of the thesis's experiments (chapter 6)\n");
@@ -557,13 +679,14 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
     );
     let _ = writeln!(
         md,
-        "Each run's directory under `{}` holds `metrics.json`, `scenario.json` (run it again with \
-         `lwa4 run <dir>/scenario.json`), the plots and `run.mcap` (open it in Foxglove). The plots below \
-         are links into that directory, written by the same command; it is not part of the repository, so \
-         run `lwa4 reproduce` (or `cargo run --release -p lwa4-sim --bin lwa4 -- reproduce`) to see them. \
+        "The figures below are in `{}/`, next to this report. Every run's full output — `metrics.json`, \
+         `scenario.json` (run it again with `lwa4 run <dir>/scenario.json`), all its plots and `run.mcap` \
+         (open it in Foxglove) — goes to `{}/<run>/`, which is not part of the repository: \
+         `cargo run --release -- reproduce` from the repository root writes both. \
          Where the thesis reads a bound off a plot (\"up to 1.2 rad/s\", \"up to 15 N·m\") our figure holds \
          within 10 %; its stated bounds (\"within 0.5 mm\") are taken as written.\n",
-        link(out_dir)
+        link(&fig_dir),
+        out_dir.display()
     );
     let _ = writeln!(md, "## Summary\n");
     let _ = writeln!(
@@ -604,31 +727,18 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
             let _ = writeln!(md, "| {} | {} | {} | {} |", cell(&r.what), cell(&r.thesis), cell(&r.ours), verdict);
         }
         let _ = writeln!(md);
-        if options.plots {
-            let dir = out_dir.join(&name);
-            for stem in figures(&name) {
-                let p = dir.join(format!("{stem}.png"));
-                if p.exists() {
-                    let _ = writeln!(md, "![{name}: {stem}]({})", link(&p));
-                }
+        if let Some((_, list)) = section_figures.iter().find(|(n, _)| *n == name) {
+            for (alt, p) in list {
+                let _ = writeln!(md, "![{alt}]({})\n", link(p));
             }
-            let _ = writeln!(md);
-        }
-    }
-    if !comparisons.is_empty() {
-        let _ = writeln!(md, "## Comparisons\n");
-        for (title, p) in &comparisons {
-            let _ = writeln!(md, "![{title}]({})\n", link(p));
         }
     }
     if let Some(dir) = report.parent()
         && !dir.as_os_str().is_empty()
     {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| SimError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
+        std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-    std::fs::write(report, &md)
-        .map_err(|e| SimError::Io { path: report.display().to_string(), reason: e.to_string() })?;
+    std::fs::write(report, &md).map_err(io_error(report))?;
     Ok(md)
 }
 

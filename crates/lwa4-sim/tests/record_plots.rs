@@ -7,7 +7,10 @@ mod record_support;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use lwa4_sim::record::{Quantity, RunInfo, SimOutputError, plot_comparison, write_plots};
+use lwa4_sim::record::{
+    PlotOptions, Quantity, RunInfo, SimOutputError, plot_comparison, plot_comparison_with, write_plots,
+    write_plots_with,
+};
 use lwa4_sim::series::{Series, Trace};
 
 fn scratch(name: &str) -> PathBuf {
@@ -187,4 +190,40 @@ fn bad_input_is_a_typed_error() {
     let file = dir.join("file");
     std::fs::write(&file, b"x").unwrap();
     assert!(matches!(write_plots(&series, &info, &file), Err(SimOutputError::Io { .. })));
+}
+
+#[test]
+fn plot_options_choose_figures_and_sizes() {
+    let (series, info) = record_support::synthetic(500);
+    let dir = scratch("options");
+    let options = PlotOptions {
+        size: (1000, 560),
+        snapshot_size: (1500, 600),
+        only: vec!["torques".into(), "snapshots".into(), "no_such_figure".into()],
+    };
+    let files = write_plots_with(&series, &info, &dir, &options).unwrap();
+    let names: Vec<String> = files.iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["torques", "snapshots"]);
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);
+    let (w, h, _, _) = inspect(&dir.join("torques.png"));
+    assert_eq!((w, h), (1000, 560));
+    let (w, h, ink, _) = inspect(&dir.join("snapshots.png"));
+    assert_eq!((w, h), (1500, 600));
+    assert!(ink > 0.02);
+    let path = dir.join("cmp.png");
+    plot_comparison_with(&[("a", &series)], Quantity::MinClearance, "clearance", &path, &options).unwrap();
+    assert_eq!(inspect(&path).0, 1000);
+    // Too small to lay out, or absurdly large: a typed error, and nothing written.
+    for size in [(100, 600), (1000, 50), (20_000, 600)] {
+        let bad = PlotOptions { size, ..PlotOptions::default() };
+        let d = scratch("options-bad");
+        assert!(
+            matches!(write_plots_with(&series, &info, &d, &bad), Err(SimOutputError::Shape(m)) if m.contains("px"))
+        );
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+        let bad = PlotOptions { snapshot_size: size, ..PlotOptions::default() };
+        assert!(
+            plot_comparison_with(&[("a", &series)], Quantity::Manipulability, "m", &d.join("m.png"), &bad).is_err()
+        );
+    }
 }

@@ -32,6 +32,8 @@
 //!   clearance, arm snapshots each second from two views), drawn with `plotters` and a
 //!   DejaVu Sans font embedded in the binary, so no system font is needed.
 //! - [`plot_comparison`]: one quantity of several runs on one axis (thesis Figs. 6.10, 6.15).
+//! - [`write_plots_with`], [`plot_comparison_with`]: the same with [`PlotOptions`] (which
+//!   figures, what size), as `lwa4 reproduce` uses for the figures its report embeds.
 //!
 //! With the cargo feature `live`, `live::LiveView` streams the same topics to the Foxglove
 //! app over the SDK's websocket server while a simulation runs.
@@ -51,7 +53,7 @@ use crate::series::Series;
 
 pub use self::info::{LinkSegment, RunInfo, SegmentEnd};
 pub use self::mcap::{McapSummary, write_mcap};
-pub use self::plots::{Quantity, plot_comparison, write_plots};
+pub use self::plots::{PlotOptions, Quantity, plot_comparison, plot_comparison_with, write_plots, write_plots_with};
 
 /// Errors of the output writers.
 #[derive(Debug, thiserror::Error)]

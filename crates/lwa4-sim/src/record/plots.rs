@@ -20,8 +20,12 @@ use super::geometry::{end_point, obstacle_centre, row3, stick, tool};
 use super::{RunInfo, Shape, SimOutputError, check};
 use crate::series::{Series, Trace};
 
-/// Figure size of the time plots, px.
+/// Figure size of the time plots, px (the default of [`PlotOptions::size`]).
 const SIZE: (u32, u32) = (1200, 680);
+/// Size of the arm snapshots, px (the default of [`PlotOptions::snapshot_size`]).
+const SNAPSHOT_SIZE: (u32, u32) = (1950, 780);
+/// Smallest figure the layout fits in, px.
+const MIN_SIZE: (u32, u32) = (480, 320);
 /// Width of the legend strip on the right, px.
 const LEGEND_W: u32 = 150;
 /// Reduce a line to this many (min, max) pairs before drawing.
@@ -146,7 +150,44 @@ impl Figure {
     }
 }
 
-/// Writes the figures of one run into `dir` (created if missing) and returns their paths.
+/// Which figures [`write_plots_with`] draws, and how large.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlotOptions {
+    /// Width and height of the time plots, px (default 1200 × 680; at least 480 × 320).
+    pub size: (u32, u32),
+    /// Width and height of `snapshots.png`, px (default 1950 × 780; at least 480 × 320).
+    pub snapshot_size: (u32, u32),
+    /// Draw only the figures with these file stems (`"tracking_error"`, `"snapshots"`, …);
+    /// empty: every figure.
+    pub only: Vec<String>,
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        PlotOptions { size: SIZE, snapshot_size: SNAPSHOT_SIZE, only: Vec::new() }
+    }
+}
+
+impl PlotOptions {
+    fn wants(&self, stem: &str) -> bool {
+        self.only.is_empty() || self.only.iter().any(|s| s == stem)
+    }
+
+    fn check(&self) -> Result<(), SimOutputError> {
+        for (what, (w, h)) in [("size", self.size), ("snapshot_size", self.snapshot_size)] {
+            if w < MIN_SIZE.0 || h < MIN_SIZE.1 || w > 16_384 || h > 16_384 {
+                return Err(SimOutputError::Shape(format!(
+                    "plot {what} {w} × {h} px: the figures need at least {} × {} px and at most 16384 × 16384",
+                    MIN_SIZE.0, MIN_SIZE.1
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Writes the figures of one run into `dir` (created if missing) and returns their paths:
+/// [`write_plots_with`] with the default [`PlotOptions`] (every figure, full size).
 ///
 /// Files: `tracking_error.png`, `joint_positions.png`, `joint_velocities.png`,
 /// `joint_speed_norm.png`, `torques.png`, `manipulability.png`, `impact_index.png`,
@@ -159,6 +200,18 @@ impl Figure {
 /// info, [`SimOutputError::Io`] when `dir` cannot be created, [`SimOutputError::Plot`] when
 /// drawing or encoding fails, [`SimOutputError::Font`] if the embedded font is unusable.
 pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<PathBuf>, SimOutputError> {
+    write_plots_with(series, info, dir, &PlotOptions::default())
+}
+
+/// [`write_plots`] with a choice of figures and sizes (`lwa4 reproduce` embeds a few smaller
+/// figures in its report). A size below 480 × 320 px is a [`SimOutputError::Shape`].
+pub fn write_plots_with(
+    series: &Series,
+    info: &RunInfo,
+    dir: &Path,
+    options: &PlotOptions,
+) -> Result<Vec<PathBuf>, SimOutputError> {
+    options.check()?;
     let shape = check(series, info)?;
     ensure_fonts()?;
     std::fs::create_dir_all(dir).map_err(|source| SimOutputError::Io { path: dir.to_path_buf(), source })?;
@@ -227,15 +280,15 @@ pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<Pa
 
     let mut written = Vec::new();
     for (name, figure) in figures {
-        if figure.has_finite() {
+        if options.wants(name) && figure.has_finite() {
             let path = dir.join(format!("{name}.png"));
-            draw(&path, |root| draw_time_plot(root, &figure))?;
+            draw_sized(&path, options.size, |root| draw_time_plot(root, &figure))?;
             written.push(path);
         }
     }
-    if shape.len > 0 && (shape.frames > 0 || !series.x.is_empty()) {
+    if options.wants("snapshots") && shape.len > 0 && (shape.frames > 0 || !series.x.is_empty()) {
         let path = dir.join("snapshots.png");
-        if draw_snapshots_file(&path, series, info, &shape)? {
+        if draw_snapshots_file(&path, series, info, &shape, options.snapshot_size)? {
             written.push(path);
         }
     }
@@ -255,6 +308,18 @@ pub fn plot_comparison(
     title: &str,
     path: &Path,
 ) -> Result<(), SimOutputError> {
+    plot_comparison_with(runs, quantity, title, path, &PlotOptions::default())
+}
+
+/// [`plot_comparison`] at the time-plot size of `options` (its other fields do not apply).
+pub fn plot_comparison_with(
+    runs: &[(&str, &Series)],
+    quantity: Quantity,
+    title: &str,
+    path: &Path,
+    options: &PlotOptions,
+) -> Result<(), SimOutputError> {
+    options.check()?;
     let mut figure = Figure::new(title.to_string(), quantity.axis_label());
     for (label, series) in runs {
         check(series, &RunInfo::default())?;
@@ -266,33 +331,47 @@ pub fn plot_comparison(
     if !figure.has_finite() {
         return Err(SimOutputError::Shape(format!("no run has a finite value of {quantity:?} to compare")));
     }
+    if quantity == Quantity::MinClearance {
+        figure.refs.push((0.0, "contact".to_string()));
+    }
     ensure_fonts()?;
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|source| SimOutputError::Io { path: parent.to_path_buf(), source })?;
     }
-    draw(path, |root| draw_time_plot(root, &figure))
+    draw_sized(path, options.size, |root| draw_time_plot(root, &figure))
 }
 
 type DrawResult = Result<(), Box<dyn Error>>;
 
-/// Opens a PNG of `SIZE`, runs `body`, encodes it.
-fn draw(
-    path: &Path,
-    body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
-) -> Result<(), SimOutputError> {
-    draw_sized(path, SIZE, body)
-}
-
+/// Draws `body` on a white canvas of `size` px in memory and writes it to `path` as an RGB
+/// PNG (best deflate compression with adaptive filters: the figures are mostly flat colour,
+/// a third of the size plotters' own fast encoder writes).
 fn draw_sized(
     path: &Path,
     size: (u32, u32),
     body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
 ) -> Result<(), SimOutputError> {
     let plot_error = |e: Box<dyn Error>| SimOutputError::Plot { path: path.to_path_buf(), message: e.to_string() };
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_error(e.into()))?;
-    body(&root).map_err(plot_error)?;
-    root.present().map_err(|e| plot_error(e.into()))?;
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_error(e.into()))?;
+        body(&root).map_err(plot_error)?;
+        root.present().map_err(|e| plot_error(e.into()))?;
+    }
+    let file = std::fs::File::create(path).map_err(|source| SimOutputError::Io { path: path.to_path_buf(), source })?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Best);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let encode_error = |e: png::EncodingError| match e {
+        png::EncodingError::IoError(source) => SimOutputError::Io { path: path.to_path_buf(), source },
+        other => plot_error(other.into()),
+    };
+    let mut writer = encoder.write_header().map_err(encode_error)?;
+    writer.write_image_data(&pixels).map_err(encode_error)?;
+    writer.finish().map_err(encode_error)?;
     Ok(())
 }
 
@@ -452,7 +531,7 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
 }
 
 /// Draws `text` centred at the top of `area` and returns the area below it. A title wider
-/// than `width − 40` px is set smaller (down to 18 px), then wrapped onto up to three lines
+/// than `width − 40` px is set smaller (down to 80 % of `max_size`), then wrapped onto up to three lines
 /// (breaking first at " — "), and as a last resort cut with "…".
 fn draw_title<'a>(
     area: &DrawingArea<BitMapBackend<'a>, Shift>,
@@ -462,7 +541,7 @@ fn draw_title<'a>(
 ) -> Result<DrawingArea<BitMapBackend<'a>, Shift>, Box<dyn Error>> {
     let avail = width.saturating_sub(40).max(100);
     let width_of = |s: &str, size: u32| -> Result<u32, Box<dyn Error>> {
-        Ok(area.estimate_text_size(s, &TextStyle::from((FONT, size).into_font()))?.0)
+        Ok(area.estimate_text_size(&plain(s), &TextStyle::from((FONT, size).into_font()))?.0)
     };
     let wrap = |size: u32| -> Result<Vec<String>, Box<dyn Error>> {
         let mut lines: Vec<String> = Vec::new();
@@ -482,7 +561,9 @@ fn draw_title<'a>(
     };
     let mut size = max_size;
     let mut lines = vec![text.to_string()];
-    while width_of(text, size)? > avail && size > 18 {
+    // Shrink a little (to 80 % of the size), then wrap rather than set a long title tiny.
+    let smallest = (max_size * 4 / 5).max(18);
+    while width_of(text, size)? > avail && size > smallest {
         size -= 2;
     }
     if width_of(text, size)? > avail {
@@ -499,9 +580,10 @@ fn draw_title<'a>(
     }
     let line_h = (size * 5 / 4) as i32;
     let style = TextStyle::from((FONT, size).into_font())
-        .pos(text_anchor::Pos::new(text_anchor::HPos::Center, text_anchor::VPos::Top));
+        .pos(text_anchor::Pos::new(text_anchor::HPos::Left, text_anchor::VPos::Top));
     for (k, line) in lines.iter().enumerate() {
-        area.draw(&Text::new(line.clone(), (width as i32 / 2, 10 + k as i32 * line_h), style.clone()))?;
+        let left = width as i32 / 2 - width_of(line, size)? as i32 / 2;
+        draw_marked(area, line, (left, 10 + k as i32 * line_h), &style)?;
     }
     let height = 14 + line_h * lines.len() as i32;
     Ok(area.split_vertically(height).1)
@@ -521,37 +603,65 @@ fn legend_width<'a>(
     let style = legend_style();
     let mut widest = 0;
     for label in labels {
-        let plain: String = label.chars().filter(|c| *c != COMBINING_DOT).collect();
-        widest = widest.max(area.estimate_text_size(&plain, &style)?.0);
+        widest = widest.max(area.estimate_text_size(&plain(label), &style)?.0);
     }
     Ok((widest + 62).clamp(LEGEND_W / 2, area.dim_in_pixel().0 / 3))
 }
 
 /// U+0307, the combining dot above of q̇.
 const COMBINING_DOT: char = '\u{307}';
+/// U+0308, the combining diaeresis of θ̈.
+const COMBINING_DIAERESIS: char = '\u{308}';
 
-/// Draws `text` with its left edge at `pos`, vertically centred. plotters' `ab_glyph`
-/// renderer places every glyph at the pen position, so a combining dot (q̇) would land
-/// beside its letter: the text is drawn without it and a dot above (U+02D9) is centred
-/// over the letter it belongs to.
-fn draw_label(area: &DrawingArea<BitMapBackend<'_>, Shift>, text: &str, pos: (i32, i32)) -> DrawResult {
-    let style = legend_style();
-    let plain: String = text.chars().filter(|c| *c != COMBINING_DOT).collect();
-    area.draw(&Text::new(plain, pos, style.clone()))?;
+/// The spacing form of a combining mark this module draws: ˙ (U+02D9), ¨ (U+00A8).
+fn spacing_mark(c: char) -> Option<char> {
+    match c {
+        COMBINING_DOT => Some('\u{2d9}'),
+        COMBINING_DIAERESIS => Some('\u{a8}'),
+        _ => None,
+    }
+}
+
+/// `text` without its combining marks (what the renderer can place).
+fn plain(text: &str) -> String {
+    text.chars().filter(|c| spacing_mark(*c).is_none()).collect()
+}
+
+/// Draws `text` with its left edge at `pos` (`style` anchored left). plotters' `ab_glyph`
+/// renderer places every glyph at the pen position, so a combining mark (q̇, θ̈) would land
+/// beside its letter: the text is drawn without it and the spacing form of the mark is
+/// centred over the letter it belongs to (raised over tall letters such as θ).
+fn draw_marked(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    text: &str,
+    pos: (i32, i32),
+    style: &TextStyle<'_>,
+) -> DrawResult {
+    area.draw(&Text::new(plain(text), pos, style.clone()))?;
+    let size = style.font.get_size();
     let mut before = String::new();
     for c in text.chars() {
-        if c == COMBINING_DOT {
+        if let Some(mark) = spacing_mark(c) {
             let Some(base) = before.chars().last() else { continue };
-            let with = area.estimate_text_size(&before, &style)?.0 as i32;
-            let base_w = area.estimate_text_size(&base.to_string(), &style)?.0 as i32;
-            // The renderer drops side bearings: the dot's ink starts at the pen, ~2 px wide.
-            let x = pos.0 + with - base_w / 2 - 1;
-            area.draw(&Text::new("\u{2d9}".to_string(), (x, pos.1 - 1), style.clone()))?;
+            let with = area.estimate_text_size(&before, style)?.0 as i32;
+            let base_w = area.estimate_text_size(&base.to_string(), style)?.0 as i32;
+            // The renderer drops side bearings: the mark's ink starts at the pen; a dot is
+            // ~2 px wide, a diaeresis about a third of the font size.
+            let ink = if mark == '\u{2d9}' { 2 } else { (size * 0.33) as i32 };
+            let x = pos.0 + with - base_w / 2 - ink / 2;
+            let tall = base.is_uppercase() || "bdfhklθδλ".contains(base);
+            let lift = if tall { (size * 0.22) as i32 } else { 0 } + 1;
+            area.draw(&Text::new(mark.to_string(), (x, pos.1 - lift), style.clone()))?;
         } else {
             before.push(c);
         }
     }
     Ok(())
+}
+
+/// A legend label with its left edge at `pos`, vertically centred ([`draw_marked`]).
+fn draw_label(area: &DrawingArea<BitMapBackend<'_>, Shift>, text: &str, pos: (i32, i32)) -> DrawResult {
+    draw_marked(area, text, pos, &legend_style())
 }
 
 /// A legend in its own strip: a line sample and the label per entry, from `top` px down.
@@ -617,7 +727,13 @@ fn snapshot_color(s: f64) -> RGBColor {
 }
 
 /// Draws `snapshots.png`; false when there is no finite point to draw.
-fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Shape) -> Result<bool, SimOutputError> {
+fn draw_snapshots_file(
+    path: &Path,
+    series: &Series,
+    info: &RunInfo,
+    shape: &Shape,
+    size: (u32, u32),
+) -> Result<bool, SimOutputError> {
     let indices = snapshot_indices(&series.t);
     // Everything drawn, to fix one metric scale per view.
     let mut points: Vec<[f64; 3]> = Vec::new();
@@ -696,7 +812,7 @@ fn draw_snapshots_file(path: &Path, series: &Series, info: &RunInfo, shape: &Sha
     if segments_drawn(info) {
         entries.push(("link capsules (last)".to_string(), RGBColor(255, 185, 120)));
     }
-    draw_sized(path, (1950, 780), |root| {
+    draw_sized(path, size, |root| {
         let (w, _) = root.dim_in_pixel();
         let root = draw_title(root, &caption, 30, w)?;
         let legend_w = legend_width(&root, entries.iter().map(|(l, _)| l.as_str()))?;
