@@ -166,9 +166,17 @@ fn check(s: &Scenario) -> PyResult<()> {
 fn with_overrides(s: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
     let mut out = s.clone();
     if let Some(kw) = overrides {
-        for (k, v) in kw.iter() {
+        for k in kw.keys() {
             let key: String = k.extract()?;
-            apply(&mut out, &key, &v)?;
+            if !OVERRIDES.contains(&key.as_str()) {
+                return Err(error::scenario(format!("unknown override '{key}'; known: {}", OVERRIDES.join(", "))));
+            }
+        }
+        // In the order of OVERRIDES, not of the call: `pinv` before its threshold and damping.
+        for key in OVERRIDES {
+            if let Some(v) = kw.get_item(key)? {
+                apply(&mut out, key, &v)?;
+            }
         }
     }
     check(&out)?;

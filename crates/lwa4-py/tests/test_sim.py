@@ -200,6 +200,8 @@ def test_scenario_attributes():
     assert s.objective is None and s.to_dict()["controller"]["objective"] is None
     s.q0 = lwa4.LWA4_Q0
     np.testing.assert_array_equal(s.q0, lwa4.LWA4_Q0)
+    d = lwa4.scenario("free_motion").replace(pinv_threshold=0.1, pinv_damping=0.02, pinv="damped")
+    assert (d.pinv, d.pinv_threshold, d.pinv_damping) == ("damped", 0.1, 0.02)  # pinv applied first
     r = s.replace(duration=0.1, name="x")
     assert (r.duration, r.name, s.duration, s.name) == (0.1, "x", 20.0, "impact_max")
     assert set(lwa4.Scenario.OVERRIDES) >= {"dt", "duration", "model", "integrator", "pinv", "record_interval"}
