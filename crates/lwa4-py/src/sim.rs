@@ -572,7 +572,6 @@ pub struct PyRun {
     result: RunResult,
     scenario: Scenario,
     arrays: Py<PyDict>,
-    metrics: Py<PyAny>,
 }
 
 fn trace_array<'py>(py: Python<'py>, tr: &Trace, n: usize, inner: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
@@ -613,8 +612,7 @@ impl PyRun {
         put("frames", trace_array(py, &s.frames, n, Some(7))?)?;
         put("obstacles", trace_array(py, &s.obstacles, n, Some(3))?)?;
         put("obstacle_radii", vec_out(py, &s.obstacle_radii).into_any())?;
-        let metrics = to_py(py, &result.metrics, "metrics")?.unbind();
-        Ok(PyRun { result, scenario, arrays: d.unbind(), metrics })
+        Ok(PyRun { result, scenario, arrays: d.unbind() })
     }
 
     fn array<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -719,10 +717,11 @@ impl PyRun {
     }
 
     /// The metrics (``metrics.json``: errors, speeds, torques, manipulability, clearance,
-    /// limit violations, wall time, ...), computed at every integration step.
+    /// limit violations, wall time, ...), computed at every integration step; a new dict
+    /// on every access.
     #[getter]
-    fn metrics(&self, py: Python<'_>) -> Py<PyAny> {
-        self.metrics.clone_ref(py)
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.result.metrics, "metrics")
     }
 
     /// The metrics as the table ``lwa4 run`` prints.

@@ -11,8 +11,9 @@ numpy from the thesis's equations:
 - subtask, eqs. 5.13/5.22 and 5.14: ``ė_N = P g − P q̇`` with ``P = I − J⁺J``, and
   ``θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N ė_N`` with
   ``J̇⁺ = J̇ᵀ(JJᵀ)⁻¹ − J⁺(J̇Jᵀ + JJ̇ᵀ)(JJᵀ)⁻¹`` (DESIGN §4); free self-motion: ``θ̈_N = 0``;
-- singularity avoidance, eq. 5.29: ``g = k ∇det(JJᵀ)``, the gradient by a fourth-order
-  central difference of ``det(J(q)J(q)ᵀ)`` in each joint and ``ġ`` by a sixth-order one of
+- singularity avoidance, eq. 5.29: ``g = k ∇det(JJᵀ)``, or impact-force maximisation,
+  eq. 5.34 and §5.5.3.1: ``g = −k ∇(uᵀJJᵀu)``; the gradient by a fourth-order central
+  difference of the function in each joint and ``ġ`` by a sixth-order one of
   ``g(q + ε q̇)`` at ε = 0 (nested differences: slow, but they share nothing with lwa4's
   analytic Hessian contraction);
 - reference trajectory, DESIGN §5 (lines and a half circle with quintic timing);
@@ -100,7 +101,10 @@ class Arm:
     kp: float = 100.0
     kv: float = 100.0
     kn: float = 100.0
-    k: float | None = None  # singularity gain; None: free self-motion
+    k: float | None = None  # objective gain; None: free self-motion
+    # "singularity": f = k det(J Jᵀ), g = +∇f (eq. 5.29); "impact_max": f = k uᵀ J Jᵀ u
+    # along u = (1, 0, 0), g = −∇f (eq. 5.34, §5.5.3.1).
+    objective: str = "singularity"
 
     def __post_init__(self) -> None:
         self.data = self.model.createData()
@@ -134,19 +138,25 @@ class Arm:
 
     # --- objective ---------------------------------------------------------------
 
-    def det_jjt(self, q: np.ndarray) -> float:
+    def value(self, q: np.ndarray) -> float:
+        """The objective function without its gain: det(J Jᵀ) or uᵀ J Jᵀ u."""
         j = self.jacobian(q)
-        return float(np.linalg.det(j @ j.T))
+        if self.objective == "singularity":
+            return float(np.linalg.det(j @ j.T))
+        u = np.array([1.0, 0.0, 0.0])
+        return float(u @ j @ j.T @ u)
 
     def grad(self, q: np.ndarray) -> np.ndarray:
-        """g = k ∇det(J Jᵀ) (eq. 5.29) by the fourth-order stencil in each joint."""
+        """g = ±k ∇f by the fourth-order stencil in each joint: + for singularity
+        avoidance (eq. 5.29), − for impact-force maximisation (§5.5.3.1)."""
         n = len(q)
         g = np.empty(n)
         for i in range(n):
             e = np.zeros(n)
             e[i] = 1.0
-            g[i] = stencil(lambda h: self.det_jjt(q + h * e), FD_STEP)
-        return self.k * g
+            g[i] = stencil(lambda h: self.value(q + h * e), FD_STEP)
+        sign = 1.0 if self.objective == "singularity" else -1.0
+        return sign * self.k * g
 
     def grad_dot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """ġ = (∂g/∂q) q̇ as the derivative of g(q + ε q̇) at ε = 0 (sixth-order stencil)."""

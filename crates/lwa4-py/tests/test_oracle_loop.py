@@ -2,9 +2,10 @@
 
 The oracle shares nothing with lwa4: Pinocchio's model of the arm (built from the thesis's
 DH table and DESIGN §3's solids), Pinocchio's J, J̇, M, G and ABA, the thesis's equations
-5.9, 5.13/5.22, 5.14 and J̇⁺ written out in numpy, ``g = k∇det(JJᵀ)`` and ``ġ`` by finite
-differences, DESIGN §5's reference path, and a Bogacki–Shampine RK3 loop. Three loops run
-the thesis's ``free_motion`` and ``singularity`` experiments for 1 s at dt = 1 ms:
+5.9, 5.13/5.22, 5.14 and J̇⁺ written out in numpy, ``g = k∇det(JJᵀ)`` (singularity) or
+``g = −k∇(uᵀJJᵀu)`` (impact maximisation) and ``ġ`` by finite differences, DESIGN §5's reference path, and a Bogacki–Shampine RK3 loop. Three loops run
+the thesis's ``free_motion``, ``singularity`` and ``impact_max`` experiments for 1 s at
+dt = 1 ms:
 
 - **oracle**: the numpy controller on the Pinocchio plant;
 - **hybrid**: ``lwa4.Controller`` on the Pinocchio plant (same numpy RK3 loop);
@@ -12,8 +13,9 @@ the thesis's ``free_motion`` and ``singularity`` experiments for 1 s at dt = 1 m
 
 oracle vs lwa4 checks everything at once; hybrid vs lwa4 isolates the plant and the
 integrator, oracle vs hybrid the controller. Measured (the table pytest prints at the end):
-q agrees to ~2e-14 rad, q̇ to ~2e-13 rad/s, τ to ~6e-15 relative (free motion) and ~5e-13
-relative (singularity); one step alone to ~2e-13 (τ), with g ~3e-11 and ġ ~4e-10 relative.
+q agrees to ~3e-13 rad, q̇ to ~1e-12 rad/s, τ to ~7e-15 relative (free motion), ~5e-13
+(singularity) and ~3e-12 (impact_max); one step alone to ~2e-12 (τ), with g ~4e-11 and
+ġ ~7e-10 relative.
 The tolerances (closed loop: q 1e-10 rad, τ 1e-9 relative to max |τ|; one step 1e-9) are
 not tighter because the oracle's g and ġ are (nested) finite differences, ġ good to
 ~5e-10 relative (see ``closed_loop_oracle``): the largest error of the chain, which the
@@ -36,21 +38,32 @@ Q_TOL = 1e-10  # rad
 TAU_TOL = 1e-9  # relative to max |τ|
 STEP_TOL = 1e-9  # relative, one controller step
 
-CASES = {"free_motion": None, "singularity": 50.0}
+# Scenario name: (oracle objective, gain) with the thesis's gains (§6.3).
+CASES = {"free_motion": (None, None), "singularity": ("singularity", 50.0), "impact_max": ("impact_max", 30.0)}
 
 
-def lwa4_controller(k: float | None) -> lwa4.Controller:
+def oracle_arm(name: str) -> Arm:
+    objective, k = CASES[name]
+    return Arm(k=k, objective=objective or "singularity")
+
+
+def lwa4_controller(name: str) -> lwa4.Controller:
+    objective, k = CASES[name]
     r = lwa4.Robot.lwa4()
-    obj = None if k is None else lwa4.objectives.Manipulability(k)
-    return lwa4.Controller(r, lwa4.ReferenceTrajectory(r, Q0), kp=100, kv=100, kn=100, objective=obj)
+    obj = {
+        None: None,
+        "singularity": lambda: lwa4.objectives.Manipulability(k),
+        "impact_max": lambda: lwa4.objectives.ImpactForce(k, [1, 0, 0], maximize=True),
+    }[objective]
+    return lwa4.Controller(r, lwa4.ReferenceTrajectory(r, Q0), kp=100, kv=100, kn=100, objective=obj and obj())
 
 
 @pytest.fixture(scope="module", params=list(CASES))
 def loops(request):
     name = request.param
-    arm = Arm(k=CASES[name])
+    arm = oracle_arm(name)
     oracle = simulate(lambda t, q, qd: arm.control(t, q, qd)["tau"], arm.plant, Q0, DURATION, DT, RECORD_EVERY)
-    ctrl = lwa4_controller(CASES[name])
+    ctrl = lwa4_controller(name)
     hybrid = simulate(ctrl.torque, arm.plant, Q0, DURATION, DT, RECORD_EVERY)
     run = lwa4.run(name, duration=DURATION, dt=DT, record_interval=DT * RECORD_EVERY)
     return name, oracle, hybrid, run
@@ -92,7 +105,7 @@ def test_the_loops_are_not_trivial(loops):
     name, oracle, _, run = loops
     assert np.max(np.abs(run.q - Q0)) > 1e-2
     assert np.max(np.abs(run.tau[:, 1])) > 10.0  # gravity on joint 2
-    if name == "singularity":
+    if name != "free_motion":
         free = lwa4.run("free_motion", duration=DURATION)
         assert np.max(np.abs(free.q - run.q)) > 1e4 * Q_TOL
         assert np.max(np.abs(free.tau - run.tau)) > 1e4 * TAU_TOL * np.max(np.abs(run.tau))
@@ -114,10 +127,10 @@ def _states(n_states: int, seed: int):
 def test_one_step_matches_the_oracle(name):
     """τ and every intermediate term of one step, at random states and times (all five
     segments of the reference path), against the oracle."""
-    arm = Arm(k=CASES[name])
-    ctrl = lwa4_controller(CASES[name])
+    arm = oracle_arm(name)
+    ctrl = lwa4_controller(name)
     worst = {}
-    for t, q, qd in _states(12, seed=7 if name == "singularity" else 8):
+    for t, q, qd in _states(12, seed=len(name)):
         want = arm.control(t, q, qd)
         tau, diag = ctrl.step(t, q, qd)
         np.testing.assert_array_equal(tau, diag["tau"])
