@@ -377,11 +377,11 @@ pub fn pinv_parts(p: &PinvPolicy) -> (&'static str, Option<f64>, Option<f64>) {
 ///
 /// ``step(t, q, qd)`` returns ``(tau, diag)``; ``torque(t, q, qd)`` only ``tau``.
 ///
-/// >>> import lwa4
+/// >>> import lwa4, numpy as np
 /// >>> r = lwa4.Robot.lwa4()
 /// >>> c = lwa4.Controller(r, lwa4.ReferenceTrajectory(r), objective=lwa4.objectives.Manipulability(50))
-/// >>> tau, diag = c.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
-/// >>> round(float(tau[1]), 1), float(diag["e"][0])
+/// >>> tau, diag = c.step(0.0, lwa4.LWA4_Q0, np.zeros(7))
+/// >>> round(float(tau.item(1)), 1), float(np.abs(diag.get("e")).max())
 /// (14.3, 0.0)
 #[pyclass(module = "lwa4", name = "Controller", frozen)]
 pub struct PyController {

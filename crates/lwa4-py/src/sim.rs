@@ -53,7 +53,7 @@ pub struct PyScenario {
     pub inner: Scenario,
 }
 
-/// Names accepted by [`PyScenario::replace`], `lwa4.run` and `lwa4.run_many`.
+/// Names accepted by `Scenario.replace`, `lwa4.run` and `lwa4.run_many`.
 pub const OVERRIDES: [&str; 21] = [
     "name",
     "description",
@@ -828,7 +828,7 @@ pub fn scenario(name: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
 ///
 /// >>> import lwa4
 /// >>> r = lwa4.run("impact_max", duration=0.5)
-/// >>> r.q.shape, r.metrics["max_abs_error_m"]["norm"] < 1e-3
+/// >>> r.q.shape, r.metrics.get("max_abs_error_m").get("norm") < 1e-3
 /// ((51, 7), True)
 #[pyfunction]
 #[pyo3(signature = (scenario, **overrides))]
