@@ -27,6 +27,7 @@ use lwa4_ctrl::{
 };
 use lwa4_kin::math::Vec3;
 use numpy::{PyArray1, PyArrayDyn};
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -413,33 +414,34 @@ impl PyController {
     }
 }
 
-/// Every field of a step's output as a dict (arrays are new float64 arrays).
+/// Every field of a step's output as a dict (arrays are new float64 arrays; the keys are
+/// interned Python strings, made once).
 fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let v = |s: &[f64]| vec_out(py, s);
-    d.set_item("t", o.t)?;
-    d.set_item("tau", v(o.tau.as_slice()))?;
-    d.set_item("x", v(o.x.as_slice()))?;
-    d.set_item("x_dot", v(o.x_dot.as_slice()))?;
-    d.set_item("x_d", v(o.x_d.as_slice()))?;
-    d.set_item("x_d_dot", v(o.x_d_dot.as_slice()))?;
-    d.set_item("x_d_ddot", v(o.x_d_ddot.as_slice()))?;
-    d.set_item("e", v(o.e.as_slice()))?;
-    d.set_item("e_dot", v(o.e_dot.as_slice()))?;
-    d.set_item("qdd_ref", v(o.qdd_ref.as_slice()))?;
-    d.set_item("g", v(o.g.as_slice()))?;
-    d.set_item("g_dot", v(o.g_dot.as_slice()))?;
-    d.set_item("e_n_dot", v(o.e_n_dot.as_slice()))?;
-    d.set_item("theta_n_dot", v(o.theta_n_dot.as_slice()))?;
-    d.set_item("theta_n_ddot", v(o.theta_n_ddot.as_slice()))?;
-    d.set_item("objective", o.objective)?;
-    d.set_item("manipulability", o.manipulability)?;
-    d.set_item("det_jjt", o.det_jjt)?;
-    d.set_item("compatibility", o.compatibility)?;
-    d.set_item("sigma_min", o.sigma_min)?;
-    d.set_item("damping", o.damping)?;
-    d.set_item("clearance", v(&o.clearance))?;
-    d.set_item("min_clearance", o.min_clearance)?;
+    d.set_item(intern!(py, "t"), o.t)?;
+    d.set_item(intern!(py, "tau"), v(o.tau.as_slice()))?;
+    d.set_item(intern!(py, "x"), v(o.x.as_slice()))?;
+    d.set_item(intern!(py, "x_dot"), v(o.x_dot.as_slice()))?;
+    d.set_item(intern!(py, "x_d"), v(o.x_d.as_slice()))?;
+    d.set_item(intern!(py, "x_d_dot"), v(o.x_d_dot.as_slice()))?;
+    d.set_item(intern!(py, "x_d_ddot"), v(o.x_d_ddot.as_slice()))?;
+    d.set_item(intern!(py, "e"), v(o.e.as_slice()))?;
+    d.set_item(intern!(py, "e_dot"), v(o.e_dot.as_slice()))?;
+    d.set_item(intern!(py, "qdd_ref"), v(o.qdd_ref.as_slice()))?;
+    d.set_item(intern!(py, "g"), v(o.g.as_slice()))?;
+    d.set_item(intern!(py, "g_dot"), v(o.g_dot.as_slice()))?;
+    d.set_item(intern!(py, "e_n_dot"), v(o.e_n_dot.as_slice()))?;
+    d.set_item(intern!(py, "theta_n_dot"), v(o.theta_n_dot.as_slice()))?;
+    d.set_item(intern!(py, "theta_n_ddot"), v(o.theta_n_ddot.as_slice()))?;
+    d.set_item(intern!(py, "objective"), o.objective)?;
+    d.set_item(intern!(py, "manipulability"), o.manipulability)?;
+    d.set_item(intern!(py, "det_jjt"), o.det_jjt)?;
+    d.set_item(intern!(py, "compatibility"), o.compatibility)?;
+    d.set_item(intern!(py, "sigma_min"), o.sigma_min)?;
+    d.set_item(intern!(py, "damping"), o.damping)?;
+    d.set_item(intern!(py, "clearance"), v(&o.clearance))?;
+    d.set_item(intern!(py, "min_clearance"), o.min_clearance)?;
     Ok(d)
 }
 
