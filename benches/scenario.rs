@@ -29,6 +29,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use lwa4_kin::{LWA4_Q0, Robot};
+use lwa4_sim::aba::Aba;
+use lwa4_sim::plant::Plant;
 use lwa4_sim::{ControlMode, Scenario, run};
 
 fn scenario(c: &mut Criterion) {
@@ -44,5 +47,30 @@ fn scenario(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, scenario);
+/// One plant evaluation of the loop: forward kinematics then the articulated-body algorithm
+/// (`Plant::acceleration`), and the ABA alone on a position stage already computed.
+fn plant(c: &mut Criterion) {
+    let robot = Robot::lwa4();
+    let mut plant = Plant::new(robot.clone(), None, None).expect("plant");
+    let q = LWA4_Q0.map(|v| v + 0.1);
+    let qd = [0.3, -0.2, 0.5, 0.1, -0.4, 0.7, 0.2];
+    let tau = [1.0, 12.0, -0.5, 5.0, 0.2, -0.3, 0.1];
+    let mut qdd = [0.0; 7];
+    let mut group = c.benchmark_group("plant");
+    group.bench_function("kinematics_and_aba", |b| {
+        b.iter(|| plant.acceleration(0.0, black_box(&q), black_box(&qd), black_box(&tau), &mut qdd).expect("finite"))
+    });
+    let mut aba = Aba::new(&robot).expect("masses");
+    let mut ws = lwa4_kin::Workspace::new(&robot);
+    lwa4_kin::forward_kinematics(&robot, &mut ws, &q).expect("finite");
+    group.bench_function("aba_from_state", |b| {
+        b.iter(|| aba.forward_dynamics(&robot, &mut ws, black_box(&qd), black_box(&tau), &mut qdd).expect("mass"))
+    });
+    group.bench_function("kinematics", |b| {
+        b.iter(|| lwa4_kin::forward_kinematics(&robot, &mut ws, black_box(&q)).expect("finite"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, scenario, plant);
 criterion_main!(benches);

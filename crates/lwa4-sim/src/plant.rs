@@ -275,24 +275,35 @@ impl Plant {
     /// eq. 5.8 solved for `q̈` into `qdd`.
     pub fn dynamics(&mut self, t: f64, qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<()> {
         let n = self.robot.dof();
-        // τ_net = τ − F(q̇) − ξ_d(t)
-        match &self.disturbance {
-            Some(d) => d.eval(t, &mut self.xi),
-            None => self.xi.fill(0.0),
+        if qd.len() != n || tau.len() != n || qdd.len() != n {
+            return Err(SimError::invalid(
+                "plant.dynamics",
+                format!("q̇, τ and q̈ need {n} values, got {}, {} and {}", qd.len(), tau.len(), qdd.len()),
+            ));
         }
-        for i in 0..n {
-            let f = self.friction.as_ref().map_or(0.0, |f| f.torque(i, qd[i]));
-            self.tau_net[i] = tau[i] - f - self.xi[i];
+        // τ_net = τ − F(q̇) − ξ_d(t) (just τ for the exact plant of the thesis's runs).
+        let exact = self.friction.is_none() && self.disturbance.is_none();
+        if !exact {
+            match &self.disturbance {
+                Some(d) => d.eval(t, &mut self.xi),
+                None => self.xi.fill(0.0),
+            }
+            for i in 0..n {
+                let f = self.friction.as_ref().map_or(0.0, |f| f.torque(i, qd[i]));
+                self.tau_net[i] = tau[i] - f - self.xi[i];
+            }
+        } else if self.method == ForwardDynamics::Crba {
+            self.tau_net.as_mut_slice().copy_from_slice(tau);
         }
+        let tau_net = if exact { tau } else { self.tau_net.as_slice() };
         // q̈ = M⁻¹ (τ_net − C q̇ − G)
         match self.method {
-            ForwardDynamics::Aba => self
-                .aba
-                .forward_dynamics(&self.robot, &mut self.ws, qd, self.tau_net.as_slice(), qdd)
-                .map_err(|e| match e {
+            ForwardDynamics::Aba => {
+                self.aba.forward_dynamics(&self.robot, &mut self.ws, qd, tau_net, qdd).map_err(|e| match e {
                     SimError::Dynamics { source, .. } => SimError::Dynamics { t, source },
                     other => other,
-                }),
+                })
+            }
             ForwardDynamics::Crba => {
                 let qdd_ws = forward_dynamics_from_state(&self.robot, &mut self.ws, qd, self.tau_net.as_slice())
                     .map_err(|source| SimError::Dynamics { t, source })?;
@@ -378,5 +389,16 @@ mod tests {
         q[2] = f64::NAN;
         let mut qdd = [0.0; 7];
         assert!(plant.acceleration(0.0, &q, &[0.0; 7], &[0.0; 7], &mut qdd).is_err());
+    }
+
+    #[test]
+    fn wrong_lengths_are_an_error() {
+        let mut plant = Plant::new(Robot::lwa4(), None, None).unwrap();
+        plant.kinematics(&LWA4_Q0).unwrap();
+        let mut qdd = [0.0; 7];
+        assert!(matches!(plant.dynamics(0.0, &[0.0; 6], &[0.0; 7], &mut qdd), Err(SimError::InvalidScenario { .. })));
+        assert!(plant.dynamics(0.0, &[0.0; 7], &[0.0; 8], &mut qdd).is_err());
+        assert!(plant.dynamics(0.0, &[0.0; 7], &[0.0; 7], &mut [0.0; 3]).is_err());
+        plant.dynamics(0.0, &[0.0; 7], &[0.0; 7], &mut qdd).unwrap();
     }
 }

@@ -10,7 +10,8 @@
 //! 2. **kinematics** and **dynamics** — inside every right-hand-side evaluation: plant
 //!    forward kinematics at `q`, then `q̈ = M⁻¹(τ − C q̇ − G − F − ξ_d)`;
 //! 3. **record** — after the step's first stage (which is at the step's start state, so
-//!    nothing is recomputed): the tool point and `J` of the plant, `e = x_d − x`,
+//!    nothing is recomputed): the tool point and `J` of the plant (taken, like `x_d`, from
+//!    the controller when it has just evaluated at this `(t, q)`), `e = x_d − x`,
 //!    manipulability, `uᵀ J Jᵀ u`, clearances; then the full-rate metrics and, every
 //!    record interval, one sample of the [`Series`] (τ, `ė_N` and the objective value are
 //!    those of the controller's last evaluation: at the step's start in continuous mode,
@@ -465,9 +466,15 @@ impl Simulation {
         let mut clock = self.sys.timers.is_some().then(Instant::now);
         let n = self.sys.n;
         let t = self.t;
+        // The controller has just evaluated at this very (t, q) — every step in continuous
+        // mode, at each update under a hold — so its J and x_d are the plant's (same
+        // kinematic model, same code: bitwise the same numbers); else compute them.
+        let shared = self.sys.share_kinematics
+            && self.sys.controller.output().t == t
+            && self.sys.control_q.as_slice() == &self.y[..n];
         let (robot, ws) = self.sys.plant.parts_mut();
         // Tool point and J of the plant (its position stage is at q already).
-        let j = tool_jacobian_from_state(robot, ws);
+        let j = if shared { &self.sys.controller.workspace().jacobian } else { tool_jacobian_from_state(robot, ws) };
         // A = J Jᵀ of the position rows: manipulability √det A (eq. 5.27), uᵀ A u (eq. 5.34).
         let mut a = nalgebra::Matrix3::<f64>::zeros();
         for c in 0..n {
@@ -477,8 +484,8 @@ impl Simulation {
         let manipulability = a.determinant().max(0.0).sqrt();
         let impact_index = self.u.dot(&(a * self.u));
         let x = ws.tool;
-        let sp = self.trajectory.sample(t);
-        let e = sp.x - x;
+        let x_d = if shared { self.sys.controller.output().x_d } else { self.trajectory.sample(t).x };
+        let e = x_d - x;
         if let Some(scene) = self.scene.as_mut() {
             scene.update(ws, t);
             for (c, p) in self.clearance.iter_mut().zip(scene.pairs()) {
@@ -508,7 +515,7 @@ impl Simulation {
             s.qd.push(qd);
             s.tau.push(&self.sys.tau);
             s.x.push(x.as_slice());
-            s.x_d.push(sp.x.as_slice());
+            s.x_d.push(x_d.as_slice());
             s.e.push(e.as_slice());
             s.e_n.push(out.e_n_dot.as_slice());
             s.manipulability.push(manipulability);
