@@ -28,13 +28,16 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+mod common;
+
+use criterion::Criterion;
+use criterion::measurement::Measurement;
 use lwa4_kin::{LWA4_Q0, Robot};
 use lwa4_sim::aba::Aba;
 use lwa4_sim::plant::Plant;
 use lwa4_sim::{ControlMode, Scenario, run};
 
-fn scenario(c: &mut Criterion) {
+fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let continuous = Scenario::builtin("joint_motion_min").expect("built-in");
     let mut zoh = continuous.clone();
     zoh.sim.control = ControlMode::Zoh { period: 1e-3 };
@@ -49,7 +52,7 @@ fn scenario(c: &mut Criterion) {
 
 /// One plant evaluation of the loop: forward kinematics then the articulated-body algorithm
 /// (`Plant::acceleration`), and the ABA alone on a position stage already computed.
-fn plant(c: &mut Criterion) {
+fn plant<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let robot = Robot::lwa4();
     let mut plant = Plant::new(robot.clone(), None, None).expect("plant");
     let q = LWA4_Q0.map(|v| v + 0.1);
@@ -72,5 +75,11 @@ fn plant(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, scenario, plant);
-criterion_main!(benches);
+fn all<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    scenario(c);
+    plant(c);
+}
+
+fn main() {
+    common::run(all, all);
+}

@@ -168,3 +168,71 @@ fn shared_kinematics_change_nothing() {
         }
     }
 }
+
+/// The thesis's mode — a 10 ms step (thesis §6.1, "fixed-step sample time of 0.1 kHz") —
+/// follows the 1 ms run closely over the whole 20 s where the dynamics are smooth: sample
+/// by sample (every 10 ms), the joint positions, the tracking error and the torques agree
+/// (the bounds are about three times what was measured, printed with `--nocapture`). The
+/// difference is the 10 ms run's discretisation error: halving the step to 5 ms shrinks it
+/// by at least RK3's 2³ = 8 — measured 9.6 to 12: at 10 ms the loop's time constant
+/// 1/k_v = 10 ms is a single step, where the next-order terms still count.
+#[test]
+fn the_thesis_10_ms_step_follows_the_1_ms_run() {
+    let worst = |x: &lwa4::sim::series::Trace, y: &lwa4::sim::series::Trace| {
+        assert_eq!(x.data.len(), y.data.len());
+        x.data.iter().zip(&y.data).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max)
+    };
+    for (name, q_tol, e_tol, tau_tol) in [
+        ("joint_motion_min", 5e-7, 1e-7, 1.5e-3),
+        ("singularity", 2e-5, 1e-7, 1.5e-2),
+        ("impact_max", 1.5e-4, 2e-6, 0.1),
+    ] {
+        let fine = run(&short(name, 20.0)).unwrap();
+        let at = |dt: f64| {
+            let mut s = short(name, 20.0);
+            s.sim.dt = dt;
+            run(&s).unwrap()
+        };
+        let (coarse, half) = (at(0.01), at(0.005));
+        assert_eq!(coarse.metrics.steps, 2000);
+        let (a, b, c) = (&fine.series, &coarse.series, &half.series);
+        assert!(a.t.iter().zip(&b.t).all(|(u, v)| (u - v).abs() < 1e-9));
+        let (dq, de, dtau) = (worst(&a.q, &b.q), worst(&a.e, &b.e), worst(&a.tau, &b.tau));
+        let dq_half = worst(&a.q, &c.q);
+        eprintln!(
+            "{name}: 10 ms vs 1 ms: max |Δq| {dq:.3e} rad, max |Δe| {de:.3e} m, max |Δτ| {dtau:.3e} N·m; \
+             5 ms: max |Δq| {dq_half:.3e} rad (ratio {:.2})",
+            dq / dq_half
+        );
+        assert!(dq < q_tol && de < e_tol && dtau < tau_tol, "{name}");
+        assert!(dq / dq_half > 6.0 && dq / dq_half < 16.0, "{name}: not third order: {}", dq / dq_half);
+    }
+}
+
+/// Every experiment runs in the thesis's mode (10 ms, 20 s), and with RK4, the adaptive
+/// pair and `N_c = C q̇ + G` (2 s each), to the end with finite values (what `lwa4 run NAME
+/// --dt 0.01`, `--integrator rk4|bs23` and `--model full` run).
+#[test]
+fn every_experiment_runs_in_every_mode() {
+    for name in lwa4::sim::BUILTIN {
+        let mut thesis = short(name, 20.0);
+        thesis.sim.thesis_step();
+        let mut rk4 = short(name, 2.0);
+        rk4.sim.integrator = IntegratorKind::Rk4;
+        let mut bs23 = short(name, 2.0);
+        bs23.sim.integrator = IntegratorKind::Bs23;
+        let mut full = short(name, 2.0);
+        full.controller.model = lwa4::ctrl::BiasModel::Full;
+        for (mode, s) in [("10 ms", thesis), ("rk4", rk4), ("bs23", bs23), ("model full", full)] {
+            let r = run(&s).unwrap_or_else(|e| panic!("{name}, {mode}: {e}"));
+            assert_eq!(r.metrics.sim_time_s, s.sim.duration, "{name}, {mode}");
+            assert_eq!(*r.series.t.last().unwrap(), s.sim.duration, "{name}, {mode}");
+            let m = &r.metrics;
+            for v in [m.max_abs_error_m.norm, m.max_joint_speed.overall, m.max_abs_torque.overall, m.manipulability_min]
+            {
+                assert!(v.is_finite(), "{name}, {mode}");
+            }
+            assert!(r.series.q.data.iter().chain(&r.series.tau.data).all(|v| v.is_finite()), "{name}, {mode}");
+        }
+    }
+}
