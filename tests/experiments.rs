@@ -165,3 +165,34 @@ fn subtask_errors_are_bounded() {
         assert!(e.is_finite() && e < 5.0, "{name}: max ‖ė_N‖ {e}");
     }
 }
+
+/// The free-motion study behind the report's explanation (`lwa4_sim::reproduce`): scaling
+/// every mass of controller and plant together leaves the run as it is (the neglected term
+/// enters as M⁻¹ C q̇), and slowing the reference down leaves the divergence where it is on
+/// the path — in path time t/λ the joint speed, scaled by λ, passes 1.2 rad/s at the same
+/// instant — while the full-bias run never gets there.
+#[test]
+fn free_motion_divergence_is_invariant_to_mass_scale_and_path_speed() {
+    let free = &runs().get("free_motion").unwrap().result.series;
+    let first_fast = |s: &lwa4::sim::series::Series, slowdown: f64| {
+        let speed = s.qd.row_norms();
+        s.t.iter().zip(&speed).find(|(_, v)| **v * slowdown > 1.2).map(|(t, _)| t / slowdown)
+    };
+    let t_free = first_fast(free, 1.0).expect("free motion passes 1.2 rad/s");
+    assert!(first_fast(&runs().get("free_motion_full").unwrap().result.series, 1.0).is_none());
+    let study = &runs().study;
+    assert_eq!(study.len(), 4);
+    for st in study {
+        let s = &st.result.series;
+        assert_eq!(*s.t.last().unwrap(), 20.0 * st.slowdown, "{}", st.label);
+        if st.mass_scale != 1.0 {
+            let dq = s.q.data.iter().zip(&free.q.data).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(dq < 1e-8, "{}: {dq} rad", st.label);
+        } else {
+            let t = first_fast(s, st.slowdown).expect("still passes 1.2/λ rad/s");
+            assert!((t - t_free).abs() < 0.05, "{}: path time {t} vs {t_free}", st.label);
+            // The task-space error does shrink with the speed.
+            assert!(st.result.metrics.max_abs_error_m.norm < 0.7 * m("free_motion").max_abs_error_m.norm);
+        }
+    }
+}

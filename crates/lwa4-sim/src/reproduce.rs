@@ -7,7 +7,12 @@
 //!   only, to separate what the neglected Coriolis/centrifugal terms do;
 //! - `<obstacle run>_free` — free self-motion measured against the same obstacles;
 //! - `obstacle_moving_calm` — joint-motion minimisation (a calm arm that does not avoid)
-//!   against the moving sphere.
+//!   against the moving sphere;
+//!
+//! and the [`free_motion_study`]: free motion with every mass of controller and plant
+//! scaled together, and along the reference slowed down ([`slowed_reference`]), which the
+//! report's free-motion section reads to explain why our free self-motion leaves the
+//! thesis's figures (where, how fast, how close to the singular stretch).
 //!
 //! [`write_report`] saves every run (metrics, scenario, plots, MCAP) under an output
 //! directory (`out/`, not committed) and writes a Markdown report: per experiment a table
@@ -27,7 +32,7 @@ use crate::error::{Result, SimError};
 use crate::metrics::Metrics;
 use crate::output::{SaveOptions, save};
 use crate::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
-use crate::run::{RunResult, run};
+use crate::run::{RunResult, Simulation, run};
 use crate::scenario::{BUILTIN, Scenario};
 use crate::series::Series;
 
@@ -45,6 +50,96 @@ pub struct Experiment {
 pub struct Reproduction {
     /// The eight experiments, then the baselines.
     pub runs: Vec<Experiment>,
+    /// The free-motion study ([`free_motion_study`]): why free self-motion diverges.
+    pub study: Vec<StudyRun>,
+}
+
+/// One run of the free-motion study: the thesis's free-motion set-up with one thing changed.
+#[derive(Debug, Clone)]
+pub struct StudyRun {
+    /// What changed, for the report.
+    pub label: String,
+    /// Every segment of the reference trajectory lasts this many times longer (1: the
+    /// thesis's speed); the run lasts `20 λ` s.
+    pub slowdown: f64,
+    /// Every link mass and inertia of the controller's model and of the plant alike is
+    /// scaled by this (1: the built-in arm's).
+    pub mass_scale: f64,
+    /// The scenario (for a mass scale ≠ 1 the robot is the built-in arm scaled, which the
+    /// scenario's `robot` field cannot say).
+    pub scenario: Scenario,
+    /// What came out.
+    pub result: RunResult,
+}
+
+/// The DESIGN §5 reference trajectory with every segment `slowdown` times longer: the same
+/// path, `slowdown` times slower (velocities ÷ λ, accelerations and the Coriolis and
+/// centrifugal torques ÷ λ²).
+pub fn slowed_reference(slowdown: f64) -> lwa4_ctrl::TrajectorySpec {
+    use lwa4_ctrl::PathSegment;
+    use lwa4_kin::math::Vec3;
+    let d = |t: f64| t * slowdown;
+    lwa4_ctrl::TrajectorySpec::Path {
+        origin: None,
+        segments: vec![
+            PathSegment::Line { to: Vec3::new(0.0, 0.15, 0.0), duration: d(4.0) },
+            PathSegment::Line { to: Vec3::new(0.0, 0.15, -0.15), duration: d(4.0) },
+            PathSegment::Arc {
+                center: Vec3::new(0.0, 0.0, -0.15),
+                axis: Vec3::z(),
+                angle: std::f64::consts::PI,
+                duration: d(6.0),
+            },
+            PathSegment::Line { to: Vec3::new(0.0, -0.15, 0.0), duration: d(3.0) },
+            PathSegment::Line { to: Vec3::new(0.0, 0.0, 0.0), duration: d(3.0) },
+        ],
+    }
+}
+
+/// A study run before it runs: label, slowdown, mass scale, scenario.
+type StudyPlan = Vec<(String, f64, f64, Scenario)>;
+
+fn study_plan(adjust: &dyn Fn(&mut Scenario)) -> Result<StudyPlan> {
+    let base = Scenario::builtin("free_motion")?;
+    let mut plan = vec![];
+    for mass_scale in [0.5, 3.7] {
+        let mut s = base.clone();
+        s.name = format!("free_motion_masses_{mass_scale}");
+        s.description = format!("free self-motion, every mass of controller and plant × {mass_scale}");
+        plan.push((format!("masses × {mass_scale} (controller and plant)"), 1.0, mass_scale, s));
+    }
+    for slowdown in [2.0, 4.0] {
+        let mut s = base.clone();
+        s.name = format!("free_motion_slow_{slowdown}");
+        s.description = format!("free self-motion along the reference {slowdown} times slower");
+        s.controller.trajectory = slowed_reference(slowdown);
+        s.sim.duration = 20.0 * slowdown;
+        plan.push((format!("reference {slowdown} × slower"), slowdown, 1.0, s));
+    }
+    for (_, _, _, s) in &mut plan {
+        adjust(s);
+    }
+    Ok(plan)
+}
+
+fn run_study(plan: StudyPlan) -> Result<Vec<StudyRun>> {
+    plan.into_par_iter()
+        .map(|(label, slowdown, mass_scale, scenario)| {
+            let robot = scenario.robot.build()?;
+            let robot = if mass_scale == 1.0 { robot } else { robot.with_scaled_masses(mass_scale)? };
+            let result = Simulation::with_robot(&scenario, robot)?.run_to_end(&mut |_| {})?;
+            Ok(StudyRun { label, slowdown, mass_scale, scenario, result })
+        })
+        .collect()
+}
+
+/// The free-motion study: the thesis's free-motion run (`N_c = G`) with every mass of
+/// controller and plant scaled together by 0.5 and 3.7 (the neglected term enters the
+/// closed loop as `M⁻¹ C q̇`, which a common mass scale leaves alone), and with the
+/// reference 2 and 4 times slower (the Coriolis and centrifugal torques ¼ and 1/16 as large).
+/// `adjust` is applied to each, as to [`scenarios`].
+pub fn free_motion_study(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<StudyRun>> {
+    run_study(study_plan(adjust)?)
 }
 
 impl Reproduction {
@@ -84,14 +179,19 @@ pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
     Ok(list)
 }
 
-/// Runs every scenario of [`scenarios`] in parallel.
+/// Runs every scenario of [`scenarios`] and the [`free_motion_study`] in parallel.
 pub fn run_all(adjust: &dyn Fn(&mut Scenario)) -> Result<Reproduction> {
     let list = scenarios(adjust)?;
-    let runs = list
-        .into_par_iter()
-        .map(|scenario| run(&scenario).map(|result| Experiment { scenario, result }))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(Reproduction { runs })
+    let plan = study_plan(adjust)?;
+    let (runs, study) = rayon::join(
+        || {
+            list.into_par_iter()
+                .map(|scenario| run(&scenario).map(|result| Experiment { scenario, result }))
+                .collect::<Result<Vec<_>>>()
+        },
+        || run_study(plan),
+    );
+    Ok(Reproduction { runs: runs?, study: study? })
 }
 
 /// `path` relative to the directory `base` (both relative to the same working directory,
@@ -470,6 +570,267 @@ fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
     Ok(out)
 }
 
+/// The thesis's error bound for free motion, m (Fig. 6.4).
+const THESIS_ERROR_BOUND: f64 = 0.5e-3;
+/// The thesis's largest free-motion joint speed, rad/s (Fig. 6.5).
+const THESIS_SPEED: f64 = 1.2;
+/// Path time of the reference's first corner, s (DESIGN §5).
+const FIRST_CORNER: f64 = 4.0;
+
+/// How and when one free-motion run leaves the thesis's figures. Times are path times
+/// `t / λ` (the same point of the reference path whatever its speed).
+#[derive(Debug, Clone, Copy)]
+struct Divergence {
+    /// First `‖e‖ > 0.5 mm`.
+    onset_error: Option<f64>,
+    /// First `λ ‖q̇‖ > 1.2 rad/s` (the thesis's peak speed, scaled with the path's speed).
+    onset_speed: Option<f64>,
+    /// Largest `‖e‖`, m, and `‖q̇‖`, rad/s.
+    max_error: f64,
+    max_speed: f64,
+    /// Largest Coriolis and centrifugal torque `‖C(q, q̇) q̇‖`, N·m, up to the error onset
+    /// (over the whole run without one).
+    coriolis_before: f64,
+    /// Smallest singular value of the position Jacobian at the error onset, m.
+    sigma_at_onset: Option<f64>,
+    /// Smallest singular value over the run, m, and when (path time).
+    sigma_min: (f64, f64),
+    /// Null-space speed in path-time units, `λ ‖P q̇‖ = λ ‖ė_N‖` (free self-motion has
+    /// `ė_N = −P q̇`), at the first corner of the path (path time 4 s, where the task
+    /// velocity is zero), rad/s.
+    null_speed_corner: Option<f64>,
+}
+
+/// `σ_min` of the 3 × n position Jacobian: √ of the smallest eigenvalue of `J Jᵀ`.
+fn sigma_min(robot: &lwa4_kin::Robot, ws: &mut lwa4_kin::Workspace, q: &[f64]) -> Result<f64> {
+    let j = lwa4_kin::tool_jacobian(robot, ws, q)?;
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    for c in 0..q.len() {
+        let col = lwa4_kin::math::Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
+        a += col * col.transpose();
+    }
+    Ok(a.symmetric_eigenvalues().min().max(0.0).sqrt())
+}
+
+/// Reads the [`Divergence`] figures off a recorded run of `robot` (every recorded sample).
+fn divergence(series: &Series, robot: &lwa4_kin::Robot, slowdown: f64) -> Result<Divergence> {
+    let mut ws = lwa4_kin::Workspace::new(robot);
+    let (mut onset_error, mut onset_speed, mut sigma_at_onset) = (None, None, None);
+    let (mut max_error, mut max_speed, mut coriolis_before) = (0.0f64, 0.0f64, 0.0f64);
+    let mut sigma_min_run = (f64::INFINITY, f64::NAN);
+    let mut null_speed_corner = None;
+    for i in 0..series.len() {
+        let tp = series.t[i] / slowdown;
+        if null_speed_corner.is_none() && tp >= FIRST_CORNER - 1e-9 && !series.e_n.is_empty() {
+            null_speed_corner = Some(slowdown * series.e_n.row(i).iter().map(|v| v * v).sum::<f64>().sqrt());
+        }
+        let (q, qd) = (series.q.row(i), series.qd.row(i));
+        let e = series.e.row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+        let speed = qd.iter().map(|v| v * v).sum::<f64>().sqrt();
+        max_error = max_error.max(e);
+        max_speed = max_speed.max(speed);
+        let sigma = sigma_min(robot, &mut ws, q)?;
+        if sigma < sigma_min_run.0 {
+            sigma_min_run = (sigma, tp);
+        }
+        if onset_error.is_none() {
+            coriolis_before = coriolis_before.max(lwa4_kin::coriolis(robot, &mut ws, q, qd)?.norm());
+            if e > THESIS_ERROR_BOUND {
+                onset_error = Some(tp);
+                sigma_at_onset = Some(sigma);
+            }
+        }
+        if onset_speed.is_none() && speed * slowdown > THESIS_SPEED {
+            onset_speed = Some(tp);
+        }
+    }
+    Ok(Divergence {
+        onset_error,
+        onset_speed,
+        max_error,
+        max_speed,
+        coriolis_before,
+        sigma_at_onset,
+        sigma_min: sigma_min_run,
+        null_speed_corner,
+    })
+}
+
+fn seconds(t: Option<f64>) -> String {
+    t.map_or("—".to_string(), |t| format!("{t:.2} s"))
+}
+
+/// The free-motion section's explanation: why our free self-motion leaves the thesis's
+/// figures, from the free-motion, full-bias and [`free_motion_study`] runs.
+fn free_motion_findings(r: &Reproduction) -> Result<String> {
+    let free = r.get("free_motion").ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion' is missing"))?;
+    let full = r
+        .get("free_motion_full")
+        .ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion_full' is missing"))?;
+    let robot = free.scenario.robot.build()?;
+    let base = divergence(&free.result.series, &robot, 1.0)?;
+    let calm = divergence(&full.result.series, &robot, 1.0)?;
+    let mut rows = vec![("the thesis's set-up (N_c = G)".to_string(), base, None)];
+    for st in &r.study {
+        let robot = st.scenario.robot.build()?;
+        let robot = if st.mass_scale == 1.0 { robot } else { robot.with_scaled_masses(st.mass_scale)? };
+        let d = divergence(&st.result.series, &robot, st.slowdown)?;
+        // Against the thesis's set-up, sample by sample (same times when the speed is).
+        let dq = (st.slowdown == 1.0 && st.result.series.q.data.len() == free.result.series.q.data.len()).then(|| {
+            st.result
+                .series
+                .q
+                .data
+                .iter()
+                .zip(&free.result.series.q.data)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        });
+        rows.push((st.label.clone(), d, dq));
+    }
+    rows.push(("N_c = C q̇ + G (ours)".to_string(), calm, None));
+
+    let mut md = String::new();
+    let _ = writeln!(md, "### Why our free motion leaves the thesis's figures\n");
+    let _ = writeln!(
+        md,
+        "Times are path times t/λ (the same point of the reference path whatever its speed; λ is the \
+         slowdown). λ‖P q̇‖ is the null-space speed in path-time units at the path's first corner, where the \
+         task velocity is zero; the onsets are where the tracking error passes the thesis's 0.5 mm and the \
+         joint speed the thesis's 1.2 rad/s scaled with the path's speed (1.2/λ). ‖C q̇‖ is the Coriolis and \
+         centrifugal torque the controller neglects (N_c = G), up to the error onset; σ_min is the smallest \
+         singular value of the 3 × 7 position Jacobian (0 at the stretched singularity).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| free self-motion | λ‖P q̇‖ at 4 s | ‖e‖ > 0.5 mm at | ‖q̇‖ > 1.2/λ rad/s at | max ‖e‖ | max ‖q̇‖ | max ‖C q̇‖ before | σ_min at the onset | min σ_min (at) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for (label, d, dq) in &rows {
+        let same = dq.map_or(String::new(), |dq| {
+            if dq == 0.0 {
+                " (q identical to the thesis's set-up)".to_string()
+            } else {
+                format!(" (q within {dq:.1e} rad of the thesis's set-up)")
+            }
+        });
+        let _ = writeln!(
+            md,
+            "| {label}{same} | {} | {} | {} | {:.3} mm | {:.3} rad/s | {:.3} N·m | {} | {:.4} m ({:.2} s) |",
+            d.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s")),
+            seconds(d.onset_error),
+            seconds(d.onset_speed),
+            d.max_error * 1e3,
+            d.max_speed,
+            d.coriolis_before,
+            d.sigma_at_onset.map_or("—".to_string(), |s| format!("{s:.4} m")),
+            d.sigma_min.0,
+            d.sigma_min.1
+        );
+    }
+    let _ = writeln!(md);
+
+    // The findings, each stated only as far as the numbers above carry it.
+    let mut text = vec![];
+    let full_calm = calm.onset_error.is_none() && calm.onset_speed.is_none();
+    let max_torque = free.result.metrics.max_abs_torque.overall;
+    if full_calm && base.onset_error.is_some() {
+        text.push(format!(
+            "With N_c = C q̇ + G the same run stays within the thesis's figures (max ‖e‖ {:.3} mm, max ‖q̇‖ {:.3} rad/s): \
+             the neglected Coriolis and centrifugal torques drive the divergence, although they are small — at most \
+             {:.3} N·m before the onset, against torques up to {:.1} N·m — and they act from the start: at the first \
+             corner the null-space speed is already {} instead of {}.",
+            calm.max_error * 1e3,
+            calm.max_speed,
+            base.coriolis_before,
+            max_torque,
+            base.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s")),
+            calm.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s"))
+        ));
+    }
+    let mass_dq: Vec<f64> = rows.iter().filter_map(|(_, _, dq)| *dq).collect();
+    if !mass_dq.is_empty() {
+        let worst = mass_dq.iter().copied().fold(0.0, f64::max);
+        text.push(format!(
+            "Scaling every mass of controller and plant together changes {} (joint positions within {worst:.1e} rad) \
+             while ‖C q̇‖ scales with the masses: the closed loop sees the neglected term as M⁻¹ C q̇, which a common \
+             mass scale leaves alone, so its size in N·m is no measure of its effect.",
+            if worst < 1e-9 { "nothing" } else { "little" }
+        ));
+    }
+    // rows[1..] are the study runs, in order.
+    let slowed: Vec<(f64, Divergence)> = r
+        .study
+        .iter()
+        .zip(&rows[1..])
+        .filter(|(s, _)| s.slowdown != 1.0)
+        .map(|(s, (_, d, _))| (s.slowdown, *d))
+        .collect();
+    if let (Some(t0), false) = (base.onset_speed, slowed.is_empty()) {
+        let at = |f: &dyn Fn(&Divergence) -> String| -> String {
+            slowed.iter().map(|(l, d)| format!("{} at {l} × slower", f(d))).collect::<Vec<_>>().join(", ")
+        };
+        let same_place = slowed.iter().all(|(_, d)| d.onset_speed.is_some_and(|t| (t - t0).abs() < 0.05 * t0));
+        let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => (a - b).abs() / b,
+            _ => f64::INFINITY,
+        };
+        let same_null = slowed.iter().all(|(_, d)| rel(d.null_speed_corner, base.null_speed_corner) < 0.01);
+        let corner = |d: &Divergence| d.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s"));
+        if same_place && same_null {
+            text.push(format!(
+                "Slowing the reference down does not cure it, as the thesis's reason for neglecting C q̇ (\"the robot \
+                 moves in slow motion\", §6.1) would suggest. With C q̇ a quarter or less as large, the null-space \
+                 motion is the same in path time: λ‖P q̇‖ = {} at the first corner at the thesis's speed, {} \
+                 ({} with the full bias), and the joint speed leaves 1.2/λ rad/s at the same point of the path \
+                 ({} at the thesis's speed, {}). Relative to the path's own accelerations the neglected term is the \
+                 same at every speed (both scale with 1/λ²), and free self-motion (θ̈_N = 0) has no feedback on the \
+                 null-space velocity it drives; only the task-space error, which k_p and k_v suppress the more the \
+                 slower the path, shrinks (max ‖e‖ {}) and passes 0.5 mm later ({}).",
+                corner(&base),
+                at(&corner),
+                corner(&calm),
+                seconds(Some(t0)),
+                at(&|d| seconds(d.onset_speed)),
+                at(&|d| format!("{:.1} mm", d.max_error * 1e3)),
+                at(&|d| seconds(d.onset_error)),
+            ));
+        } else {
+            text.push(format!(
+                "Slowing the reference down changes the divergence: the joint speed leaves 1.2/λ rad/s at path time \
+                 {} at the thesis's speed, {}; λ‖P q̇‖ at the first corner is {}, {}.",
+                seconds(Some(t0)),
+                at(&|d| seconds(d.onset_speed)),
+                corner(&base),
+                at(&corner),
+            ));
+        }
+    }
+    if let (Some(s0), Some(t0)) = (base.sigma_at_onset, base.onset_error) {
+        let near = s0 < calm.sigma_min.0;
+        text.push(format!(
+            "The arm is {} the stretched singularity when the error passes 0.5 mm: σ_min = {s0:.4} m then ({}), {} the \
+             smallest the calm full-bias run reaches ({:.4} m at {:.2} s). The near-singular σ_min = {:.4} m at {:.2} s — \
+             where the thesis's free-motion manipulability also falls (Fig. 6.15) — comes {}.",
+            if near { "near" } else { "not near" },
+            seconds(Some(t0)),
+            if near { "below" } else { "above" },
+            calm.sigma_min.0,
+            calm.sigma_min.1,
+            base.sigma_min.0,
+            base.sigma_min.1,
+            if base.sigma_min.1 > t0 { "after it, a consequence of the null-space drift rather than its cause" } else { "before it" }
+        ));
+    }
+    text.push(
+        "The thesis's free motion with the same N_c = G stays calm; what makes the difference there we cannot \
+         check, as its inertias come from a CAD model we do not have (DESIGN §3)."
+            .to_string(),
+    );
+    let _ = writeln!(md, "{}\n", text.join(" "));
+    Ok(md)
+}
+
 /// A figure embedded in the report.
 enum Figure {
     /// One of the run's own plots (a file stem of [`crate::record::write_plots`]).
@@ -727,6 +1088,9 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
             let _ = writeln!(md, "| {} | {} | {} | {} |", cell(&r.what), cell(&r.thesis), cell(&r.ours), verdict);
         }
         let _ = writeln!(md);
+        if name == "free_motion" && !r.study.is_empty() {
+            md.push_str(&free_motion_findings(r)?);
+        }
         if let Some((_, list)) = section_figures.iter().find(|(n, _)| *n == name) {
             for (alt, p) in list {
                 let _ = writeln!(md, "![{alt}]({})\n", link(p));

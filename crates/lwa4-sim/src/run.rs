@@ -213,9 +213,18 @@ impl Simulation {
     /// Validates `scenario`, builds the robot, plant, controller and integrator, and
     /// allocates the recording.
     pub fn new(scenario: &Scenario) -> Result<Simulation> {
+        scenario.validate()?;
+        Simulation::with_robot(scenario, scenario.robot.build()?)
+    }
+
+    /// [`Simulation::new`] with a robot model given directly instead of built from
+    /// `scenario.robot` (which then only chooses the default start configuration): e.g. the
+    /// built-in arm with every mass scaled for controller and plant alike
+    /// ([`lwa4_kin::Robot::with_scaled_masses`]), as `lwa4 reproduce`'s free-motion study
+    /// runs it.
+    pub fn with_robot(scenario: &Scenario, robot: lwa4_kin::Robot) -> Result<Simulation> {
         let started = Instant::now();
         scenario.validate()?;
-        let robot = scenario.robot.build()?;
         let n = robot.dof();
         let q0 = scenario.start_configuration(&robot);
         if q0.len() != n {
