@@ -1071,7 +1071,12 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
             m.wall_time_s
         );
     }
-    let _ = writeln!(md);
+    let _ = writeln!(
+        md,
+        "\nWall time: each run's own, from `Simulation::new` to its end, with the runs sharing {} threads \
+         (`lwa4 run NAME` runs one alone).\n",
+        rayon::current_num_threads()
+    );
     for (name, figs, rows) in tables(r)? {
         let e = r.get(&name).expect("tables only name runs that exist");
         let _ = writeln!(md, "## `{name}` — {}\n", e.scenario.description);
