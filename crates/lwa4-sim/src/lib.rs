@@ -26,11 +26,11 @@
 //! | recorded time series | [`series`] | — |
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |
-//! | every experiment next to the thesis's figures | [`reproduce`] | §6.3 |
+//! | every experiment next to the thesis's figures, `docs/reproduction.md` | [`reproduce`] | §6.3 |
 //!
 //! The `lwa4` command line wraps these: `lwa4 list`, `lwa4 run NAME|FILE`,
-//! `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`. Its implementation is [`cli`] (feature
-//! `cli`, on by default: clap and indicatif); the binary is the root package's
+//! `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`. Its implementation is the module `cli`
+//! (feature `cli`, on by default: clap and indicatif); the binary is the root package's
 //! (`cargo run --release -- list` from the repository root, `cargo install --path .`).
 //! The `live` feature adds `record::live` (and `lwa4 run NAME --live`): the Foxglove
 //! websocket server.
