@@ -11,20 +11,20 @@
 //! Targets (issue 4): ≤ 120 ms continuous, ≤ 60 ms with the 1 kHz hold (≥ 160× and ≥ 330×
 //! real time).
 //!
-//! Measured (criterion median; 2 shared cores of an AMD EPYC with other helpers' builds
-//! running — load average 1.5–2 for these figures, 4–5 doubles them):
+//! Measured (criterion median, 2026-12-12, 2 cores of an AMD EPYC, machine otherwise idle:
+//! load average ≈ 1, the bench itself):
 //!
 //! | run | ms | target | per step |
 //! |---|---|---|---|
-//! | continuous (3 control + 3 plant evaluations per step) | 119 | ≤ 120 | 5.9 µs |
-//! | 1 kHz hold (1 control + 3 plant evaluations per step) | 82 | ≤ 60 | 4.1 µs |
+//! | continuous (3 control + 3 plant evaluations per step) | 95.8 | ≤ 120 | 4.8 µs |
+//! | 1 kHz hold (1 control + 3 plant evaluations per step) | 59.6 | ≤ 60 | 3.0 µs |
 //!
-//! Where a step's time goes (stage timers, `sim.stage_timers`, hold run): plant dynamics
-//! (articulated-body algorithm) ≈ 0.65 µs per evaluation, plant forward kinematics
-//! ≈ 0.26 µs (skipped when the controller has just computed it at the same `q`), one
-//! control step ≈ 1.1 µs, recording and metrics ≈ 0.25 µs, Runge–Kutta arithmetic
-//! ≈ 0.15 µs. The hold target needs the plant's kinematics and dynamics together near
-//! 0.5 µs per evaluation; they take ≈ 0.9 µs.
+//! The hold run meets its target with little margin (58.4–62.9 ms across runs; a busy machine
+//! doubles it). Where a step's time goes (`plant` group below and stage timers): plant
+//! forward kinematics plus articulated-body algorithm 0.63 µs per evaluation (ABA alone
+//! 0.44 µs, kinematics 0.21 µs, skipped when the controller has just computed it at the same
+//! `q`), one control step ≈ 1.1 µs, recording and metrics ≈ 0.25 µs, Runge–Kutta arithmetic
+//! ≈ 0.15 µs.
 
 use std::hint::black_box;
 

@@ -12,9 +12,6 @@
 //! It prints the metrics and writes `out/impact_max/`: `metrics.json`, `scenario.json`,
 //! `run.mcap` (open it in Foxglove: the 3D panel animates the arm, `/signals` has every
 //! signal for plot panels) and the thesis-style plots (`*.png`).
-//!
-//! Run: `cargo run --release --example impact_max` — prints the metrics and writes
-//! `out/impact_max/` (metrics.json, scenario.json, run.mcap, plots).
 
 use lwa4::sim::{SaveOptions, Scenario, SimError};
 

@@ -25,3 +25,8 @@
 pub use lwa4_ctrl as ctrl;
 pub use lwa4_kin as kin;
 pub use lwa4_sim as sim;
+
+/// The README's Rust examples, compiled and run as doctests so they stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
