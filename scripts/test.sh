@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # All tests of lwa4, as CI runs them (.ci/run):
 #   1. Rust: cargo fmt --check, clippy (warnings are errors), cargo test, whole workspace;
+#      then the optional `live` feature of lwa4-sim (clippy and its websocket test);
 #   2. Python: a virtualenv `.venv` at the repository root (created if missing) with what
 #      crates/lwa4-py/requirements-test.txt lists, the module built in release and installed
 #      by `pip install ./crates/lwa4-py` (the README's command), the stubs checked by
@@ -23,6 +24,12 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test --workspace"
 cargo test --workspace
+
+# The `live` feature (Foxglove websocket server, tokio) is off by default; build and test it
+# here so it cannot rot unseen (≈ 2 min on a cold cache).
+step "cargo clippy + test -p lwa4-sim --features live"
+cargo clippy -p lwa4-sim --features live --all-targets -- -D warnings
+cargo test -p lwa4-sim --features live --test record_live
 
 VENV="$ROOT/.venv"
 if [ ! -x "$VENV/bin/python" ]; then
