@@ -60,8 +60,8 @@ pub mod trajectory;
 pub use controller::{BiasModel, Controller, ControllerConfig, Gains, StepOutput};
 pub use error::{CtrlError, Result};
 pub use objective::{
-    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObjectiveState, ObstacleAvoidance,
-    PotentialEnergy, SingularityAvoidance, Sum, evaluate_at,
+    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObjectiveClone, ObjectiveState,
+    ObstacleAvoidance, PotentialEnergy, SingularityAvoidance, Sum, evaluate_at,
 };
 pub use obstacle::{LinkSegment, ObstacleMotion, ObstacleScene, PairGeometry, Sphere, link_segments};
 pub use pinv::{PinvPolicy, PinvWeights};

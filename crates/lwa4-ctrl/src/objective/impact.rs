@@ -68,9 +68,6 @@ impl Objective for ImpactForce {
             ImpactMode::Minimize => "impact_min",
         }
     }
-    fn prepare(&mut self, _robot: &Robot) -> Result<()> {
-        Ok(())
-    }
     fn evaluate(
         &mut self,
         robot: &Robot,
@@ -98,8 +95,5 @@ impl Objective for ImpactForce {
         };
         super::hessian::contract(robot, j, jd, b, g, g_dot);
         Ok(self.k * c_val)
-    }
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(*self)
     }
 }

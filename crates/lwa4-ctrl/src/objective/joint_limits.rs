@@ -81,7 +81,4 @@ impl Objective for JointLimits {
         }
         Ok(f)
     }
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(self.clone())
-    }
 }

@@ -39,9 +39,6 @@ impl Objective for JointMotion {
     fn name(&self) -> &'static str {
         "joint_motion"
     }
-    fn prepare(&mut self, _robot: &Robot) -> Result<()> {
-        Ok(())
-    }
     fn evaluate(
         &mut self,
         robot: &Robot,
@@ -54,8 +51,5 @@ impl Objective for JointMotion {
         g.fill(0.0);
         g_dot.fill(0.0);
         Ok(0.0)
-    }
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(*self)
     }
 }

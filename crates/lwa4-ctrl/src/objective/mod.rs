@@ -25,6 +25,47 @@
 //! `ws.point_jacobian`, `ws.point_jacobian_dot`, `ws.gravity`, `ws.grad`, `ws.grad_dot`
 //! as scratch) and must not allocate. [`evaluate_at`] runs the stages first, for one-off
 //! use.
+//!
+//! An objective of your own implements [`Objective::name`] and [`Objective::evaluate`]
+//! ([`Objective::prepare`] too if it needs robot-sized scratch) and derives `Clone`; the
+//! boxed copy a cloned controller needs comes from [`ObjectiveClone`]. A posture objective
+//! `f = −½ k ‖q − q_home‖²`, `g = ∇f = −k (q − q_home)`, `ġ = −k q̇`:
+//!
+//! ```
+//! use std::sync::Arc;
+//! use lwa4_ctrl::{Controller, ControllerConfig, Objective, ObjectiveState, ReferenceTrajectory, Result};
+//! use lwa4_kin::{LWA4_Q0, Robot, Workspace, tool_position};
+//! use nalgebra::DVector;
+//!
+//! #[derive(Debug, Clone)]
+//! struct Posture { k: f64, home: Vec<f64> }
+//!
+//! impl Objective for Posture {
+//!     fn name(&self) -> &'static str { "posture" }
+//!     fn evaluate(&mut self, _: &Robot, _: &mut Workspace, s: &ObjectiveState<'_>,
+//!                 g: &mut DVector<f64>, g_dot: &mut DVector<f64>) -> Result<f64> {
+//!         let mut f = 0.0;
+//!         for i in 0..s.q.len() {
+//!             let d = s.q[i] - self.home[i];
+//!             f -= 0.5 * self.k * d * d;
+//!             g[i] = -self.k * d;
+//!             g_dot[i] = -self.k * s.qd[i];
+//!         }
+//!         Ok(f)
+//!     }
+//! }
+//!
+//! let robot = Robot::lwa4();
+//! let mut ws = Workspace::new(&robot);
+//! let traj = Arc::new(ReferenceTrajectory::new(tool_position(&robot, &mut ws, &LWA4_Q0).unwrap()).unwrap());
+//! let posture = Posture { k: 10.0, home: vec![0.0; 7] };
+//! let mut ctrl = Controller::new(&robot, traj, Some(Box::new(posture)), ControllerConfig::thesis(7)).unwrap();
+//! let mut copy = ctrl.clone(); // the objective is cloned through ObjectiveClone
+//! let qd = [0.1; 7];
+//! let a = ctrl.step(0.5, &LWA4_Q0, &qd).unwrap().tau.clone();
+//! let b = copy.step(0.5, &LWA4_Q0, &qd).unwrap().tau.clone();
+//! assert_eq!(a, b);
+//! ```
 
 mod hessian;
 mod impact;
@@ -59,14 +100,18 @@ pub struct ObjectiveState<'a> {
 }
 
 /// A subtask objective (thesis §5.5). See the [module docs](self) for the contract.
-pub trait Objective: Send + std::fmt::Debug {
+pub trait Objective: ObjectiveClone + Send + std::fmt::Debug {
     /// A short snake_case name (`"singularity"`, `"obstacles"`, ...).
     fn name(&self) -> &'static str;
 
     /// Binds the objective to a robot: validates it against the robot and allocates any
     /// scratch. Called once by [`crate::Controller::new`] (and by [`evaluate_at`] when
-    /// needed); must be called before [`Objective::evaluate`].
-    fn prepare(&mut self, robot: &Robot) -> Result<()>;
+    /// needed); must be called before [`Objective::evaluate`]. The default does nothing
+    /// (for objectives that need no robot-sized scratch).
+    fn prepare(&mut self, robot: &Robot) -> Result<()> {
+        let _ = robot;
+        Ok(())
+    }
 
     /// Writes `g` and `ġ` (length n) and returns `f` (`NaN` where the thesis defines no
     /// objective function, e.g. obstacle avoidance).
@@ -79,13 +124,23 @@ pub trait Objective: Send + std::fmt::Debug {
         g_dot: &mut DVector<f64>,
     ) -> Result<f64>;
 
-    /// A boxed copy (so controllers can be cloned).
-    fn boxed_clone(&self) -> Box<dyn Objective>;
-
     /// The obstacle scene whose clearances this objective computes, if any (the
     /// controller reports them when no separate clearance monitor is set).
     fn clearance_scene(&self) -> Option<&ObstacleScene> {
         None
+    }
+}
+
+/// A boxed copy of an objective, so controllers (which own `Box<dyn Objective>`) can be
+/// cloned. Implemented for every `Clone` objective; nothing to write by hand.
+pub trait ObjectiveClone {
+    /// A boxed copy.
+    fn boxed_clone(&self) -> Box<dyn Objective>;
+}
+
+impl<T: Objective + Clone + 'static> ObjectiveClone for T {
+    fn boxed_clone(&self) -> Box<dyn Objective> {
+        Box::new(self.clone())
     }
 }
 
@@ -213,10 +268,6 @@ impl Objective for Sum {
             g_dot.axpy(*w, &self.g_dot, 1.0);
         }
         Ok(f)
-    }
-
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(self.clone())
     }
 
     fn clearance_scene(&self) -> Option<&ObstacleScene> {

@@ -214,10 +214,6 @@ impl Objective for ObstacleAvoidance {
         Ok(f64::NAN)
     }
 
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(self.clone())
-    }
-
     fn clearance_scene(&self) -> Option<&ObstacleScene> {
         self.scene.as_ref()
     }

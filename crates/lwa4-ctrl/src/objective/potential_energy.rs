@@ -33,9 +33,6 @@ impl Objective for PotentialEnergy {
     fn name(&self) -> &'static str {
         "potential_energy"
     }
-    fn prepare(&mut self, _robot: &Robot) -> Result<()> {
-        Ok(())
-    }
     fn evaluate(
         &mut self,
         robot: &Robot,
@@ -53,8 +50,5 @@ impl Objective for PotentialEnergy {
         g_dot.copy_from(gd);
         g_dot.scale_mut(-self.k);
         Ok(-self.k * p)
-    }
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(*self)
     }
 }

@@ -36,9 +36,6 @@ impl Objective for SingularityAvoidance {
     fn name(&self) -> &'static str {
         "singularity"
     }
-    fn prepare(&mut self, _robot: &Robot) -> Result<()> {
-        Ok(())
-    }
     fn evaluate(
         &mut self,
         robot: &Robot,
@@ -60,8 +57,5 @@ impl Objective for SingularityAvoidance {
         };
         super::hessian::contract(robot, j, jd, b, g, g_dot);
         Ok(self.k * a.determinant())
-    }
-    fn boxed_clone(&self) -> Box<dyn Objective> {
-        Box::new(*self)
     }
 }
