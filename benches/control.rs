@@ -11,20 +11,20 @@
 //! Targets (issue 3): ≤ 3 µs for free motion, joint motion, singularity and impact;
 //! ≤ 6 µs for obstacle avoidance with two spheres.
 //!
-//! Measured (criterion median, the better of two runs; 2 shared cores of an AMD EPYC, other
-//! builds running, load average 3–5, so figures vary by ±20 % between runs):
+//! Measured (criterion median, 2026-12-12, 2 cores of an AMD EPYC, machine otherwise idle;
+//! under load, e.g. with builds running, the figures rise by 20–40 %):
 //!
 //! | objective | µs | target |
 //! |---|---|---|
-//! | free_motion | 1.18 | ≤ 3 |
-//! | joint_motion | 1.20 | ≤ 3 |
-//! | singularity | 1.68 | ≤ 3 |
-//! | impact_max | 1.31 | ≤ 3 |
-//! | impact_min | 1.24 | ≤ 3 |
-//! | obstacles_thesis_2 (2 point obstacles, lines) | 1.79 | ≤ 6 |
-//! | obstacles_soi_2 (2 spheres, capsules, SOI law) | 1.98 | ≤ 6 |
-//! | joint_limits | 0.95 | — |
-//! | potential_energy | 1.27 | — |
+//! | free_motion | 0.90 | ≤ 3 |
+//! | joint_motion | 0.95 | ≤ 3 |
+//! | singularity | 1.27 | ≤ 3 |
+//! | impact_max | 1.21 | ≤ 3 |
+//! | impact_min | 1.21 | ≤ 3 |
+//! | obstacles_thesis_2 (2 point obstacles, lines) | 1.53 | ≤ 6 |
+//! | obstacles_soi_2 (2 spheres, capsules, SOI law) | 1.52 | ≤ 6 |
+//! | joint_limits | 0.92 | — |
+//! | potential_energy | 1.24 | — |
 
 use std::hint::black_box;
 use std::sync::Arc;
