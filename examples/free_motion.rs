@@ -10,23 +10,8 @@
 //! Run: `cargo run --release --example free_motion` — prints the metrics and writes
 //! `out/free_motion/` (metrics.json, scenario.json, run.mcap, plots).
 
-use lwa4::sim::{SaveOptions, Scenario, SimError};
+mod common;
 
 fn main() -> std::process::ExitCode {
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::ExitCode::from(2)
-        }
-    }
-}
-
-fn run() -> Result<(), SimError> {
-    let scenario = Scenario::builtin("free_motion")?;
-    let result = lwa4::sim::run(&scenario)?;
-    print!("{}", result.metrics.table());
-    let saved = lwa4::sim::save(&result, &scenario, "out/free_motion".as_ref(), &SaveOptions::default())?;
-    println!("  wrote {}/ ({} plots and run.mcap)", saved.dir.display(), saved.plots.len());
-    Ok(())
+    common::experiment("free_motion", None)
 }

@@ -13,23 +13,8 @@
 //! `run.mcap` (open it in Foxglove: the 3D panel animates the arm, `/signals` has every
 //! signal for plot panels) and the thesis-style plots (`*.png`).
 
-use lwa4::sim::{SaveOptions, Scenario, SimError};
+mod common;
 
 fn main() -> std::process::ExitCode {
-    match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::ExitCode::from(2)
-        }
-    }
-}
-
-fn run() -> Result<(), SimError> {
-    let scenario = Scenario::builtin("impact_max")?;
-    let result = lwa4::sim::run(&scenario)?;
-    print!("{}", result.metrics.table());
-    let saved = lwa4::sim::save(&result, &scenario, "out/impact_max".as_ref(), &SaveOptions::default())?;
-    println!("  wrote {}/ ({} plots and run.mcap)", saved.dir.display(), saved.plots.len());
-    Ok(())
+    common::experiment("impact_max", None)
 }
