@@ -4,7 +4,7 @@
 //! `P_e = 0.0757 m` along `z₇` (eq. 4.7). The thesis gives no inertial parameters; the
 //! uniform solids below are lwa4's own, chosen so the gravity torques at the thesis start
 //! `q0` are of the scale of the thesis's torque plots (≈ 14.2 N·m on joint 2). Limits are
-//! the real LWA4D's (`../shared/models/lwa4d/README.md`).
+//! the real LWA4D's, rounded (`models/lwa4d/lwa4d.urdf`; its README lists them).
 
 use std::f64::consts::FRAC_PI_2;
 

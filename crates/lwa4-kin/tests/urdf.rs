@@ -4,9 +4,9 @@
 //!   `J̇`, `M`, `G` and RNEA to 1e-12 at random states, for the built-in arm, random DH
 //!   robots (prismatic joints, a ≠ 0, θ offsets) and random URDF trees.
 //! - `models/lwa4.urdf` is exactly `Robot::lwa4().to_urdf()` and loads to the same numbers.
-//! - The real SCHUNK LWA4D description (`../shared/models/lwa4d/lwa4d.urdf`) loads with its
-//!   names and limits, and, with the lengths of the thesis, matches the DH model under the
-//!   joint-sign map of its README.
+//! - The real SCHUNK LWA4D description (`models/lwa4d/lwa4d.urdf`) loads with its names and
+//!   limits, and, with the lengths of the thesis, matches the DH model under the joint-sign
+//!   map of `models/lwa4d/README.md`.
 //! - Loader options and rules: base and tip choice, inertia merging, limits.
 //!
 //! Random URDF trees are loaded and compared with reference models in the other test files
@@ -86,8 +86,8 @@ fn lwa4_round_trip() {
 /// `models/lwa4.urdf` is the generated file, and loads to the built-in numbers.
 #[test]
 fn committed_model_is_the_generated_one() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/lwa4.urdf");
-    let text = std::fs::read_to_string(&path).expect("models/lwa4.urdf exists");
+    let path = repo_file("models/lwa4.urdf");
+    let text = std::fs::read_to_string(&path).expect("models/lwa4.urdf is readable");
     assert!(
         text == Robot::lwa4().to_urdf(),
         "models/lwa4.urdf differs from Robot::lwa4().to_urdf(); regenerate it with \
@@ -199,7 +199,7 @@ fn merged_masses_of_random_trees() {
 }
 
 fn lwa4d_path() -> std::path::PathBuf {
-    shared("models/lwa4d/lwa4d.urdf")
+    repo_file("models/lwa4d/lwa4d.urdf")
 }
 
 /// The real LWA4D URDF: 7 joints with the README's names and limits, the chain from `world`

@@ -7,13 +7,15 @@ Three (lwa4 robot, Pinocchio model) pairs are compared:
   nothing with lwa4's code (not the DH mapping, not the inertia formulas, not the URDF
   writer), which makes it the strongest oracle.
 - ``lwa4-urdf``: ``models/lwa4.urdf`` loaded by both libraries.
-- ``lwa4d-urdf``: the public SCHUNK LWA4D description ``../shared/models/lwa4d/lwa4d.urdf``
+- ``lwa4d-urdf``: the public SCHUNK LWA4D description ``models/lwa4d/lwa4d.urdf``
   loaded by both libraries, tool = the ``arm_ee_link`` frame.
+
+Both URDF files are tracked in the repository; ``repo_file`` fails the test that needs one
+if it is missing (never a skip).
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,9 +26,17 @@ import pytest
 import lwa4
 
 ROOT = Path(__file__).resolve().parents[3]
-SHARED = ROOT.parent / "shared"
 LWA4_URDF = ROOT / "models" / "lwa4.urdf"
-LWA4D_URDF = SHARED / "models" / "lwa4d" / "lwa4d.urdf"
+LWA4D_URDF = ROOT / "models" / "lwa4d" / "lwa4d.urdf"
+
+
+def repo_file(path: Path) -> Path:
+    """``path`` (a file tracked in the repository), or a test failure naming it if it is
+    missing: a test that needs a file fails loudly, it never skips."""
+    if not path.is_file():
+        where = path.relative_to(ROOT)
+        pytest.fail(f"{where} is missing ({path}): it is tracked in the repository; is the checkout complete?")
+    return path
 
 # Thesis Table 4.1: (d, a, alpha) of the LWA4, standard DH, all revolute.
 DH_TABLE = [
@@ -137,32 +147,15 @@ class Case:
         return fid
 
 
-def lwa4d_path() -> Path:
-    if not LWA4D_URDF.exists():
-        if os.environ.get("CI"):
-            pytest.fail(f"{LWA4D_URDF} is missing (CI has ../shared beside the clone)")
-        pytest.skip(f"{LWA4D_URDF} not found (the shared models live beside the repository)")
-    return LWA4D_URDF
-
-
-def lwa4_urdf_path(tmp_dir: Path) -> Path:
-    """models/lwa4.urdf, or (if it is not generated yet) Robot.lwa4().to_urdf() in tmp_dir."""
-    if LWA4_URDF.exists():
-        return LWA4_URDF
-    path = tmp_dir / "lwa4.urdf"
-    path.write_text(lwa4.Robot.lwa4().to_urdf())
-    return path
-
-
-def make_case(name: str, tmp_dir: Path) -> Case:
+def make_case(name: str) -> Case:
     if name == "lwa4-dh":
         robot = lwa4.Robot.lwa4()
         links = ["universe"] + [f"dh_{k}" for k in range(1, 8)]
         return Case(name, robot, build_lwa4_dh_model(), "tool", links)
     if name == "lwa4-urdf":
-        path = lwa4_urdf_path(tmp_dir)
+        path = repo_file(LWA4_URDF)
     elif name == "lwa4d-urdf":
-        path = lwa4d_path()
+        path = repo_file(LWA4D_URDF)
     else:
         raise ValueError(name)
     robot = lwa4.Robot.from_urdf(path)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import lwa4
-from pin_models import LWA4_URDF
+from pin_models import LWA4_URDF, repo_file
 
 Q0 = np.array(lwa4.LWA4_Q0)
 
@@ -136,10 +136,8 @@ def test_urdf_round_trip_gives_the_same_numbers(tmp_path):
 
 
 def test_committed_urdf_is_the_built_in_arm():
-    if not LWA4_URDF.exists():
-        pytest.skip("models/lwa4.urdf is not committed yet")
     r = lwa4.Robot.lwa4()
-    u = lwa4.Robot.from_urdf(LWA4_URDF)
+    u = lwa4.Robot.from_urdf(repo_file(LWA4_URDF))
     q = np.random.default_rng(9).uniform(-3, 3, (20, 7))
     np.testing.assert_allclose(u.tool_position_batch(q), r.tool_position_batch(q), atol=1e-12)
     np.testing.assert_allclose(u.mass_matrix_batch(q), r.mass_matrix_batch(q), atol=1e-12)

@@ -6,15 +6,14 @@ import numpy as np
 import pytest
 
 import lwa4
-from pin_models import LWA4D_URDF
+from pin_models import LWA4D_URDF, repo_file
 
 N = 257  # not a multiple of the rayon task size, so the last task is partial
 
 
 def robots():
     yield "lwa4", lwa4.Robot.lwa4()
-    if LWA4D_URDF.exists():
-        yield "lwa4d", lwa4.Robot.from_urdf(LWA4D_URDF)
+    yield "lwa4d", lwa4.Robot.from_urdf(repo_file(LWA4D_URDF))
     yield "two_link", lwa4.Robot.from_dh([[0.0, 0.4, np.pi / 2], [0.0, 0.3, 0.0]])
 
 

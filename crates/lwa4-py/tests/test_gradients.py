@@ -21,8 +21,8 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @pytest.fixture(scope="module", params=["lwa4-dh", "lwa4d-urdf"])
-def case(request, tmp_path_factory) -> Case:
-    return make_case(request.param, tmp_path_factory.mktemp(request.param))
+def case(request) -> Case:
+    return make_case(request.param)
 
 
 def central(f, q: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:

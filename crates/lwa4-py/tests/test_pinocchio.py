@@ -2,7 +2,7 @@
 
 Models (see ``pin_models``): ``lwa4-dh`` (Robot.lwa4() vs a Pinocchio model built from
 the DH table and DESIGN §3's solids, sharing nothing with lwa4's code), ``lwa4-urdf``
-(models/lwa4.urdf in both) and ``lwa4d-urdf`` (../shared/models/lwa4d/lwa4d.urdf in both).
+(models/lwa4.urdf in both) and ``lwa4d-urdf`` (models/lwa4d/lwa4d.urdf in both).
 
 Frames: lwa4's Jacobians are world-aligned with linear rows first, which is Pinocchio's
 ``LOCAL_WORLD_ALIGNED`` frame Jacobian ``[v; ω]`` of the tool frame.
@@ -23,8 +23,8 @@ CASES = ["lwa4-dh", "lwa4-urdf", "lwa4d-urdf"]
 
 
 @pytest.fixture(scope="module", params=CASES)
-def case(request, tmp_path_factory) -> Case:
-    return make_case(request.param, tmp_path_factory.mktemp(request.param))
+def case(request) -> Case:
+    return make_case(request.param)
 
 
 def check(case: Case, quantity: str, got, want) -> None:
@@ -174,7 +174,7 @@ def test_energies(case: Case):
 
 def test_dh_model_shares_the_documented_numbers():
     """The hand-built oracle itself: DESIGN §3 check values and total mass."""
-    model = make_case("lwa4-dh", None).model  # type: ignore[arg-type]
+    model = make_case("lwa4-dh").model
     data = model.createData()
     tool = model.getFrameId("tool")
     pin.framesForwardKinematics(model, data, np.zeros(7))

@@ -769,9 +769,19 @@ pub fn state(rng: &mut Gen, robot: &Robot) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (rng.q(robot), rng.vec(n, -1.5, 1.5), rng.vec(n, -3.0, 3.0))
 }
 
-/// Path of a file in the shared (read-only) reference data, `../shared` from the repo root.
-pub fn shared(path: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared").join(path)
+/// Path of a file in this repository, given from the repository root
+/// (`"models/lwa4d/lwa4d.urdf"`). Panics, naming the file, if it is missing: a test that
+/// needs a file fails loudly, it never skips.
+pub fn repo_file(path: &str) -> std::path::PathBuf {
+    // crates/lwa4-kin -> the repository root.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2).expect("crates/lwa4-kin has a root");
+    let full = root.join(path);
+    assert!(
+        full.is_file(),
+        "{path} is missing ({}): it is tracked in the repository; is the checkout complete?",
+        full.display()
+    );
+    full
 }
 
 /// A fresh workspace (shorthand).
