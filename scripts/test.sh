@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
 # All tests of lwa4, as CI runs them (.ci/run):
+#   0. Self-contained: no tracked file refers to the `shared` folder beside the clone (the
+#      reference shelf some machines have next to the checkout; git grep over the tracked
+#      files), skipped with a message outside a git checkout (a source tarball);
 #   1. Rust: cargo fmt --check, clippy (warnings are errors), cargo test, whole workspace;
 #      then the optional `live` feature of lwa4-sim (clippy and its websocket test);
 #   2. Python: a virtualenv `.venv` at the repository root (created if missing) with what
@@ -15,6 +18,27 @@ cd "$ROOT"
 
 # Each step prints the time elapsed since the start (bash's SECONDS).
 step() { printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
+
+# A clone must stand on its own: nothing tracked may read `shared/` from the parent folder.
+# The pattern and messages are written so that this script does not match itself.
+step "no tracked file refers to the shared folder beside the clone"
+if command -v git >/dev/null 2>&1 && [ "$(git rev-parse --show-prefix 2>/dev/null || echo none)" = "" ]; then
+    set +e
+    outside="$(git grep -n -I -e '\.\.[/]shared')"
+    found=$?
+    set -e
+    case $found in
+        0)
+            printf '%s\n' "$outside" >&2
+            echo "error: the tracked files above refer to ..[/]shared, outside the repository" >&2
+            exit 1
+            ;;
+        1) echo "none" ;;
+        *) echo "error: git grep failed" >&2; exit 1 ;;
+    esac
+else
+    echo "skipped: $ROOT is not the top of a git checkout (or git is missing), so there is no list of tracked files"
+fi
 
 step "cargo fmt --all --check"
 cargo fmt --all --check
