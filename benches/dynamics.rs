@@ -17,12 +17,15 @@
 //! | gravity_dot | 360 ns | 354 ns | |
 //! | bias | 525 ns | 492 ns | |
 //! | crba | 485 ns | 428 ns | ≤ 800 ns |
-//! | forward_dynamics (RNEA + CRBA + Cholesky) | 964 ns | 959 ns | |
+//! | forward_dynamics_crba (RNEA + CRBA + Cholesky) | 964 ns | 959 ns | |
 //! | kinetic_energy | 378 ns | 361 ns | |
 //! | potential_energy | 264 ns | 268 ns | |
 //!
 //! Every call includes forward kinematics (≈ 230 ns, a third of it `sin_cos`) and the
 //! argument checks. Before this work: rnea 655 ns, crba 561 ns (first run, similar load).
+//! The table predates `forward_dynamics` by the articulated-body algorithm (then in the
+//! plant, `forward_dynamics_crba` was `forward_dynamics`); `benches/scenario.rs`'s
+//! `plant/kinematics_and_aba` measured the same work, forward kinematics plus ABA, at 0.63 µs.
 
 mod common;
 
@@ -70,6 +73,11 @@ fn dynamics<M: Measurement + 'static>(c: &mut Criterion<M>) {
     c.bench_function("forward_dynamics", |b| {
         b.iter(|| {
             lwa4_kin::forward_dynamics(&robot, &mut ws, black_box(&q), black_box(&qd), black_box(&tau)).unwrap();
+        })
+    });
+    c.bench_function("forward_dynamics_crba", |b| {
+        b.iter(|| {
+            lwa4_kin::forward_dynamics_crba(&robot, &mut ws, black_box(&q), black_box(&qd), black_box(&tau)).unwrap();
         })
     });
     c.bench_function("kinetic_energy", |b| {

@@ -33,7 +33,6 @@ mod common;
 use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lwa4_kin::{LWA4_Q0, Robot};
-use lwa4_sim::aba::Aba;
 use lwa4_sim::plant::Plant;
 use lwa4_sim::{ControlMode, Scenario, run};
 
@@ -51,7 +50,8 @@ fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
 }
 
 /// One plant evaluation of the loop: forward kinematics then the articulated-body algorithm
-/// (`Plant::acceleration`), and the ABA alone on a position stage already computed.
+/// (`Plant::acceleration`), and the ABA alone on a position stage already computed
+/// (`lwa4_kin::aba_from_state`, the plant's call, its size checks included).
 fn plant<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let robot = Robot::lwa4();
     let mut plant = Plant::new(robot.clone(), None, None).expect("plant");
@@ -63,11 +63,10 @@ fn plant<M: Measurement + 'static>(c: &mut Criterion<M>) {
     group.bench_function("kinematics_and_aba", |b| {
         b.iter(|| plant.acceleration(0.0, black_box(&q), black_box(&qd), black_box(&tau), &mut qdd).expect("finite"))
     });
-    let mut aba = Aba::new(&robot).expect("masses");
     let mut ws = lwa4_kin::Workspace::new(&robot);
     lwa4_kin::forward_kinematics(&robot, &mut ws, &q).expect("finite");
     group.bench_function("aba_from_state", |b| {
-        b.iter(|| aba.forward_dynamics(&robot, &mut ws, black_box(&qd), black_box(&tau), &mut qdd).expect("mass"))
+        b.iter(|| lwa4_kin::aba_from_state(&robot, &mut ws, black_box(&qd), black_box(&tau)).expect("mass")[0])
     });
     group.bench_function("kinematics", |b| {
         b.iter(|| lwa4_kin::forward_kinematics(&robot, &mut ws, black_box(&q)).expect("finite"))

@@ -1,31 +1,48 @@
-//! Forward dynamics by the articulated-body algorithm (ABA), in world coordinates.
+//! Forward dynamics by the articulated-body algorithm (ABA): `Robot`'s forward dynamics.
 //!
-//! Featherstone, *Rigid Body Dynamics Algorithms* (Springer 2008), §7.3 (Table 7.1), written
-//! in world ("base") coordinates about the world origin, as `lwa4-kin`'s RNEA and CRBA are
-//! ([`lwa4_kin::spatial`]): every spatial quantity of every body is expressed in one frame,
-//! so the passes need no coordinate transforms. It solves thesis eq. 5.8 for `q̈` in O(n),
-//! without forming or factorising the mass matrix:
+//! Featherstone, *Rigid Body Dynamics Algorithms* (Springer, 2008), ch. 7, §7.3 (Table 7.1),
+//! written in world ("base") coordinates about the world origin, as this crate's RNEA and
+//! CRBA are ([`crate::spatial`]): every spatial quantity of every body is expressed in one
+//! frame, so the passes need no coordinate transforms. It solves thesis eq. 5.8 (without
+//! friction and disturbance) for `q̈` in O(n), without forming or factorising the mass
+//! matrix — Pinocchio's `aba`, beside its `rnea` and `crba` as here:
 //!
-//! 1. **outward** (base to tip): `v_k = v_{k−1} + S_k q̇_k`, the velocity-product
-//!    acceleration `c_k = v_k × S_k q̇_k`, the articulated inertia `I^A_k = I_k` and bias
-//!    force `p^A_k = v_k ×* I_k v_k`;
-//! 2. **inward** (tip to base): `U_k = I^A_k S_k`, `D_k = S_kᵀ U_k`,
+//! 1. **velocity pass** (outward, base to tip): `v_k = v_{k−1} + S_k q̇_k`, the
+//!    velocity-product acceleration `c_k = v_k × S_k q̇_k`, the articulated inertia
+//!    `I^A_k = I_k` and bias force `p^A_k = v_k ×* I_k v_k`;
+//! 2. **articulated pass** (inward, tip to base): `U_k = I^A_k S_k`, `D_k = S_kᵀ U_k`,
 //!    `u_k = τ_k − S_kᵀ p^A_k`, and the parent receives
 //!    `I^A_{k−1} += I^A_k − U_k U_kᵀ / D_k` and
 //!    `p^A_{k−1} += p^A_k + (I^A_k − U_k U_kᵀ/D_k) c_k + U_k u_k / D_k`;
-//! 3. **outward**: with gravity as a base acceleration `a_0 = (0, −g)`,
+//! 3. **acceleration pass** (outward): with gravity as a base acceleration `a_0 = (0, −g)`,
 //!    `a'_k = a_{k−1} + c_k`, `q̈_k = (u_k − U_kᵀ a'_k) / D_k`, `a_k = a'_k + S_k q̈_k`.
+//!
+//! ```
+//! use lwa4_kin::{Robot, Workspace, LWA4_Q0};
+//! let robot = Robot::lwa4();
+//! let mut ws = Workspace::new(&robot);
+//! // Holding torques G(q0) leave the arm at rest: q̈ = 0.
+//! let g = lwa4_kin::gravity(&robot, &mut ws, &LWA4_Q0)?.clone();
+//! let qdd = lwa4_kin::forward_dynamics(&robot, &mut ws, &LWA4_Q0, &[0.0; 7], g.as_slice())?;
+//! assert!(qdd.amax() < 1e-12);
+//! // The mass-matrix route gives the same accelerations.
+//! let tau = [1.0, 12.0, -0.5, 5.0, 0.2, -0.3, 0.1];
+//! let a = lwa4_kin::forward_dynamics(&robot, &mut ws, &LWA4_Q0, &[0.3; 7], &tau)?.clone();
+//! let b = lwa4_kin::forward_dynamics_crba(&robot, &mut ws, &LWA4_Q0, &[0.3; 7], &tau)?;
+//! assert!((a - b).amax() < 1e-10);
+//! # Ok::<(), lwa4_kin::KinError>(())
+//! ```
 //!
 //! An articulated inertia is a symmetric 6×6 matrix, kept as its 3×3 blocks
 //! `[[A, B], [Bᵀ, C]]` acting on `(ω, v)`: `n = A ω + B v`, `f = Bᵀ ω + C v`. A rigid body
 //! (mass `m`, first moment `h`, rotational inertia `I_O` about the origin) is
-//! `A = I_O`, `B = [h]×`, `C = m 1` (`lwa4_kin::spatial::SpatialInertia::apply`).
+//! `A = I_O`, `B = [h]×`, `C = m 1` ([`crate::spatial::SpatialInertia::apply`]).
 //!
 //! # Cost
 //!
-//! The passes reuse the plant's position stage (world rotations, origins and motion
-//! subspaces `S_k = (z_k, o_k × z_k)` from forward kinematics) and read the per-link
-//! constants once ([`Aba::new`]). What is left is arithmetic on 3-vectors, about 520
+//! The passes reuse the position stage (world rotations, origins and motion subspaces
+//! `S_k = (z_k, o_k × z_k)` from forward kinematics) and per-link constants the [`Robot`]
+//! derives once from its inertias. What is left is arithmetic on 3-vectors, about 520
 //! floating-point operations per body, and three things keep it down:
 //!
 //! - `A` and `C` are symmetric and stored by their six entries, so the rank-one reduction
@@ -38,29 +55,19 @@
 //!   `I^A S` and `I^A c` are one sweep over the blocks, and `c_k = v_{k−1} × S_k q̇_k` (the
 //!   `S q̇ × S q̇` part of `v_k × S_k q̇_k` vanishes).
 //!
-//! On the built-in arm one call takes ≈ 0.43 µs (`benches/scenario.rs`, `plant`), forward
-//! kinematics before it ≈ 0.22 µs.
-//!
-//! The plant uses this by default; [`ForwardDynamics::Crba`] selects `lwa4-kin`'s
-//! `M⁻¹(τ − C q̇ − G)` by CRBA and Cholesky instead, and the tests check that the two agree.
+//! On the built-in arm the passes take ≈ 0.43 µs (`benches/scenario.rs`, `plant`), forward
+//! kinematics before them ≈ 0.22 µs. [`crate::forward_dynamics_crba`] solves the same
+//! equation as `M⁻¹(τ − C q̇ − G)` by RNEA, CRBA and a Cholesky solve (O(n³), and it leaves
+//! `M` in the workspace); the tests check that the two agree.
 
-use lwa4_kin::math::{Mat3, Vec3};
-use lwa4_kin::spatial::Motion;
-use lwa4_kin::{Robot, Workspace};
-use serde::{Deserialize, Serialize};
+use nalgebra::DVector;
 
-use crate::error::{Result, SimError};
-
-/// How the plant solves eq. 5.8 for `q̈`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ForwardDynamics {
-    /// The articulated-body algorithm, O(n) (this module).
-    #[default]
-    Aba,
-    /// `lwa4-kin`'s mass matrix (CRBA), bias (RNEA) and Cholesky solve, O(n³).
-    Crba,
-}
+use crate::error::{KinError, Result, check_len, check_vec};
+use crate::fk::forward_kinematics_unchecked;
+use crate::math::{Mat3, Vec3};
+use crate::robot::Robot;
+use crate::spatial::Motion;
+use crate::workspace::Workspace;
 
 /// A symmetric 3×3 matrix by its six distinct entries.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -92,7 +99,8 @@ impl Sym3 {
         self.yz += su.y * u.z;
     }
 
-    /// `self += o − s u uᵀ` (the rank-one reduction of the inward pass, added to the parent).
+    /// `self += o − s u uᵀ` (the rank-one reduction of the articulated pass, added to the
+    /// parent).
     #[inline(always)]
     fn add_reduced(&mut self, o: &Sym3, u: &Vec3, s: f64) {
         let su = u * s;
@@ -111,7 +119,7 @@ impl Sym3 {
 /// term for an axially symmetric body (a cylinder), two at most — instead of the 54 of two
 /// 3×3 products.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct RotInertia {
+pub(crate) struct RotInertia {
     lambda: f64,
     terms: [(f64, Vec3); 2],
     len: usize,
@@ -157,13 +165,31 @@ impl RotInertia {
     }
 }
 
-/// One body's scratch of the three passes, kept together.
+/// The constants of one link the passes read, derived once from its inertia (kept in the
+/// [`Robot`], refreshed whenever an inertia changes): mass, centre of mass in the body frame
+/// `B_k`, and the rotational inertia about it (body-frame axes) as a [`RotInertia`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AbaLink {
+    mass: f64,
+    com: Vec3,
+    inertia: RotInertia,
+}
+
+impl AbaLink {
+    /// From a link's inertia in its body frame.
+    pub(crate) fn new(body: &crate::inertia::Inertia) -> AbaLink {
+        AbaLink { mass: body.mass, com: body.com, inertia: RotInertia::new(&body.inertia) }
+    }
+}
+
+/// One body's scratch of the three passes, kept together (`n + 1` of them in the
+/// [`Workspace`], index 0 the base).
 ///
 /// Its articulated inertia `I^A_k` (the rigid body's, then its subtree's) is a symmetric
 /// 6×6 matrix kept as 3×3 blocks `[[a, b], [bᵀ, c]]` (`a`, `c` symmetric) acting on
 /// `(ω, v)`: `n = a ω + b v`, `f = bᵀ ω + c v`.
 #[derive(Debug, Clone, Copy, Default)]
-struct BodyScratch {
+pub(crate) struct AbaBody {
     a: Sym3,
     b: Mat3,
     c: Sym3,
@@ -182,7 +208,7 @@ struct BodyScratch {
     u: f64,
 }
 
-impl BodyScratch {
+impl AbaBody {
     /// `I^A (s_w, s_v)` and `I^A (c_w, c_v)` in one sweep over the blocks (each entry read
     /// once, the two products side by side).
     #[inline(always)]
@@ -209,161 +235,194 @@ impl BodyScratch {
     }
 }
 
-/// Per-link constants (read once from the robot) and the passes' scratch, allocated once.
-#[derive(Debug, Clone)]
-pub struct Aba {
-    /// Mass of each link, kg.
-    mass: Vec<f64>,
-    /// Centre of mass in the body frame `B_k`, m.
-    com: Vec<Vec3>,
-    /// Rotational inertia about the centre of mass, body-frame axes.
-    inertia: Vec<RotInertia>,
-    /// Index 0 is the base (never read); 1..=n the links.
-    bodies: Vec<BodyScratch>,
+/// Pass 1 (outward): body velocities into `ws.vel`; each body's velocity product, rigid
+/// inertia about the world origin and bias force into its scratch.
+fn velocity_pass(robot: &Robot, ws: &mut Workspace, qd: &[f64]) {
+    let n = robot.dof();
+    let qd = &qd[..n];
+    let links = &robot.aba[..n];
+    let bodies = &mut ws.aba[..=n];
+    let (rot, pos, motion) = (&ws.rot[..=n], &ws.pos[..=n], &ws.motion[..n]);
+    let vel = &mut ws.vel[..=n];
+    vel[0] = Motion::ZERO;
+    let (mut w, mut v) = (Vec3::zeros(), Vec3::zeros());
+    for c in 0..n {
+        let k = c + 1;
+        let s = &motion[c];
+        let sw = s.w * qd[c];
+        let sv = s.v * qd[c];
+        let b = &mut bodies[k];
+        // c_k = v_k × S_k q̇_k, with v_k = v_{k−1} + S_k q̇_k; the first body's is
+        // exactly zero (v_1 = S_1 q̇_1) and so are the parts of S q̇ × S q̇.
+        b.c_w = w.cross(&sw);
+        b.c_v = w.cross(&sv) + v.cross(&sw);
+        w += sw;
+        v += sv;
+        // The rigid body about the world origin: centre of mass x, h = m x,
+        // a = R I_c Rᵀ + m (|x|² 1 − x xᵀ), b = [h]×, c = m 1.
+        let r = &rot[k];
+        let link = &links[c];
+        let m = link.mass;
+        let x = pos[k] + r * link.com;
+        let h = x * m;
+        let mut a = link.inertia.rotated(r);
+        let mxx = h.dot(&x);
+        a.xx += mxx - h.x * x.x;
+        a.yy += mxx - h.y * x.y;
+        a.zz += mxx - h.z * x.z;
+        a.xy -= h.x * x.y;
+        a.xz -= h.x * x.z;
+        a.yz -= h.y * x.z;
+        // p_k = v_k ×* I_k v_k with I v = (a ω + h × v, m v − h × ω).
+        let iv_n = Vec3::new(
+            a.xx * w.x + a.xy * w.y + a.xz * w.z,
+            a.xy * w.x + a.yy * w.y + a.yz * w.z,
+            a.xz * w.x + a.yz * w.y + a.zz * w.z,
+        ) + h.cross(&v);
+        let iv_f = v * m - h.cross(&w);
+        b.pa_n = w.cross(&iv_n) + v.cross(&iv_f);
+        b.pa_f = w.cross(&iv_f);
+        b.a = a;
+        b.b = Mat3::new(0.0, -h.z, h.y, h.z, 0.0, -h.x, -h.y, h.x, 0.0);
+        b.c = Sym3::scalar(m);
+        vel[k] = Motion { w, v };
+    }
 }
 
-impl Aba {
-    /// Reads the inertial parameters of `robot` (once).
-    pub fn new(robot: &Robot) -> Result<Aba> {
-        let n = robot.dof();
-        let mut mass = Vec::with_capacity(n);
-        let mut com = Vec::with_capacity(n);
-        let mut inertia = Vec::with_capacity(n);
-        for (k, link) in robot.links().iter().enumerate() {
-            // Robot::inertia is in the link frame L_k; the passes run on body frames B_k.
-            let body = robot.inertia(k + 1).map_err(SimError::Kin)?.transformed(&link.frame);
-            mass.push(body.mass);
-            com.push(body.com);
-            inertia.push(RotInertia::new(&body.inertia));
+/// Pass 2 (inward): articulated inertias and bias forces, each body's `U`, `1/D` and `u`.
+/// Fails if an articulated inertia is not positive along its joint axis.
+fn articulated_pass(robot: &Robot, ws: &mut Workspace, tau: &[f64]) -> Result<()> {
+    let n = robot.dof();
+    let tau = &tau[..n];
+    let bodies = &mut ws.aba[..=n];
+    let motion = &ws.motion[..n];
+    for c in (0..n).rev() {
+        let k = c + 1;
+        let s = &motion[c];
+        let (head, tail) = bodies.split_at_mut(k);
+        let b = &mut tail[0];
+        let [u_n, u_f, ic_n, ic_f] = b.apply_two(&s.w, &s.v, &b.c_w, &b.c_v);
+        let d = s.w.dot(&u_n) + s.v.dot(&u_f);
+        if !(d > 0.0 && d < f64::INFINITY) {
+            // For a chain D_k > 0 at every joint exactly when M(q) is positive definite.
+            return Err(KinError::Singular(format!(
+                "mass matrix is not positive definite: the articulated inertia of joint {k} about its axis is \
+                 {d:e} (does the chain beyond it have no mass?)"
+            )));
         }
-        Ok(Aba { mass, com, inertia, bodies: vec![BodyScratch::default(); n + 1] })
+        let d_inv = 1.0 / d;
+        let u = tau[c] - (s.w.dot(&b.pa_n) + s.v.dot(&b.pa_f));
+        b.u_n = u_n;
+        b.u_f = u_f;
+        b.d_inv = d_inv;
+        b.u = u;
+        if c > 0 {
+            // The parent receives I^a = I^A − U Uᵀ / D and
+            // p^a = p^A + I^a c + U u / D = p^A + I^A c + U (u − Uᵀ c) / D.
+            let coeff = (u - (u_n.dot(&b.c_w) + u_f.dot(&b.c_v))) * d_inv;
+            let parent = &mut head[c];
+            parent.pa_n += b.pa_n + ic_n + u_n * coeff;
+            parent.pa_f += b.pa_f + ic_f + u_f * coeff;
+            parent.a.add_reduced(&b.a, &u_n, d_inv);
+            parent.c.add_reduced(&b.c, &u_f, d_inv);
+            parent.b += b.b - (u_n * d_inv) * u_f.transpose();
+        }
     }
+    Ok(())
+}
 
-    /// `q̈` of eq. 5.8 (without friction and disturbance: pass `τ − F − ξ_d` as `tau`) from
-    /// the position stage of `ws` (forward kinematics at `q`), into `qdd`. Fills `ws.vel`
-    /// and `ws.acc` (body velocities and accelerations). Fails if an articulated inertia
-    /// is not positive along its joint axis (a massless distal chain).
-    ///
-    /// The caller guarantees what the staged `lwa4-kin` calls require: `ws` is `robot`'s
-    /// and holds its position stage, and `qd`, `tau`, `qdd` have length n (the plant's do).
-    pub fn forward_dynamics(
-        &mut self,
-        robot: &Robot,
-        ws: &mut Workspace,
-        qd: &[f64],
-        tau: &[f64],
-        qdd: &mut [f64],
-    ) -> Result<()> {
-        let n = robot.dof();
-        let (qd, tau, qdd) = (&qd[..n], &tau[..n], &mut qdd[..n]);
-        let bodies = &mut self.bodies[..=n];
-        let (mass, com, inertia) = (&self.mass[..n], &self.com[..n], &self.inertia[..n]);
-        let (rot, pos, motion) = (&ws.rot[..=n], &ws.pos[..=n], &ws.motion[..n]);
-        let vel = &mut ws.vel[..=n];
-
-        // Pass 1 (outward): velocities, velocity products, rigid inertias and bias forces.
-        vel[0] = Motion::ZERO;
-        let (mut w, mut v) = (Vec3::zeros(), Vec3::zeros());
-        for c in 0..n {
-            let k = c + 1;
-            let s = &motion[c];
-            let sw = s.w * qd[c];
-            let sv = s.v * qd[c];
-            let b = &mut bodies[k];
-            // c_k = v_k × S_k q̇_k, with v_k = v_{k−1} + S_k q̇_k; the first body's is
-            // exactly zero (v_1 = S_1 q̇_1) and so are the parts of S q̇ × S q̇.
-            b.c_w = w.cross(&sw);
-            b.c_v = w.cross(&sv) + v.cross(&sw);
-            w += sw;
-            v += sv;
-            // The rigid body about the world origin: centre of mass x, h = m x,
-            // a = R I_c Rᵀ + m (|x|² 1 − x xᵀ), b = [h]×, c = m 1.
-            let r = &rot[k];
-            let m = mass[c];
-            let x = pos[k] + r * com[c];
-            let h = x * m;
-            let mut a = inertia[c].rotated(r);
-            let mxx = h.dot(&x);
-            a.xx += mxx - h.x * x.x;
-            a.yy += mxx - h.y * x.y;
-            a.zz += mxx - h.z * x.z;
-            a.xy -= h.x * x.y;
-            a.xz -= h.x * x.z;
-            a.yz -= h.y * x.z;
-            // p_k = v_k ×* I_k v_k with I v = (a ω + h × v, m v − h × ω).
-            let iv_n = Vec3::new(
-                a.xx * w.x + a.xy * w.y + a.xz * w.z,
-                a.xy * w.x + a.yy * w.y + a.yz * w.z,
-                a.xz * w.x + a.yz * w.y + a.zz * w.z,
-            ) + h.cross(&v);
-            let iv_f = v * m - h.cross(&w);
-            b.pa_n = w.cross(&iv_n) + v.cross(&iv_f);
-            b.pa_f = w.cross(&iv_f);
-            b.a = a;
-            b.b = Mat3::new(0.0, -h.z, h.y, h.z, 0.0, -h.x, -h.y, h.x, 0.0);
-            b.c = Sym3::scalar(m);
-            vel[k] = Motion { w, v };
-        }
-        // Pass 2 (inward): articulated inertias and bias forces.
-        for c in (0..n).rev() {
-            let k = c + 1;
-            let s = &motion[c];
-            let (head, tail) = bodies.split_at_mut(k);
-            let b = &mut tail[0];
-            let [u_n, u_f, ic_n, ic_f] = b.apply_two(&s.w, &s.v, &b.c_w, &b.c_v);
-            let d = s.w.dot(&u_n) + s.v.dot(&u_f);
-            if !(d > 0.0 && d < f64::INFINITY) {
-                return Err(SimError::Dynamics {
-                    t: f64::NAN,
-                    source: lwa4_kin::KinError::Singular(format!(
-                        "articulated inertia of joint {k} about its axis is {d:e}: the chain beyond it has no mass"
-                    )),
-                });
-            }
-            let d_inv = 1.0 / d;
-            let u = tau[c] - (s.w.dot(&b.pa_n) + s.v.dot(&b.pa_f));
-            b.u_n = u_n;
-            b.u_f = u_f;
-            b.d_inv = d_inv;
-            b.u = u;
-            if c > 0 {
-                // The parent receives I^a = I^A − U Uᵀ / D and
-                // p^a = p^A + I^a c + U u / D = p^A + I^A c + U (u − Uᵀ c) / D.
-                let coeff = (u - (u_n.dot(&b.c_w) + u_f.dot(&b.c_v))) * d_inv;
-                let parent = &mut head[c];
-                parent.pa_n += b.pa_n + ic_n + u_n * coeff;
-                parent.pa_f += b.pa_f + ic_f + u_f * coeff;
-                parent.a.add_reduced(&b.a, &u_n, d_inv);
-                parent.c.add_reduced(&b.c, &u_f, d_inv);
-                parent.b += b.b - (u_n * d_inv) * u_f.transpose();
-            }
-        }
-        // Pass 3 (outward): accelerations, gravity as the base's upward acceleration.
-        let acc = &mut ws.acc[..=n];
-        let (mut aw, mut av) = (Vec3::zeros(), -robot.gravity());
-        acc[0] = Motion { w: aw, v: av };
-        for c in 0..n {
-            let k = c + 1;
-            let b = &bodies[k];
-            aw += b.c_w;
-            av += b.c_v;
-            let qdd_k = (b.u - (aw.dot(&b.u_n) + av.dot(&b.u_f))) * b.d_inv;
-            qdd[c] = qdd_k;
-            let s = &motion[c];
-            aw += s.w * qdd_k;
-            av += s.v * qdd_k;
-            acc[k] = Motion { w: aw, v: av };
-        }
-        Ok(())
+/// Pass 3 (outward): joint accelerations into `ws.qdd`, body accelerations into `ws.acc`,
+/// gravity as the base's upward acceleration.
+fn acceleration_pass(robot: &Robot, ws: &mut Workspace) {
+    let n = robot.dof();
+    let bodies = &ws.aba[..=n];
+    let motion = &ws.motion[..n];
+    let qdd = &mut ws.qdd.as_mut_slice()[..n];
+    let acc = &mut ws.acc[..=n];
+    let (mut aw, mut av) = (Vec3::zeros(), -robot.gravity);
+    acc[0] = Motion { w: aw, v: av };
+    for c in 0..n {
+        let k = c + 1;
+        let b = &bodies[k];
+        aw += b.c_w;
+        av += b.c_v;
+        let qdd_k = (b.u - (aw.dot(&b.u_n) + av.dot(&b.u_f))) * b.d_inv;
+        qdd[c] = qdd_k;
+        let s = &motion[c];
+        aw += s.w * qdd_k;
+        av += s.v * qdd_k;
+        acc[k] = Motion { w: aw, v: av };
     }
+}
+
+/// The articulated-body algorithm over the position stage in `ws` (forward kinematics at
+/// `q`): its three passes, `q̈` into `ws.qdd`, body velocities and accelerations into
+/// `ws.vel` and `ws.acc`.
+///
+/// Checks sizes (the workspace is `robot`'s, `qd` and `tau` have n entries) but, unlike
+/// [`forward_dynamics_from_state`], not finiteness: non-finite velocities or torques give
+/// non-finite accelerations, as IEEE arithmetic does, for a caller that detects divergence
+/// on its own state (the simulator's plant). Fails only on sizes and where
+/// [`forward_dynamics_from_state`] reports a singular mass matrix.
+pub fn aba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64], tau: &[f64]) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_len("qd", qd, robot.dof())?;
+    check_len("tau", tau, robot.dof())?;
+    aba_passes(robot, ws, qd, tau)
+}
+
+/// The three passes, after the checks.
+fn aba_passes<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64], tau: &[f64]) -> Result<&'w DVector<f64>> {
+    velocity_pass(robot, ws, qd);
+    articulated_pass(robot, ws, tau)?;
+    acceleration_pass(robot, ws);
+    Ok(&ws.qdd)
+}
+
+/// Forward dynamics from the position stage in `ws` (forward kinematics at `q`): the joint
+/// accelerations `q̈` under torques `tau` at velocities `qd`, into `ws.qdd`, by the
+/// articulated-body algorithm (thesis eq. 5.8 without friction and disturbance: pass
+/// `τ − F − ξ_d` as `tau` for those). Also fills `ws.vel` and `ws.acc` (body velocities and
+/// accelerations). Checks the workspace and `qd`, `tau` (lengths, finite), unlike the other
+/// staged functions.
+///
+/// Fails with [`KinError::Singular`] if the mass matrix is not positive definite (an
+/// articulated inertia is not positive along its joint axis: a massless distal chain).
+pub fn forward_dynamics_from_state<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("qd", qd, robot.dof())?;
+    check_vec("tau", tau, robot.dof())?;
+    aba_passes(robot, ws, qd, tau)
+}
+
+/// Forward dynamics: joint accelerations `q̈` under torques `tau` at `(q, qd)` (thesis eq. 5.8
+/// without friction and disturbance), by the articulated-body algorithm. Result in
+/// `ws.qdd`; see [`forward_dynamics_from_state`].
+pub fn forward_dynamics<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w DVector<f64>> {
+    ws.check(robot)?;
+    check_vec("q", q, robot.dof())?;
+    check_vec("qd", qd, robot.dof())?;
+    check_vec("tau", tau, robot.dof())?;
+    forward_kinematics_unchecked(robot, ws, q);
+    aba_passes(robot, ws, qd, tau)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lwa4_kin::{LWA4_Q0, forward_dynamics, forward_kinematics};
 
-    /// SplitMix64, for reproducible states without a dependency.
+    /// SplitMix64, for reproducible rotations without a dependency.
     fn rng(seed: &mut u64) -> f64 {
         *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = *seed;
@@ -373,51 +432,9 @@ mod tests {
         (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     }
 
-    /// ABA and CRBA + Cholesky give the same q̈ (both solve eq. 5.8), for the built-in arm
-    /// and a URDF robot with offset inertias, at random states.
-    #[test]
-    fn aba_matches_the_mass_matrix_solution() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut robots = vec![Robot::lwa4()];
-        // The repository's URDF of the same arm, and the public LWA4D description (test data
-        // next to the repository), whose inertias sit off the link frames.
-        robots.push(Robot::from_urdf_file(root.join("models/lwa4.urdf"), &Default::default()).unwrap());
-        if let Ok(r) = Robot::from_urdf_file(root.join("../shared/models/lwa4d/lwa4d.urdf"), &Default::default()) {
-            robots.push(r);
-        }
-        // A heavier, lopsided variant: scaled masses.
-        robots.push(Robot::lwa4().with_scaled_masses(3.7).unwrap());
-        let mut seed = 7u64;
-        for robot in &robots {
-            let n = robot.dof();
-            let mut aba = Aba::new(robot).unwrap();
-            let mut ws = Workspace::new(robot);
-            let mut ws2 = Workspace::new(robot);
-            for trial in 0..200 {
-                let q: Vec<f64> =
-                    (0..n).map(|i| if trial == 0 { LWA4_Q0[i % 7] } else { 3.0 * rng(&mut seed) }).collect();
-                let qd: Vec<f64> = (0..n).map(|_| 2.0 * rng(&mut seed)).collect();
-                let tau: Vec<f64> = (0..n).map(|_| 20.0 * rng(&mut seed)).collect();
-                forward_kinematics(robot, &mut ws, &q).unwrap();
-                let mut qdd = vec![0.0; n];
-                aba.forward_dynamics(robot, &mut ws, &qd, &tau, &mut qdd).unwrap();
-                let reference = forward_dynamics(robot, &mut ws2, &q, &qd, &tau).unwrap();
-                let scale = 1.0 + reference.amax();
-                for i in 0..n {
-                    assert!(
-                        (qdd[i] - reference[i]).abs() < 1e-10 * scale,
-                        "{} trial {trial} joint {i}: {} vs {}",
-                        robot.name(),
-                        qdd[i],
-                        reference[i]
-                    );
-                }
-            }
-        }
-    }
-
     /// `R I_c Rᵀ` from the eigen-decomposition equals the product of matrices, for a sphere
-    /// (no term), a cylinder (one) and a general inertia (two), at random rotations.
+    /// (no term), a cylinder (one) and a general inertia (two), at random rotations. (A unit
+    /// test: `RotInertia` is private; the algorithm's tests are in `tests/aba.rs`.)
     #[test]
     fn rotated_inertia_matches_the_matrix_product() {
         let mut seed = 11u64;

@@ -3,8 +3,12 @@
 //! - `G(q)` (thesis eq. 4.32) from the composite masses and first moments alone:
 //!   `G_k = S_kᵀ (h^c_k × (−g), −m^c_k g)`, with `m^c_k`, `h^c_k` the mass and first moment
 //!   of links k..n.
-//! - Forward dynamics (thesis eq. 5.8 solved for `q̈`, no friction or disturbance):
-//!   `q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q))`, `M` factorised by Cholesky in place.
+//! - Forward dynamics by the mass matrix (thesis eq. 5.8 solved for `q̈`, no friction or
+//!   disturbance): `q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q))`, `C q̇ + G` by RNEA, `M` by CRBA and
+//!   factorised by Cholesky in place ([`forward_dynamics_crba`], O(n³)). `Robot`'s forward
+//!   dynamics, [`crate::forward_dynamics`], is the articulated-body algorithm
+//!   ([`crate::aba`], O(n)); this route stays for cross-checks and for callers that want
+//!   `M`, its factor and the bias left in the workspace.
 //! - Energies: `K = ½ q̇ᵀ M q̇` (eq. 4.21), computed body by body as
 //!   `½ Σ (m_k |ċ_k|² + ω_kᵀ I_k ω_k)` (eq. 4.20);
 //!   `P = −Σ m_k gᵀ c_k` (eq. 4.23).
@@ -96,10 +100,12 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     }
 }
 
-/// Forward dynamics from the position stage: `q̈ = M⁻¹ (τ − C q̇ − G)` into `ws.qdd`.
-/// Also leaves `M` in `ws.mass`, its factor in `ws.chol` and the bias in `ws.tau`. Checks
-/// the workspace and `qd`, `tau` (lengths, finite), unlike the other staged functions.
-pub fn forward_dynamics_from_state<'w>(
+/// Forward dynamics by the mass matrix, from the position stage: `q̈ = M⁻¹ (τ − C q̇ − G)`
+/// into `ws.qdd` (the same accelerations as [`crate::forward_dynamics_from_state`], to
+/// round-off). Also leaves `M` in `ws.mass`, its factor in `ws.chol` and the bias in
+/// `ws.tau`. Checks the workspace and `qd`, `tau` (lengths, finite), unlike the other staged
+/// functions.
+pub fn forward_dynamics_crba_from_state<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     qd: &[f64],
@@ -108,11 +114,11 @@ pub fn forward_dynamics_from_state<'w>(
     ws.check(robot)?;
     check_vec("qd", qd, robot.dof())?;
     check_vec("tau", tau, robot.dof())?;
-    forward_dynamics_staged(robot, ws, qd, tau)
+    forward_dynamics_crba_staged(robot, ws, qd, tau)
 }
 
-/// [`forward_dynamics_from_state`] after the checks.
-fn forward_dynamics_staged<'w>(
+/// [`forward_dynamics_crba_from_state`] after the checks.
+fn forward_dynamics_crba_staged<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     qd: &[f64],
@@ -128,9 +134,10 @@ fn forward_dynamics_staged<'w>(
     Ok(&ws.qdd)
 }
 
-/// Forward dynamics: joint accelerations under torques `tau` at `(q, qd)` (thesis eq. 5.8
-/// without friction and disturbance). Result in `ws.qdd`.
-pub fn forward_dynamics<'w>(
+/// Forward dynamics by the mass matrix: joint accelerations under torques `tau` at
+/// `(q, qd)` (thesis eq. 5.8 without friction and disturbance), `M⁻¹ (τ − C q̇ − G)` by RNEA,
+/// CRBA and Cholesky. Result in `ws.qdd`; see [`forward_dynamics_crba_from_state`].
+pub fn forward_dynamics_crba<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     q: &[f64],
@@ -142,7 +149,7 @@ pub fn forward_dynamics<'w>(
     check_vec("qd", qd, robot.dof())?;
     check_vec("tau", tau, robot.dof())?;
     forward_kinematics_unchecked(robot, ws, q);
-    forward_dynamics_staged(robot, ws, qd, tau)
+    forward_dynamics_crba_staged(robot, ws, qd, tau)
 }
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇`, J.

@@ -111,10 +111,16 @@ pub type Result<T> = std::result::Result<T, KinError>;
 
 /// Checks that `v` has `expected` elements, all finite.
 pub(crate) fn check_vec(what: &'static str, v: &[f64], expected: usize) -> Result<()> {
+    check_len(what, v, expected)?;
+    check_finite(what, v)
+}
+
+/// Checks that `v` has `expected` elements.
+pub(crate) fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<()> {
     if v.len() != expected {
         return Err(KinError::DimensionMismatch { what, expected, got: v.len() });
     }
-    check_finite(what, v)
+    Ok(())
 }
 
 /// Checks that every element of `v` is finite.

@@ -15,7 +15,8 @@
 //! The staged functions trust their caller, for speed: the workspace must be the robot's
 //! (built by `Workspace::new(&robot)`) and hold the stages they read, slices must have
 //! length n and link indices be ≤ n. They check nothing (except
-//! [`crate::forward_dynamics_from_state`], which returns a `Result` anyway) and panic on an
+//! [`crate::forward_dynamics_from_state`] and [`crate::forward_dynamics_crba_from_state`],
+//! which return a `Result` anyway) and panic on an
 //! out-of-range index; the checked functions taking `q` are the safe entry points.
 
 use crate::error::{Result, check_vec};

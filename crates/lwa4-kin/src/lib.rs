@@ -12,7 +12,8 @@
 //! | `J̇`, `J̇ q̇` | [`tool_jacobian_dot`], [`tool_jdot_qd`] | eq. 5.3 |
 //! | `τ = M q̈ + C q̇ + G` | [`rnea()`], [`bias`], [`gravity`] | eq. 4.34 |
 //! | `M(q)` | [`crba()`] | eq. 4.21 |
-//! | `q̈ = M⁻¹(τ − C q̇ − G)` | [`forward_dynamics`] | eq. 5.8 |
+//! | `q̈ = M⁻¹(τ − C q̇ − G)`, articulated-body algorithm, O(n) | [`forward_dynamics`], [`aba_from_state`] | eq. 5.8 |
+//! | the same by CRBA + RNEA + Cholesky, O(n³) | [`forward_dynamics_crba`] | eq. 5.8 |
 //! | energies | [`kinetic_energy`], [`potential_energy`] | eq. 4.21, 4.23 |
 //! | manipulability and gradients | [`measures`] | eq. 5.27, 5.29, 5.34 |
 //!
@@ -34,6 +35,7 @@
 // The algorithms index several per-joint arrays with one joint index, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
+pub mod aba;
 pub mod crba;
 pub mod dh;
 pub mod dynamics;
@@ -50,11 +52,12 @@ pub mod spatial;
 pub mod urdf;
 pub mod workspace;
 
+pub use aba::{aba_from_state, forward_dynamics, forward_dynamics_from_state};
 pub use crba::{crba, crba_from_state};
 pub use dh::DhRow;
 pub use dynamics::{
-    forward_dynamics, forward_dynamics_from_state, gravity, gravity_dot, gravity_dot_from_state, gravity_from_state,
-    kinetic_energy, potential_energy, potential_energy_from_state,
+    forward_dynamics_crba, forward_dynamics_crba_from_state, gravity, gravity_dot, gravity_dot_from_state,
+    gravity_from_state, kinetic_energy, potential_energy, potential_energy_from_state,
 };
 pub use error::{KinError, Result};
 pub use fk::{

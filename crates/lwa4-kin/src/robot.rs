@@ -21,6 +21,7 @@
 //! URDF `tool_frame` is the tip link's pose in `B_n` (fixed joints merged), for a DH table
 //! it is `frame_n` (DH frame `n`); `tool_offset` is given in that frame.
 
+use crate::aba::AbaLink;
 use crate::error::{KinError, Result, check_finite};
 use crate::inertia::Inertia;
 use crate::math::{Iso3, Mat3, Real, Vec3, iso_rot};
@@ -126,6 +127,9 @@ pub struct Robot {
     // Caches derived from the fields above (kept in sync by `refresh`).
     pub(crate) cache: Vec<JointCache>,
     pub(crate) tool_point_body: Vec3,
+    /// Per-link constants of the articulated-body algorithm, from the inertias (kept in
+    /// sync by `refresh_inertias`).
+    pub(crate) aba: Vec<AbaLink>,
 }
 
 /// Per-joint constants of the forward-kinematics pass, precomputed from the placement
@@ -202,6 +206,7 @@ impl Robot {
             gravity,
             cache: vec![],
             tool_point_body: Vec3::zeros(),
+            aba: vec![],
         };
         r.refresh();
         Ok(r)
@@ -227,6 +232,12 @@ impl Robot {
             })
             .collect();
         self.tool_point_body = self.tool_frame.transform_point(&self.tool_offset.into()).coords;
+        self.refresh_inertias();
+    }
+
+    /// Recomputes the caches derived from the link inertias (after any of them changed).
+    fn refresh_inertias(&mut self) {
+        self.aba = self.links.iter().map(|l| AbaLink::new(&l.inertia_body)).collect();
     }
 
     /// Number of joints `n` (degrees of freedom).
@@ -314,6 +325,7 @@ impl Robot {
         let l = &mut self.links[k - 1];
         inertia.validate(&l.name)?;
         l.inertia_body = inertia.transformed(&l.frame);
+        self.refresh_inertias();
         Ok(())
     }
 
@@ -336,6 +348,7 @@ impl Robot {
             l.inertia_body.mass *= factor;
             l.inertia_body.inertia *= factor;
         }
+        r.refresh_inertias();
         Ok(r)
     }
 

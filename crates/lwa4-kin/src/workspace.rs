@@ -10,6 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::aba::AbaBody;
 use crate::error::{KinError, Result};
 use crate::math::{Iso3, Jacobian, Mat3, Vec3};
 use crate::robot::Robot;
@@ -31,13 +32,13 @@ pub struct Workspace {
     pub tool: Vec3,
     /// World link frames `L_k`, `n + 1` ([`crate::link_poses`]).
     pub link_pose: Vec<Iso3>,
-    /// Spatial body velocities, `n + 1` (velocity pass: J̇, RNEA, kinetic energy).
+    /// Spatial body velocities, `n + 1` (velocity pass: J̇, RNEA, ABA, kinetic energy).
     pub vel: Vec<Motion>,
-    /// Spatial body accelerations, `n + 1` (RNEA, J̇q̇).
+    /// Spatial body accelerations, `n + 1` (RNEA, ABA, J̇q̇).
     pub acc: Vec<Motion>,
     /// Spatial body forces, then subtree forces, `n + 1` (RNEA).
     pub force: Vec<Force>,
-    /// World spatial inertia of each body, `n + 1`, entry 0 unused (CRBA, forward dynamics).
+    /// World spatial inertia of each body, `n + 1`, entry 0 unused (CRBA, [`crate::forward_dynamics_crba`]).
     pub inertia: Vec<SpatialInertia>,
     /// Composite (subtree) inertias, `n + 1` (CRBA, gravity).
     pub composite: Vec<SpatialInertia>,
@@ -55,10 +56,14 @@ pub struct Workspace {
     pub gravity: DVector<f64>,
     /// Joint-space mass matrix `M(q)`, n×n ([`crate::crba()`]).
     pub mass: DMatrix<f64>,
-    /// Cholesky factor `L` of `M` (lower triangle), n×n ([`crate::forward_dynamics`]).
+    /// Cholesky factor `L` of `M` (lower triangle), n×n ([`crate::forward_dynamics_crba`]).
     pub chol: DMatrix<f64>,
-    /// Joint accelerations `q̈`, n ([`crate::forward_dynamics`]).
+    /// Joint accelerations `q̈`, n ([`crate::forward_dynamics`], [`crate::forward_dynamics_crba`]).
     pub qdd: DVector<f64>,
+    /// Per-body scratch of the articulated-body algorithm, `n + 1`, entry 0 unused
+    /// ([`crate::forward_dynamics`]): articulated inertias and bias forces, velocity products,
+    /// `U_k`, `1/D_k`, `u_k`.
+    pub(crate) aba: Vec<AbaBody>,
     /// Gradient of a measure with respect to `q`, n ([`crate::measures`]).
     pub grad: DVector<f64>,
     /// Time derivative of that gradient, n ([`crate::measures`]).
@@ -91,6 +96,7 @@ impl Workspace {
             mass: DMatrix::zeros(n, n),
             chol: DMatrix::zeros(n, n),
             qdd: DVector::zeros(n),
+            aba: vec![AbaBody::default(); n + 1],
             grad: DVector::zeros(n),
             grad_dot: DVector::zeros(n),
         }

@@ -112,6 +112,9 @@ fn hot_calls() -> Vec<(&'static str, Hot)> {
         hot!("crba_from_state", |r, w| crba_from_state(r, w)[(0, 0)]),
         hot!("forward_dynamics", |r, w| forward_dynamics(r, w, &q, &qd, &tau).unwrap()[0]),
         hot!("forward_dynamics_from_state", |r, w| forward_dynamics_from_state(r, w, &qd, &tau).unwrap()[0]),
+        hot!("aba_from_state", |r, w| aba_from_state(r, w, &qd, &tau).unwrap()[0]),
+        hot!("forward_dynamics_crba", |r, w| forward_dynamics_crba(r, w, &q, &qd, &tau).unwrap()[0]),
+        hot!("forward_dynamics_crba_from_state", |r, w| forward_dynamics_crba_from_state(r, w, &qd, &tau).unwrap()[0]),
         hot!("kinetic_energy", |r, w| kinetic_energy(r, w, &q, &qd).unwrap()),
         hot!("potential_energy", |r, w| potential_energy(r, w, &q).unwrap()),
         hot!("potential_energy_from_state", |r, w| potential_energy_from_state(r, w)),
@@ -180,6 +183,7 @@ fn hot_calls_allocate_nothing_on_a_urdf_robot() {
             rnea(&robot, &mut ws, &q, &qd, &qd).unwrap();
             crba(&robot, &mut ws, &q).unwrap();
             forward_dynamics(&robot, &mut ws, &q, &qd, &qd).unwrap();
+            forward_dynamics_crba(&robot, &mut ws, &q, &qd, &qd).unwrap();
             tool_jacobian_dot(&robot, &mut ws, &q, &qd).unwrap();
             tool_jdot_qd(&robot, &mut ws, &q, &qd).unwrap();
             det_jjt_gradient_dot(&robot, &mut ws, &q, &qd).unwrap();

@@ -1,8 +1,9 @@
-//! Dynamics (`rnea.rs`, `crba.rs`, `dynamics.rs`) on the whole zoo of robots.
+//! Dynamics (`rnea.rs`, `crba.rs`, `dynamics.rs`) on the whole zoo of robots (`aba.rs` has
+//! its own file).
 //!
 //! Cross-checks between algorithms (to 1e-12 relative): RNEA = M q̈ + bias;
-//! bias(q, 0) = gravity = RNEA(q, 0, 0); coriolis + G = bias; forward dynamics inverts RNEA;
-//! K = ½ q̇ᵀ M q̇. Against the reference models (independent, `common`):
+//! bias(q, 0) = gravity = RNEA(q, 0, 0); coriolis + G = bias; forward dynamics by the mass
+//! matrix inverts RNEA; K = ½ q̇ᵀ M q̇. Against the reference models (independent, `common`):
 //! `M = Σ m J_vᵀJ_v + J_ωᵀ I J_ω` (1e-12 relative), potential and kinetic energy. Against
 //! central differences (step `H` = 1e-6, tolerance 1e-7 relative + 1e-9 · (1 + |f|)
 //! absolute, f the differenced quantity, whose round-off ε|f|/H the quotient carries):
@@ -80,10 +81,11 @@ proptest! {
         }
     }
 
-    /// Forward dynamics inverts RNEA: `RNEA(q, q̇, FD(q, q̇, τ)) = τ`, and leaves `M`, its factor
-    /// and the bias in the workspace.
+    /// Forward dynamics by the mass matrix inverts RNEA: `RNEA(q, q̇, FD(q, q̇, τ)) = τ`, and
+    /// leaves `M`, its factor and the bias in the workspace. (The articulated-body algorithm's
+    /// own checks are in `aba.rs`.)
     #[test]
-    fn forward_dynamics_inverts_rnea(seed in any::<u64>()) {
+    fn forward_dynamics_crba_inverts_rnea(seed in any::<u64>()) {
         let mut rng = Gen::new(seed);
         for (name, robot, _) in zoo(seed) {
             let mut ws = Workspace::new(&robot);
@@ -91,7 +93,7 @@ proptest! {
             for _ in 0..3 {
                 let (q, qd, qdd) = state(&mut rng, &robot);
                 let tau = rng.vec(n, -20.0, 20.0);
-                let a = forward_dynamics(&robot, &mut ws, &q, &qd, &tau).unwrap().clone();
+                let a = forward_dynamics_crba(&robot, &mut ws, &q, &qd, &tau).unwrap().clone();
                 let m = ws.mass.clone();
                 let l = ws.chol.clone();
                 let b = ws.tau.clone();
@@ -101,7 +103,7 @@ proptest! {
                 assert_close(&back, &dm_slice(&tau), 1e-10, 1e-10, &format!("{name}: RNEA(FD(τ)) = τ"));
                 // And the other way round.
                 let tau2 = rnea(&robot, &mut ws, &q, &qd, &qdd).unwrap().clone();
-                let a2 = dm_vec(forward_dynamics(&robot, &mut ws, &q, &qd, tau2.as_slice()).unwrap());
+                let a2 = dm_vec(forward_dynamics_crba(&robot, &mut ws, &q, &qd, tau2.as_slice()).unwrap());
                 let scale = 1.0 + max_abs(&dm_slice(&qdd));
                 assert_close(&a2, &dm_slice(&qdd), 1e-9, 1e-9 * scale, &format!("{name}: FD(RNEA(q̈)) = q̈"));
             }

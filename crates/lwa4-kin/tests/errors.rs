@@ -50,6 +50,15 @@ fn calls() -> Vec<(&'static str, &'static [&'static str], CallFn)> {
             }
             forward_dynamics_from_state(r, w, &i.qd, &i.tau).map(|_| ())
         }),
+        ("forward_dynamics_crba", &["q", "qd", "tau"], |r, w, i| {
+            forward_dynamics_crba(r, w, &i.q, &i.qd, &i.tau).map(|_| ())
+        }),
+        ("forward_dynamics_crba_from_state", &["qd", "tau"], |r, w, i| {
+            if w.dof() == r.dof() {
+                forward_kinematics(r, w, &[0.1; 7])?;
+            }
+            forward_dynamics_crba_from_state(r, w, &i.qd, &i.tau).map(|_| ())
+        }),
         ("kinetic_energy", &["q", "qd"], |r, w, i| kinetic_energy(r, w, &i.q, &i.qd).map(|_| ())),
         ("potential_energy", &["q"], |r, w, i| potential_energy(r, w, &i.q).map(|_| ())),
         ("det_jjt", &["q"], |r, w, i| det_jjt(r, w, &i.q).map(|_| ())),
@@ -241,13 +250,55 @@ fn zero_direction() {
     }
 }
 
-/// A robot without mass has a singular mass matrix: forward dynamics says so.
+/// A robot without mass has a singular mass matrix: forward dynamics says so, by the
+/// articulated-body algorithm (naming the joint whose distal chain has no mass) and by the
+/// Cholesky factorisation.
 #[test]
 fn forward_dynamics_of_a_massless_robot() {
     let r = Robot::from_dh(&LWA4_DH, Vec3::zeros()).unwrap();
     let mut ws = Workspace::new(&r);
     let e = forward_dynamics(&r, &mut ws, &[0.0; 7], &[0.0; 7], &[0.0; 7]).unwrap_err();
+    assert!(matches!(&e, KinError::Singular(m) if m.contains("mass matrix") && m.contains("joint 7")), "{e}");
+    forward_kinematics(&r, &mut ws, &[0.0; 7]).unwrap();
+    let e = forward_dynamics_from_state(&r, &mut ws, &[0.0; 7], &[0.0; 7]).unwrap_err();
+    assert!(matches!(&e, KinError::Singular(m) if m.contains("positive definite")), "{e}");
+    let e = forward_dynamics_crba(&r, &mut ws, &[0.0; 7], &[0.0; 7], &[0.0; 7]).unwrap_err();
     assert!(matches!(&e, KinError::Singular(m) if m.contains("mass matrix")), "{e}");
+}
+
+/// `aba_from_state` checks sizes (and the workspace), not finiteness: it is the simulator's
+/// call, whose run loop reports a divergence itself; NaN torques give NaN accelerations.
+#[test]
+fn aba_from_state_checks_sizes_only() {
+    let r = Robot::lwa4();
+    let mut ws = Workspace::new(&r);
+    forward_kinematics(&r, &mut ws, &LWA4_Q0).unwrap();
+    let e = aba_from_state(&r, &mut ws, &[0.0; 6], &[0.0; 7]).unwrap_err();
+    assert!(matches!(&e, KinError::DimensionMismatch { what: "qd", expected: 7, got: 6 }), "{e}");
+    let e = aba_from_state(&r, &mut ws, &[0.0; 7], &[0.0; 8]).unwrap_err();
+    assert!(matches!(&e, KinError::DimensionMismatch { what: "tau", expected: 7, got: 8 }), "{e}");
+    let other = Robot::from_dh(&LWA4_DH[..6], Vec3::zeros()).unwrap();
+    let e = aba_from_state(&other, &mut ws, &[0.0; 6], &[0.0; 6]).unwrap_err();
+    assert!(matches!(&e, KinError::WorkspaceMismatch { robot_dof: 6, workspace_dof: 7 }), "{e}");
+    let mut tau = [0.0; 7];
+    tau[3] = f64::NAN;
+    let qdd = aba_from_state(&r, &mut ws, &[0.0; 7], &tau).unwrap();
+    assert!(qdd.iter().any(|x| x.is_nan()), "{qdd}");
+    let e = forward_dynamics_from_state(&r, &mut ws, &[0.0; 7], &tau).unwrap_err();
+    assert!(matches!(&e, KinError::NonFinite { what: "tau", index: 3, .. }), "{e}");
+}
+
+/// A massless distal chain behind massive links is caught too: only the last link of the
+/// built-in arm loses its mass, and ABA names joint 7.
+#[test]
+fn forward_dynamics_with_a_massless_last_link() {
+    let mut r = Robot::lwa4();
+    r.set_inertia(7, Inertia::zero()).unwrap();
+    let mut ws = Workspace::new(&r);
+    let e = forward_dynamics(&r, &mut ws, &LWA4_Q0, &[0.0; 7], &[0.0; 7]).unwrap_err();
+    assert!(matches!(&e, KinError::Singular(m) if m.contains("joint 7")), "{e}");
+    let e = forward_dynamics_crba(&r, &mut ws, &LWA4_Q0, &[0.0; 7], &[0.0; 7]).unwrap_err();
+    assert!(matches!(&e, KinError::Singular(m) if m.contains("positive definite")), "{e}");
 }
 
 // ---------------------------------------------------------------------------------------

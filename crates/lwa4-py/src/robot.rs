@@ -601,8 +601,10 @@ impl PyRobot {
         self.with_ws(|r, ws| mat_out(py, lwa4_kin::crba(r, ws, q.as_slice()).map_err(kin_err)?))
     }
 
-    /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G) (n,) (thesis eq. 5.8 without friction).
-    /// Raises ``lwa4.SingularError`` if M is not positive definite (massless links).
+    /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G) (n,) (thesis eq. 5.8 without friction), by
+    /// the articulated-body algorithm (Featherstone 2008, ch. 7; Pinocchio's ``aba``), O(n),
+    /// without forming M. Raises ``lwa4.SingularError`` if M is not positive definite
+    /// (massless links).
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -860,7 +862,8 @@ impl PyRobot {
         array_out(py, &[rows_n, n, n], out)
     }
 
-    /// ``forward_dynamics`` for every row of ``q``, ``qd``, ``tau`` (N, n): (N, n).
+    /// ``forward_dynamics`` (the articulated-body algorithm) for every row of ``q``, ``qd``,
+    /// ``tau`` (N, n): (N, n).
     fn forward_dynamics_batch<'py>(
         &self,
         py: Python<'py>,

@@ -40,7 +40,6 @@
 
 #![warn(missing_docs)]
 
-pub mod aba;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod error;

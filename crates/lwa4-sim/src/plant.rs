@@ -7,9 +7,12 @@
 //! q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − F(q̇) − ξ_d(t))
 //! ```
 //!
-//! by the articulated-body algorithm ([`crate::aba`], the default) or by `lwa4-kin`:
-//! `C q̇ + G` by recursive Newton–Euler, `M` by the composite rigid body algorithm, then a
-//! Cholesky solve (`lwa4_kin::forward_dynamics_from_state`). The plant
+//! by `lwa4-kin`'s articulated-body algorithm (`lwa4_kin::aba_from_state`, the default;
+//! non-finite velocities or torques propagate, so that the run loop reports a divergence
+//! with its time) or by its
+//! mass-matrix route: `C q̇ + G` by recursive Newton–Euler, `M` by the composite rigid body
+//! algorithm, then a Cholesky solve (`lwa4_kin::forward_dynamics_crba_from_state`); see
+//! [`ForwardDynamics`]. The plant
 //! owns its own [`Robot`] and [`Workspace`]: its model may differ from the one the
 //! controller computes with (masses scaled, friction the controller does not know, a
 //! disturbance), which is how robustness is studied (thesis §5.2: "unknown but bounded").
@@ -29,12 +32,23 @@
 //! `ξ_d(t)` (N·m per joint): constant, a sinusoid `a sin(2π f t + φ)`, or samples linearly
 //! interpolated in time (held constant outside the sampled range).
 
-use lwa4_kin::{Robot, Workspace, forward_dynamics_from_state, forward_kinematics};
+use lwa4_kin::{Robot, Workspace, aba_from_state, forward_dynamics_crba_from_state, forward_kinematics};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-use crate::aba::{Aba, ForwardDynamics};
 use crate::error::{Result, SimError};
+
+/// How the plant solves eq. 5.8 for `q̈` (`plant.dynamics` in a scenario).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ForwardDynamics {
+    /// The articulated-body algorithm, O(n) (`lwa4_kin::aba_from_state`).
+    #[default]
+    Aba,
+    /// `lwa4-kin`'s mass matrix (CRBA), bias (RNEA) and Cholesky solve, O(n³)
+    /// (`lwa4_kin::forward_dynamics_crba_from_state`).
+    Crba,
+}
 
 /// Viscous plus smoothed Coulomb friction, `F_i = b_i q̇_i + f_c,i tanh(q̇_i / v_s)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -195,7 +209,6 @@ pub struct Plant {
     friction: Option<Friction>,
     disturbance: Option<Disturbance>,
     method: ForwardDynamics,
-    aba: Aba,
     /// `τ − F(q̇) − ξ_d(t)`, n.
     tau_net: DVector<f64>,
     /// `ξ_d(t)` scratch, n.
@@ -224,8 +237,7 @@ impl Plant {
             d.validate(n)?;
         }
         let ws = Workspace::new(&robot);
-        let aba = Aba::new(&robot)?;
-        Ok(Plant { robot, ws, friction, disturbance, method, aba, tau_net: DVector::zeros(n), xi: vec![0.0; n] })
+        Ok(Plant { robot, ws, friction, disturbance, method, tau_net: DVector::zeros(n), xi: vec![0.0; n] })
     }
 
     /// The plant's robot model.
@@ -235,15 +247,11 @@ impl Plant {
 
     /// The plant's workspace: after [`Plant::kinematics`] it holds the position stage at
     /// the last `q` (world frames, joint axes, tool point); after [`Plant::dynamics`] also
-    /// the body velocities `ws.vel` (and, with [`ForwardDynamics::Crba`], `M`, its
-    /// Cholesky factor, `C q̇ + G` and `q̈`).
+    /// the body velocities `ws.vel` and `q̈` in `ws.qdd` (with [`ForwardDynamics::Aba`] the
+    /// body accelerations `ws.acc`, with [`ForwardDynamics::Crba`] `M`, its Cholesky factor
+    /// and `C q̇ + G`).
     pub fn workspace(&self) -> &Workspace {
         &self.ws
-    }
-
-    /// Mutable workspace, to run further `*_from_state` queries on the last position stage.
-    pub fn workspace_mut(&mut self) -> &mut Workspace {
-        &mut self.ws
     }
 
     /// The robot and the workspace at once (to run `*_from_state` queries).
@@ -292,25 +300,16 @@ impl Plant {
                 let f = self.friction.as_ref().map_or(0.0, |f| f.torque(i, qd[i]));
                 self.tau_net[i] = tau[i] - f - self.xi[i];
             }
-        } else if self.method == ForwardDynamics::Crba {
-            self.tau_net.as_mut_slice().copy_from_slice(tau);
         }
         let tau_net = if exact { tau } else { self.tau_net.as_slice() };
         // q̈ = M⁻¹ (τ_net − C q̇ − G)
-        match self.method {
-            ForwardDynamics::Aba => {
-                self.aba.forward_dynamics(&self.robot, &mut self.ws, qd, tau_net, qdd).map_err(|e| match e {
-                    SimError::Dynamics { source, .. } => SimError::Dynamics { t, source },
-                    other => other,
-                })
-            }
-            ForwardDynamics::Crba => {
-                let qdd_ws = forward_dynamics_from_state(&self.robot, &mut self.ws, qd, self.tau_net.as_slice())
-                    .map_err(|source| SimError::Dynamics { t, source })?;
-                qdd.copy_from_slice(qdd_ws.as_slice());
-                Ok(())
-            }
+        let qdd_ws = match self.method {
+            ForwardDynamics::Aba => aba_from_state(&self.robot, &mut self.ws, qd, tau_net),
+            ForwardDynamics::Crba => forward_dynamics_crba_from_state(&self.robot, &mut self.ws, qd, tau_net),
         }
+        .map_err(|source| SimError::Dynamics { t, source })?;
+        qdd.copy_from_slice(qdd_ws.as_slice());
+        Ok(())
     }
 
     /// [`Plant::kinematics`] then [`Plant::dynamics`].

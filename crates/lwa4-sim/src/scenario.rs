@@ -32,10 +32,9 @@ use serde::{Deserialize, Serialize};
 
 pub use lwa4_ctrl::ControllerSpec;
 
-use crate::aba::ForwardDynamics;
 use crate::error::{Result, SimError};
 use crate::integrator::Tolerance;
-use crate::plant::{Disturbance, Friction};
+use crate::plant::{Disturbance, ForwardDynamics, Friction};
 
 /// Names of the built-in scenarios (DESIGN §6), in the thesis's order.
 pub const BUILTIN: [&str; 8] = [
