@@ -30,7 +30,7 @@
 
 use std::sync::Arc;
 
-use lwa4_kin::math::Vec3;
+use lwa4_kin::math::{Vec3, j_mul, jjt, jjt_dot};
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -39,8 +39,7 @@ use crate::error::{CtrlError, Result, check_finite, check_vec};
 use crate::main_task::{task_acceleration, task_command};
 use crate::objective::{Objective, ObjectiveState};
 use crate::obstacle::{ObstacleScene, Sphere};
-use crate::ops::j_mul;
-use crate::pinv::{PinvPolicy, jjt, jjt_dot, weights};
+use crate::pinv::{PinvPolicy, weights};
 use crate::subtask::{SubtaskOut, free_self_motion, subtask_acceleration};
 use crate::trajectory::Trajectory;
 

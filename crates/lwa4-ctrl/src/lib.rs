@@ -51,7 +51,6 @@ pub mod error;
 pub mod main_task;
 pub mod objective;
 pub mod obstacle;
-mod ops;
 pub mod pinv;
 pub mod spec;
 pub mod subtask;

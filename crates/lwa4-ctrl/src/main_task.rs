@@ -11,10 +11,9 @@
 //! This module computes the bracket's task part; [`crate::Controller::step`] assembles the
 //! torque.
 
-use lwa4_kin::math::{Jacobian, Mat3, Vec3};
+use lwa4_kin::math::{Jacobian, Mat3, Vec3, jt_mul};
 use nalgebra::DVector;
 
-use crate::ops::jt_mul;
 use crate::trajectory::Setpoint;
 
 /// The task-space quantities of one step.

@@ -65,7 +65,7 @@
 //! control. `J̇⁺` is the formula above with the truncated `W` (exact while no singular value
 //! is dropped).
 
-use lwa4_kin::math::{Jacobian, Mat3, Vec3};
+use lwa4_kin::math::{Jacobian, Mat3, Vec3, jjt, jjt_dot, lin_col};
 use nalgebra::{DMatrix, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
@@ -160,30 +160,6 @@ pub struct PinvWeights {
     pub sigma: Vec3,
 }
 
-/// `A = J Jᵀ` of the position rows (0..3) of a 6×n Jacobian.
-#[inline]
-pub fn jjt(j: &Jacobian) -> Mat3 {
-    let mut a = Mat3::zeros();
-    for c in 0..j.ncols() {
-        let v = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-        a += v * v.transpose();
-    }
-    a
-}
-
-/// `Ȧ = J̇ Jᵀ + J J̇ᵀ` of the position rows.
-#[inline]
-pub fn jjt_dot(j: &Jacobian, jd: &Jacobian) -> Mat3 {
-    let mut a = Mat3::zeros();
-    for c in 0..j.ncols() {
-        let v = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-        let vd = Vec3::new(jd[(0, c)], jd[(1, c)], jd[(2, c)]);
-        let p = vd * v.transpose();
-        a += p + p.transpose();
-    }
-    a
-}
-
 /// Ascending eigenvalues of a symmetric 3×3 matrix.
 ///
 /// The closed form of Smith, "Eigenvalues of a symmetric 3 × 3 matrix" (CACM 4(4), 1961):
@@ -219,11 +195,6 @@ pub fn symmetric_eigenvalues3(a: &Mat3) -> Vec3 {
     Vec3::new(e[0], e[1], e[2])
 }
 
-#[inline]
-fn sorted_eigenvalues(a: &Mat3) -> Vec3 {
-    symmetric_eigenvalues3(a)
-}
-
 fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {
     match a.cholesky() {
         Some(ch) => Ok(ch.inverse()),
@@ -235,7 +206,7 @@ fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {
 pub fn weights(policy: &PinvPolicy, a: &Mat3) -> Result<PinvWeights> {
     match *policy {
         PinvPolicy::Exact => {
-            let lam = sorted_eigenvalues(a);
+            let lam = symmetric_eigenvalues3(a);
             let sigma = lam.map(|l| l.max(0.0).sqrt());
             // NaN-safe: anything not clearly positive-definite is singular.
             if lam[0].partial_cmp(&(EXACT_SINGULAR_RCOND * lam[2])) != Some(std::cmp::Ordering::Greater) {
@@ -244,7 +215,7 @@ pub fn weights(policy: &PinvPolicy, a: &Mat3) -> Result<PinvWeights> {
             Ok(PinvWeights { w: inverse_spd(a, sigma[0])?, damping: 0.0, sigma })
         }
         PinvPolicy::Damped { threshold, max_damping } => {
-            let lam = sorted_eigenvalues(a);
+            let lam = symmetric_eigenvalues3(a);
             let sigma = lam.map(|l| l.max(0.0).sqrt());
             let s = sigma[0];
             let damping = if s < threshold {
@@ -284,7 +255,7 @@ pub fn pseudo_inverse(policy: &PinvPolicy, j: &Jacobian) -> Result<DMatrix<f64>>
     let n = j.ncols();
     let mut out = DMatrix::zeros(n, 3);
     for c in 0..n {
-        let v = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
+        let v = lin_col(j, c);
         let row = pw.w * v; // W symmetric: (Jᵀ W)[c, :] = (W J_c)ᵀ
         for r in 0..3 {
             out[(c, r)] = row[r];
@@ -302,8 +273,7 @@ pub fn pseudo_inverse_dot(policy: &PinvPolicy, j: &Jacobian, jd: &Jacobian) -> R
     let n = j.ncols();
     let mut out = DMatrix::zeros(n, 3);
     for c in 0..n {
-        let v = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-        let vd = Vec3::new(jd[(0, c)], jd[(1, c)], jd[(2, c)]);
+        let (v, vd) = (lin_col(j, c), lin_col(jd, c));
         // Row c: (W J̇_c)ᵀ − (W J_c)ᵀ Ȧ W.
         let row = pw.w * vd - m.transpose() * (pw.w * v);
         for r in 0..3 {

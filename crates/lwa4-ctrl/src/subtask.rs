@@ -28,10 +28,8 @@
 //! with `y = W J g`, `J⁺ J g = Jᵀ y`, `J⁺ J̇ J⁺ J g = Jᵀ W J̇ Jᵀ y`,
 //! `J̇⁺ J g = J̇ᵀ y − Jᵀ W Ȧ y`, `Ȧ = J̇ Jᵀ + J J̇ᵀ`.
 
-use lwa4_kin::math::{Jacobian, Mat3};
+use lwa4_kin::math::{Jacobian, Mat3, j_mul, jt_mul_add};
 use nalgebra::DVector;
-
-use crate::ops::{j_mul, jt_mul_add};
 
 /// Buffers the subtask writes (each of length n).
 #[derive(Debug)]

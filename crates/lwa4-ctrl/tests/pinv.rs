@@ -4,9 +4,10 @@
 mod common;
 
 use common::{H, Rng, axpy};
-use lwa4_ctrl::pinv::{jjt, pseudo_inverse, pseudo_inverse_dot, weights};
+use lwa4_ctrl::pinv::{pseudo_inverse, pseudo_inverse_dot, weights};
 use lwa4_ctrl::{CtrlError, PinvPolicy};
 use lwa4_kin::math::Jacobian;
+use lwa4_kin::math::jjt;
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::{DMatrix, Matrix3};
 

@@ -5,9 +5,10 @@ mod common;
 
 use common::{H, Rng, assert_close_vec, axpy};
 use lwa4_ctrl::PinvPolicy;
-use lwa4_ctrl::pinv::{jjt, jjt_dot, weights};
+use lwa4_ctrl::pinv::weights;
 use lwa4_ctrl::subtask::{SubtaskOut, free_self_motion, project, subtask_acceleration};
 use lwa4_kin::math::Jacobian;
+use lwa4_kin::math::{jjt, jjt_dot};
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::{DMatrix, DVector};
 

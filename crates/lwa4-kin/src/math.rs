@@ -3,8 +3,36 @@
 //! lwa4 computes in `f64` everywhere. Fixed-size 3-D quantities are nalgebra stack
 //! types; anything sized by the number of joints `n` is a heap matrix allocated once, in
 //! [`crate::Workspace`].
+//!
+//! # Products with the position rows of a Jacobian
+//!
+//! The thesis's controller and measures work with the 3×n position rows `J` (rows 0..3) of
+//! the 6×n tool Jacobian (thesis eq. 4.8–4.15): `A = J Jᵀ` in the pseudo-inverse
+//! `J⁺ = Jᵀ A⁻¹` (eq. 5.10) and the measures (eq. 5.27, 5.34), its derivative `Ȧ`, `J x` and
+//! `Jᵀ v`. The helpers below form them without allocating and without copying the rows
+//! out, each in one fixed order of summation (column by column, `c = 0..n`), so that every
+//! caller — `lwa4-kin`'s measures, `lwa4-ctrl`'s pseudo-inverse, objectives and main task,
+//! `lwa4-sim`'s metrics — gets bitwise the same numbers for the same `J`.
+//!
+//! ```
+//! use lwa4_kin::math::{j_mul, jjt, jt_mul, ut_jjt_u, Vec3};
+//! use lwa4_kin::{Robot, Workspace, LWA4_Q0};
+//! let robot = Robot::lwa4();
+//! let mut ws = Workspace::new(&robot);
+//! let j = lwa4_kin::tool_jacobian(&robot, &mut ws, &LWA4_Q0)?;
+//! let a = jjt(j);
+//! // det(J Jᵀ) = w² (thesis eq. 5.29), w = 0.039849 at q0.
+//! assert!((a.determinant().sqrt() - 0.039849).abs() < 1e-6);
+//! // uᵀ J Jᵀ u = |Jᵀ u|², and J (Jᵀ u) = A u.
+//! let u = Vec3::new(0.0, 0.6, 0.8);
+//! assert!((ut_jjt_u(j, &u) - u.dot(&(a * u))).abs() < 1e-14);
+//! let mut jtu = nalgebra::DVector::zeros(7);
+//! jt_mul(j, &u, &mut jtu);
+//! assert!((j_mul(j, jtu.as_slice()) - a * u).norm() < 1e-14);
+//! # Ok::<(), lwa4_kin::KinError>(())
+//! ```
 
-use nalgebra::{Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// The scalar type of every computation.
 pub type Real = f64;
@@ -106,6 +134,72 @@ pub fn set_col(j: &mut Jacobian, c: usize, lin: &Vec3, ang: &Vec3) {
     j[(3, c)] = ang.x;
     j[(4, c)] = ang.y;
     j[(5, c)] = ang.z;
+}
+
+/// `A = J Jᵀ` of the position rows (0..3) of a 6×n Jacobian, a symmetric positive
+/// semi-definite 3×3 matrix: `A = Σ_c J_c J_cᵀ`, summed over the columns in order.
+#[inline]
+pub fn jjt(j: &Jacobian) -> Mat3 {
+    let mut a = Mat3::zeros();
+    for c in 0..j.ncols() {
+        let v = lin_col(j, c);
+        a += v * v.transpose();
+    }
+    a
+}
+
+/// `Ȧ = J̇ Jᵀ + J J̇ᵀ`, the time derivative of [`jjt`], from the position rows of `J` and
+/// `J̇`: `Σ_c (P_c + P_cᵀ)` with `P_c = J̇_c J_cᵀ`, summed over the columns in order.
+#[inline]
+pub fn jjt_dot(j: &Jacobian, jd: &Jacobian) -> Mat3 {
+    let mut a = Mat3::zeros();
+    for c in 0..j.ncols() {
+        let v = lin_col(j, c);
+        let vd = lin_col(jd, c);
+        let p = vd * v.transpose();
+        a += p + p.transpose();
+    }
+    a
+}
+
+/// `uᵀ J Jᵀ u = |Jᵀ u|² = Σ_c (u · J_c)²` of the position rows (the task-compatibility
+/// index of thesis eq. 5.34 without its gain, for a unit `u`), summed over the columns in
+/// order. Equal to `u · (jjt(j) u)` up to round-off, not bitwise.
+#[inline]
+pub fn ut_jjt_u(j: &Jacobian, u: &Vec3) -> Real {
+    let mut s = 0.0;
+    for c in 0..j.ncols() {
+        s += u.dot(&lin_col(j, c)).powi(2);
+    }
+    s
+}
+
+/// `J x` of the position rows, a 3-vector (`x` of length n: a joint velocity, say).
+#[inline]
+pub fn j_mul(j: &Jacobian, x: &[Real]) -> Vec3 {
+    let mut r = Vec3::zeros();
+    for (c, xc) in x.iter().enumerate() {
+        r.x += j[(0, c)] * xc;
+        r.y += j[(1, c)] * xc;
+        r.z += j[(2, c)] * xc;
+    }
+    r
+}
+
+/// `out = Jᵀ v` of the position rows (`out` of length n).
+#[inline]
+pub fn jt_mul(j: &Jacobian, v: &Vec3, out: &mut DVector<Real>) {
+    for c in 0..j.ncols() {
+        out[c] = j[(0, c)] * v.x + j[(1, c)] * v.y + j[(2, c)] * v.z;
+    }
+}
+
+/// `out += s Jᵀ v` of the position rows (`out` of length n).
+#[inline]
+pub fn jt_mul_add(j: &Jacobian, v: &Vec3, s: Real, out: &mut DVector<Real>) {
+    for c in 0..j.ncols() {
+        out[c] += s * (j[(0, c)] * v.x + j[(1, c)] * v.y + j[(2, c)] * v.z);
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 //! Manipulability and task-compatibility measures of the 3×n position Jacobian, with
 //! analytic gradients and their time derivatives.
 //!
-//! With `J` the position rows of the tool Jacobian and `A = J Jᵀ` (3×3):
+//! With `J` the position rows of the tool Jacobian and `A = J Jᵀ` (3×3,
+//! [`crate::math::jjt`]):
 //!
 //! - thesis eq. 5.27: manipulability `w = √det(J Jᵀ)`; eq. 5.29 uses `det(J Jᵀ) = w²`;
 //! - thesis eq. 5.33/5.34: task-compatibility index `c = uᵀ J Jᵀ u` for a unit direction u.
@@ -30,32 +31,9 @@ use nalgebra::DVector;
 use crate::error::{KinError, Result, check_vec};
 use crate::fk::{forward_kinematics_unchecked, forward_velocity_unchecked};
 use crate::jacobian::{tool_jacobian_dot_from_state, tool_jacobian_from_state};
-use crate::math::{Jacobian, Mat3, Vec3, ang_col, lin_col};
+use crate::math::{Jacobian, Mat3, Vec3, ang_col, jjt, jjt_dot, lin_col, ut_jjt_u};
 use crate::robot::Robot;
 use crate::workspace::Workspace;
-
-/// `A = J Jᵀ` of the position rows.
-#[inline]
-fn jjt(j: &Jacobian) -> Mat3 {
-    let mut a = Mat3::zeros();
-    for c in 0..j.ncols() {
-        let v = lin_col(j, c);
-        a += v * v.transpose();
-    }
-    a
-}
-
-/// `A Ḃᵀ + B Aᵀ`-style symmetric product `Σ (J̇_j J_jᵀ + J_j J̇_jᵀ)`: the derivative of `J Jᵀ`.
-#[inline]
-fn jjt_dot(j: &Jacobian, jd: &Jacobian) -> Mat3 {
-    let mut a = Mat3::zeros();
-    for c in 0..j.ncols() {
-        let v = lin_col(j, c);
-        let vd = lin_col(jd, c);
-        a += vd * v.transpose() + v * vd.transpose();
-    }
-    a
-}
 
 /// Adjugate of a 3×3 matrix (Cayley–Hamilton form).
 #[inline]
@@ -140,10 +118,7 @@ pub fn compatibility_terms(
     grad_dot: Option<&mut DVector<f64>>,
 ) -> f64 {
     let n = robot.dof();
-    let mut c_val = 0.0;
-    for c in 0..n {
-        c_val += u.dot(&lin_col(j, c)).powi(2);
-    }
+    let c_val = ut_jjt_u(j, u);
     for k in 0..n {
         let mut g = 0.0;
         for c in 0..n {

@@ -16,30 +16,8 @@ use crate::fk::forward_kinematics_unchecked;
 use crate::inertia::Inertia;
 use crate::math::{Mat3, Vec3};
 use crate::robot::Robot;
-use crate::spatial::{Force, Motion, SpatialInertia};
+use crate::spatial::{Force, Motion};
 use crate::workspace::Workspace;
-
-/// Fills `ws.inertia` with every body's spatial inertia about the world origin, from the
-/// position stage (used by [`crate::crba()`]; RNEA works without it, from body momenta).
-pub fn world_inertias_from_state(robot: &Robot, ws: &mut Workspace) {
-    for (k, link) in robot.links.iter().enumerate() {
-        let b = k + 1;
-        let i = &link.inertia_body;
-        let r = &ws.rot[b];
-        let c = ws.pos[b] + r * i.com;
-        // R I_c Rᵀ, symmetric: the upper triangle of (R I_c) Rᵀ, mirrored.
-        let ri = r * i.inertia;
-        let mut ic = Mat3::zeros();
-        for row in 0..3 {
-            for col in row..3 {
-                let v = ri[(row, 0)] * r[(col, 0)] + ri[(row, 1)] * r[(col, 1)] + ri[(row, 2)] * r[(col, 2)];
-                ic[(row, col)] = v;
-                ic[(col, row)] = v;
-            }
-        }
-        ws.inertia[b] = SpatialInertia::from_com(i.mass, &c, &ic);
-    }
-}
 
 /// Spatial momentum `I m` of a body (about the world origin) moving with `m = (ω, v_O)`,
 /// without forming its world spatial inertia: with `c` the world centre of mass and `R` the

@@ -161,19 +161,9 @@ impl RkStepper {
         }
     }
 
-    /// The tableau this stepper runs.
-    pub fn tableau(&self) -> &Tableau {
-        &self.tableau
-    }
-
     /// Number of evaluations of `f` so far.
     pub fn evaluations(&self) -> u64 {
         self.evaluations
-    }
-
-    /// `f(t, y)` at the current step's start, valid after [`RkStepper::prepare`].
-    pub fn first_stage(&self) -> &[f64] {
-        &self.k[0]
     }
 
     /// Forgets the cached first stage (the system changed between steps, e.g. a held

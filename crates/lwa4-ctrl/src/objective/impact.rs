@@ -85,10 +85,7 @@ impl Objective for ImpactForce {
         };
         let u = self.u;
         let su = u * s;
-        let mut c_val = 0.0;
-        for c in 0..robot.dof() {
-            c_val += u.dot(&lwa4_kin::math::lin_col(j, c)).powi(2);
-        }
+        let c_val = lwa4_kin::math::ut_jjt_u(j, &u);
         let b = |c: usize| {
             let (jc, jdc) = (lwa4_kin::math::lin_col(j, c), lwa4_kin::math::lin_col(jd, c));
             (su * u.dot(&jc), su * u.dot(&jdc))

@@ -40,7 +40,6 @@
 //! the 6×n matrices, with the `Ṡ_c` computed once per step; the tests check the result
 //! against `lwa4_kin::point_jacobian` and finite differences.
 
-use lwa4_kin::math::Vec3;
 use lwa4_kin::spatial::Motion;
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
@@ -48,7 +47,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Objective, ObjectiveState};
 use crate::error::{CtrlError, Result, check_nonneg};
-use crate::obstacle::{ObstacleScene, PairGeometry, Sphere};
+use crate::obstacle::{ObstacleScene, Sphere};
 
 /// The escape-speed law `s(d)` of the obstacle objective. See the module docs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -151,13 +150,6 @@ impl ObstacleAvoidance {
     /// The escape law.
     pub fn law(&self) -> EscapeLaw {
         self.law
-    }
-
-    /// The escape velocity `v_cij = s(d) u` of one pair and its derivative.
-    #[inline]
-    pub fn escape_velocity(&self, p: &PairGeometry) -> (Vec3, Vec3) {
-        let (s, ds) = self.law.speed(self.vm, p.distance);
-        (p.u * s, p.u * (ds * p.distance_dot) + p.u_dot * s)
     }
 }
 

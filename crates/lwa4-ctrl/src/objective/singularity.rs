@@ -46,8 +46,8 @@ impl Objective for SingularityAvoidance {
     ) -> Result<f64> {
         super::check_buffers(robot, ws, state, g, g_dot)?;
         let (j, jd) = (&ws.jacobian, &ws.jacobian_dot);
-        let a = crate::pinv::jjt(j);
-        let a_dot = crate::pinv::jjt_dot(j, jd);
+        let a = lwa4_kin::math::jjt(j);
+        let a_dot = lwa4_kin::math::jjt_dot(j, jd);
         let adj = lwa4_kin::measures::adjugate3(&a) * self.k;
         let adj_d = lwa4_kin::measures::adjugate3_dot(&a, &a_dot) * self.k;
         // k folded into b: g = k ∇det, ġ = k d/dt ∇det.
