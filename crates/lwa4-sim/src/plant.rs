@@ -381,6 +381,30 @@ mod tests {
         }
     }
 
+    /// The two ways of solving eq. 5.8 give the same q̈ (with friction and a disturbance);
+    /// the option's file-format names are `"aba"` (the default) and `"crba"`.
+    #[test]
+    fn aba_and_crba_plants_agree() {
+        let robot = Robot::lwa4().with_scaled_masses(1.3).unwrap();
+        let n = robot.dof();
+        let friction = Friction { viscous: vec![0.5; n], coulomb: vec![0.8; n], smoothing: 0.05 };
+        let xi = Disturbance::Constant { torque: vec![0.3; n] };
+        let qd = [0.3, -0.2, 0.5, 0.1, -0.4, 0.7, 0.2];
+        let tau = [1.0, 12.0, -0.5, 5.0, 0.2, -0.3, 0.1];
+        for (f, d) in [(None, None), (Some(friction), Some(xi))] {
+            let mut qdd = [[0.0; 7]; 2];
+            for (out, method) in qdd.iter_mut().zip([ForwardDynamics::Aba, ForwardDynamics::Crba]) {
+                let mut plant = Plant::with_method(robot.clone(), f.clone(), d.clone(), method).unwrap();
+                plant.acceleration(0.2, &LWA4_Q0, &qd, &tau, out).unwrap();
+            }
+            for i in 0..n {
+                assert!((qdd[0][i] - qdd[1][i]).abs() < 1e-10 * (1.0 + qdd[1][i].abs()), "joint {i}: {qdd:?}");
+            }
+        }
+        assert_eq!(ForwardDynamics::default(), ForwardDynamics::Aba);
+        assert_eq!(serde_json::to_string(&[ForwardDynamics::Aba, ForwardDynamics::Crba]).unwrap(), r#"["aba","crba"]"#);
+    }
+
     #[test]
     fn non_finite_state_is_an_error() {
         let mut plant = Plant::new(Robot::lwa4(), None, None).unwrap();
