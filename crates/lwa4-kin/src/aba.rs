@@ -62,8 +62,8 @@
 
 use nalgebra::DVector;
 
-use crate::error::{KinError, Result, check_len, check_vec};
-use crate::fk::forward_kinematics_unchecked;
+use crate::dynamics::forward_dynamics_inputs;
+use crate::error::{KinError, Result, check_len};
 use crate::math::{Mat3, Vec3};
 use crate::robot::Robot;
 use crate::spatial::Motion;
@@ -394,9 +394,7 @@ pub fn forward_dynamics_from_state<'w>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("qd", qd, robot.dof())?;
-    check_vec("tau", tau, robot.dof())?;
+    forward_dynamics_inputs(robot, ws, None, qd, tau)?;
     aba_passes(robot, ws, qd, tau)
 }
 
@@ -410,11 +408,7 @@ pub fn forward_dynamics<'w>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    check_vec("tau", tau, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    forward_dynamics_inputs(robot, ws, Some(q), qd, tau)?;
     aba_passes(robot, ws, qd, tau)
 }
 
@@ -422,30 +416,22 @@ pub fn forward_dynamics<'w>(
 mod tests {
     use super::*;
 
-    /// SplitMix64, for reproducible rotations without a dependency.
-    fn rng(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-
     /// `R I_c Rᵀ` from the eigen-decomposition equals the product of matrices, for a sphere
-    /// (no term), a cylinder (one) and a general inertia (two), at random rotations. (A unit
-    /// test: `RotInertia` is private; the algorithm's tests are in `tests/aba.rs`.)
+    /// (no term), a cylinder (one) and a general inertia (two), at 50 rotations spread over
+    /// axes and angles. (A unit test: `RotInertia` is private; the algorithm's tests are in
+    /// `tests/aba.rs`.)
     #[test]
     fn rotated_inertia_matches_the_matrix_product() {
-        let mut seed = 11u64;
         let general = Mat3::new(0.31, 0.02, -0.05, 0.02, 0.27, 0.04, -0.05, 0.04, 0.12);
         let d = Vec3::new(0.3, -0.5, 0.8).normalize();
         let cylinder = Mat3::identity() * 0.2 + d * d.transpose() * -0.15;
         for (i, terms) in [(Mat3::identity() * 0.07, 0), (cylinder, 1), (general, 2)] {
             let ri = RotInertia::new(&i);
             assert_eq!(ri.len, terms, "{i}");
-            for _ in 0..50 {
-                let axis = Vec3::new(rng(&mut seed), rng(&mut seed), rng(&mut seed));
+            for k in 0..50 {
+                // Rotation vectors of length up to 3√3 rad along 50 different axes.
+                let t = k as f64;
+                let axis = Vec3::new((0.7 * t).sin(), (1.3 * t + 0.5).cos(), (0.4 * t + 1.0).sin());
                 let r = *nalgebra::Rotation3::new(axis * 3.0).matrix();
                 let want = r * i * r.transpose();
                 let got = ri.rotated(&r);

@@ -100,20 +100,41 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     }
 }
 
+/// The checks shared by the forward-dynamics entry points ([`crate::forward_dynamics`],
+/// [`forward_dynamics_crba`] and their `_from_state` forms): the workspace is `robot`'s,
+/// `q` (when given), `qd` and `tau` have n finite entries; then the position stage at `q`.
+pub(crate) fn forward_dynamics_inputs(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: Option<&[f64]>,
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<()> {
+    ws.check(robot)?;
+    if let Some(q) = q {
+        check_vec("q", q, robot.dof())?;
+    }
+    check_vec("qd", qd, robot.dof())?;
+    check_vec("tau", tau, robot.dof())?;
+    if let Some(q) = q {
+        forward_kinematics_unchecked(robot, ws, q);
+    }
+    Ok(())
+}
+
 /// Forward dynamics by the mass matrix, from the position stage: `q̈ = M⁻¹ (τ − C q̇ − G)`
 /// into `ws.qdd` (the same accelerations as [`crate::forward_dynamics_from_state`], to
 /// round-off). Also leaves `M` in `ws.mass`, its factor in `ws.chol` and the bias in
 /// `ws.tau`. Checks the workspace and `qd`, `tau` (lengths, finite), unlike the other staged
-/// functions.
+/// functions. Interchangeable with the ABA's form by design: the same signature, the same
+/// checks, the same result to round-off.
 pub fn forward_dynamics_crba_from_state<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("qd", qd, robot.dof())?;
-    check_vec("tau", tau, robot.dof())?;
+    forward_dynamics_inputs(robot, ws, None, qd, tau)?;
     forward_dynamics_crba_staged(robot, ws, qd, tau)
 }
 
@@ -144,11 +165,7 @@ pub fn forward_dynamics_crba<'w>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    check_vec("tau", tau, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    forward_dynamics_inputs(robot, ws, Some(q), qd, tau)?;
     forward_dynamics_crba_staged(robot, ws, qd, tau)
 }
 

@@ -21,16 +21,6 @@ fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
 }
 
-/// SplitMix64, for reproducible states without a dependency.
-fn rng(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *seed;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-}
-
 /// ABA and CRBA + Cholesky give the same q̈ (both solve eq. 5.8), for the built-in arm
 /// and URDF robots with offset inertias, at random states.
 #[test]
@@ -50,15 +40,15 @@ fn aba_matches_the_mass_matrix_solution() {
         Robot::lwa4().with_scaled_masses(3.7).unwrap(),
     ];
     assert_eq!(robots[2].dof(), 7, "the LWA4D chain");
-    let mut seed = 7u64;
+    let mut rng = Gen::new(7);
     for robot in &robots {
         let n = robot.dof();
         let mut ws = Workspace::new(robot);
         let mut ws2 = Workspace::new(robot);
         for trial in 0..200 {
-            let q: Vec<f64> = (0..n).map(|i| if trial == 0 { LWA4_Q0[i % 7] } else { 3.0 * rng(&mut seed) }).collect();
-            let qd: Vec<f64> = (0..n).map(|_| 2.0 * rng(&mut seed)).collect();
-            let tau: Vec<f64> = (0..n).map(|_| 20.0 * rng(&mut seed)).collect();
+            let q = if trial == 0 { LWA4_Q0.to_vec() } else { rng.vec(n, -3.0, 3.0) };
+            let qd = rng.vec(n, -2.0, 2.0);
+            let tau = rng.vec(n, -20.0, 20.0);
             forward_kinematics(robot, &mut ws, &q).unwrap();
             let qdd = forward_dynamics_from_state(robot, &mut ws, &qd, &tau).unwrap();
             let reference = forward_dynamics_crba(robot, &mut ws2, &q, &qd, &tau).unwrap();
