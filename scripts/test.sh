@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # All tests of lwa4, as CI runs them (.ci/run):
 #   1. Rust: cargo fmt --check, clippy (warnings are errors), cargo test, whole workspace;
-#      then the optional `live` feature of lwa4-sim (clippy and its websocket test);
+#      then the optional `live` feature of lwa4-sim and lwa4-cli (clippy, and the
+#      websocket test);
 #   2. Python: a virtualenv `.venv` at the repository root (created if missing) with what
 #      crates/lwa4-py/requirements-test.txt lists, the module built in release and installed
 #      by `pip install ./crates/lwa4-py` (the README's command), the stubs checked by
@@ -27,8 +28,8 @@ cargo test --workspace
 
 # The `live` feature (Foxglove websocket server, tokio) is off by default; build and test it
 # here so it cannot rot unseen (≈ 2 min on a cold cache).
-step "cargo clippy + test -p lwa4-sim --features live"
-cargo clippy -p lwa4-sim --features live --all-targets -- -D warnings
+step "cargo clippy -p lwa4-sim -p lwa4-cli --features live, test record_live"
+cargo clippy -p lwa4-sim -p lwa4-cli --features live --all-targets -- -D warnings
 cargo test -p lwa4-sim --features live --test record_live
 
 VENV="$ROOT/.venv"

@@ -1,4 +1,4 @@
-//! The `lwa4` binary (src/bin/lwa4.rs, `lwa4_sim::cli`): every subcommand, and bad input
+//! The `lwa4` binary (src/bin/lwa4.rs, crate `lwa4-cli`): every subcommand, and bad input
 //! gives one line on stderr and exit 2.
 
 use std::path::PathBuf;
@@ -58,6 +58,29 @@ fn show_prints_the_scenario_as_json_and_toml() {
     let o = lwa4(&["show", "obstacle_two", "--toml"]);
     assert!(o.status.success());
     assert_eq!(Scenario::from_toml(&stdout(&o)).unwrap(), Scenario::builtin("obstacle_two").unwrap());
+}
+
+#[test]
+fn show_applies_the_overrides_as_run_does() {
+    let o =
+        lwa4(&["show", "free_motion", "--dt", "0.02", "--duration", "3", "--model", "full", "--integrator", "bs23"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = Scenario::from_json(&stdout(&o)).unwrap();
+    let mut expected = Scenario::builtin("free_motion").unwrap();
+    lwa4::sim::Overrides {
+        dt: Some(0.02),
+        duration: Some(3.0),
+        model: Some(lwa4::ctrl::BiasModel::Full),
+        integrator: Some(lwa4::sim::IntegratorKind::Bs23),
+        ..Default::default()
+    }
+    .apply(&mut expected)
+    .unwrap();
+    assert_eq!(s, expected);
+    // The step raised the record interval to one step.
+    assert_eq!((s.sim.dt, s.sim.record_interval), (0.02, 0.02));
+    assert_one_line_error(&lwa4(&["show", "free_motion", "--dt", "-1"]), "sim.dt");
+    assert_one_line_error(&lwa4(&["show", "free_motion", "--model", "magic"]), "[possible values: gravity, full]");
 }
 
 #[test]
@@ -152,6 +175,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
     assert_one_line_error(&lwa4(&["run", "free_motion", "--duration", "-5", "--out", o]), "sim.duration");
     assert_one_line_error(&lwa4(&["run", "free_motion", "--dt", "abc"]), "invalid value 'abc'");
     assert_one_line_error(&lwa4(&["run", "free_motion", "--integrator", "euler"]), "invalid value 'euler'");
+    assert_one_line_error(&lwa4(&["run", "free_motion", "--integrator", "euler"]), "[possible values: rk3, rk4, bs23]");
     assert_one_line_error(&lwa4(&["frobnicate"]), "unrecognized subcommand");
     assert!(!out.exists(), "nothing is written for a rejected run");
     // A URDF that does not exist, from a scenario file.

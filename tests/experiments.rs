@@ -1,7 +1,7 @@
 //! The thesis's experiments (chapter 6) on the built-in arm, and its claims as assertions.
 //!
 //! Every built-in scenario (20 s, RK3 at 1 ms, controller at every stage) and the baselines
-//! of `lwa4_sim::reproduce` run once, in parallel, and each test checks one statement of
+//! of `lwa4_report` run once, in parallel, and each test checks one statement of
 //! thesis §6.3 — against the free-motion run where the thesis compares. The thesis's
 //! absolute figures (error bounds read off its plots, from its CAD model's inertias) are
 //! compared in `docs/reproduction.md`, not asserted here: several differ, and the report
@@ -10,11 +10,11 @@
 use std::sync::OnceLock;
 
 use lwa4::sim::Metrics;
-use lwa4::sim::reproduce::{Reproduction, run_all};
+use lwa4_report::{Reproduction, run_all};
 
 fn runs() -> &'static Reproduction {
     static RUNS: OnceLock<Reproduction> = OnceLock::new();
-    RUNS.get_or_init(|| run_all(&|_| {}).expect("every experiment runs"))
+    RUNS.get_or_init(|| run_all(&lwa4::sim::Overrides::default()).expect("every experiment runs"))
 }
 
 fn m(name: &str) -> &'static Metrics {
@@ -166,7 +166,7 @@ fn subtask_errors_are_bounded() {
     }
 }
 
-/// The free-motion study behind the report's explanation (`lwa4_sim::reproduce`): scaling
+/// The free-motion study behind the report's explanation (`lwa4_report`): scaling
 /// every mass of controller and plant together leaves the run as it is (the neglected term
 /// enters as M⁻¹ C q̇), and slowing the reference down leaves the divergence where it is on
 /// the path — in path time t/λ the joint speed, scaled by λ, passes 1.2 rad/s at the same

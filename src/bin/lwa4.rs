@@ -1,6 +1,6 @@
 //! `lwa4`: the thesis's experiments from the command line (`lwa4 --help`). The
-//! implementation is `lwa4_sim::cli`.
+//! implementation is the crate `lwa4-cli` (crates/lwa4-cli).
 
 fn main() -> std::process::ExitCode {
-    lwa4::sim::cli::main()
+    lwa4_cli::main()
 }

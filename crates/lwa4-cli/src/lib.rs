@@ -1,182 +1,66 @@
-//! The `lwa4` command line (feature `cli`, on by default): run the thesis's experiments.
+//! # lwa4-cli: the `lwa4` command line
 //!
 //! ```text
 //! lwa4 list                         the built-in scenarios
 //! lwa4 run impact_max               run one, print its metrics, write out/impact_max/
 //! lwa4 run my.json --dt 0.01        a scenario file, with overrides
 //! lwa4 show impact_max > my.json    a scenario as JSON, to copy and edit
+//! lwa4 show free_motion --dt 0.02   ... with overrides applied, as `run` would run it
 //! lwa4 reproduce                    all eight, and docs/reproduction.md with its figures
 //! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
 //! ```
 //!
-//! The binary itself lives in the root package `lwa4` (`src/bin/lwa4.rs`, one line calling
-//! [`main`]), so from the repository root `cargo run --release -- list` and
-//! `cargo install --path .` work; this crate only holds the implementation, behind the
-//! `cli` feature, so that library users (the Python module) can turn clap and indicatif
-//! off. With the `live` feature as well, `lwa4 run NAME --live` streams the run to the
-//! Foxglove app.
+//! | concern | module |
+//! |---|---|
+//! | subcommands and flags (clap) | [`args`] |
+//! | enum flags by their serde names (`--integrator rk4`, `--model full`) | [`names`] |
+//! | the progress bar of a long run (indicatif) | [`progress`] |
+//! | running a subcommand, one-line errors | this module, [`main`] |
+//!
+//! The simulation is `lwa4-sim`'s and the report `lwa4-report`'s; the override flags
+//! (`--dt`, `--duration`, `--model`, `--integrator`) go through [`lwa4_sim::Overrides`],
+//! the rule Python's keyword overrides follow too. The binary itself lives in the root
+//! package `lwa4` (`src/bin/lwa4.rs`, one line calling [`main`]), so from the repository
+//! root `cargo run --release -- list` and `cargo install --path .` work. With the `live`
+//! feature, `lwa4 run NAME --live` streams the run to the Foxglove app.
 //!
 //! Errors are one line on stderr and exit code 2, never a backtrace.
 
-use std::io::IsTerminal;
+#![warn(missing_docs)]
+
+pub mod args;
+pub mod names;
+pub mod progress;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+#[cfg(feature = "live")]
+use std::time::Duration;
+use std::time::Instant;
 
-use clap::{Parser, Subcommand, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use lwa4_ctrl::BiasModel;
+use clap::Parser;
+use lwa4_report::ReportError;
+use lwa4_sim::{Overrides, SaveOptions, Scenario, SimError};
 
-use crate::{IntegratorKind, SaveOptions, Scenario, SimError, reproduce};
+use crate::args::{Cli, Command};
+use crate::progress::run_with_bar;
 
-#[derive(Parser)]
-#[command(
-    name = "lwa4",
-    version,
-    about = "Self-motion control of redundant arms: the thesis's experiments on the SCHUNK LWA4"
-)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Model {
-    /// N_c = G(q), the thesis's (§6.1).
-    Gravity,
-    /// N_c = C(q, q̇) q̇ + G(q).
-    Full,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Integrator {
-    /// Bogacki–Shampine RK3, fixed step (the thesis's).
-    Rk3,
-    /// Classic RK4, fixed step.
-    Rk4,
-    /// Adaptive Bogacki–Shampine 3(2).
-    Bs23,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// List the built-in scenarios.
-    List,
-    /// Run a built-in scenario or a scenario file (.json or .toml).
-    #[command(allow_negative_numbers = true)]
-    Run {
-        /// A name from `lwa4 list`, or a scenario file.
-        scenario: String,
-        /// Integration step, s (default 0.001; the thesis's is 0.01).
-        #[arg(long, value_name = "S")]
-        dt: Option<f64>,
-        /// Simulated time, s.
-        #[arg(long, value_name = "S")]
-        duration: Option<f64>,
-        /// The controller's model of the nonlinear terms N_c.
-        #[arg(long, value_enum)]
-        model: Option<Model>,
-        /// Integration method.
-        #[arg(long, value_enum)]
-        integrator: Option<Integrator>,
-        /// Output directory (default `out/<name>`).
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Do not write run.mcap.
-        #[arg(long)]
-        no_mcap: bool,
-        /// Do not write the PNG plots.
-        #[arg(long)]
-        no_plots: bool,
-        /// Print the metrics as JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-        /// Stream the run to the Foxglove app (websocket, ws://127.0.0.1:PORT) at real-time
-        /// speed while it runs (built with the `live` feature).
-        #[cfg(feature = "live")]
-        #[arg(long)]
-        live: bool,
-        /// Port of the live view.
-        #[cfg(feature = "live")]
-        #[arg(long, default_value_t = 8765)]
-        port: u16,
-    },
-    /// Print a scenario as JSON (or TOML), to copy and edit.
-    Show {
-        /// A name from `lwa4 list`, or a scenario file.
-        scenario: String,
-        /// TOML instead of JSON.
-        #[arg(long)]
-        toml: bool,
-    },
-    /// Run every experiment and write the reproduction report (its figures beside it, in
-    /// the directory named like the report without `.md`; every run's files under --out).
-    #[command(allow_negative_numbers = true)]
-    Reproduce {
-        /// Where the runs' files go.
-        #[arg(long, value_name = "DIR", default_value = "out")]
-        out: PathBuf,
-        /// The Markdown report.
-        #[arg(long, value_name = "FILE", default_value = "docs/reproduction.md")]
-        report: PathBuf,
-        /// Integration step for every run, s.
-        #[arg(long, value_name = "S")]
-        dt: Option<f64>,
-        /// Do not write the MCAP recordings.
-        #[arg(long)]
-        no_mcap: bool,
-        /// Do not draw plots.
-        #[arg(long)]
-        no_plots: bool,
-    },
-    /// Print the built-in LWA4 as URDF.
-    Urdf,
-}
-
-/// A progress bar on stderr that appears only after a second and only on a terminal.
-struct Progress {
-    bar: ProgressBar,
-    started: Instant,
-    shown: bool,
-    terminal: bool,
-}
-
-impl Progress {
-    fn new(label: &str) -> Progress {
-        let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
-        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed}") {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_message(label.to_string());
-        Progress { bar, started: Instant::now(), shown: false, terminal: std::io::stderr().is_terminal() }
-    }
-
-    fn update(&mut self, fraction: f64) {
-        if !self.shown && self.terminal && self.started.elapsed() > Duration::from_secs(1) {
-            self.bar.set_draw_target(ProgressDrawTarget::stderr());
-            self.shown = true;
-        }
-        self.bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
-    }
-
-    fn finish(self) {
-        self.bar.finish_and_clear();
-    }
-}
-
-/// Runs `s` with a progress bar.
-fn run_with_bar(s: &Scenario) -> Result<crate::RunResult, SimError> {
-    let mut progress = Progress::new(&s.name);
-    let result = crate::run_with_progress(s, &mut |f| progress.update(f));
-    progress.finish();
-    result
+/// Why a subcommand failed: the simulator's or the report's error.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A scenario, a run or its output failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The reproduction report failed.
+    #[error(transparent)]
+    Report(#[from] ReportError),
 }
 
 /// Runs `s` at real-time speed, publishing every recorded sample to the Foxglove app.
 #[cfg(feature = "live")]
-fn run_live(s: &Scenario, port: u16) -> Result<crate::RunResult, SimError> {
-    let mut sim = crate::Simulation::new(s)?;
-    let mut view = crate::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
+fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
+    let mut sim = lwa4_sim::Simulation::new(s)?;
+    let mut view = lwa4_sim::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
     eprintln!("live view: connect the Foxglove app to ws://127.0.0.1:{} (Ctrl-C stops)", view.port());
     let started = Instant::now();
     let mut published = 0;
@@ -209,10 +93,17 @@ macro_rules! say {
     ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
 }
 
-fn run(command: Command) -> Result<(), SimError> {
+/// `name_or_path` with `overrides` applied.
+fn resolve(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, SimError> {
+    let mut s = Scenario::resolve(name_or_path)?;
+    overrides.apply(&mut s)?;
+    Ok(s)
+}
+
+fn run(command: Command) -> Result<(), CliError> {
     match command {
         Command::List => {
-            for name in crate::BUILTIN {
+            for name in lwa4_sim::BUILTIN {
                 let s = Scenario::builtin(name)?;
                 say!("{name:<18} {}", s.description);
             }
@@ -220,10 +111,7 @@ fn run(command: Command) -> Result<(), SimError> {
         #[cfg_attr(not(feature = "live"), allow(unused_variables))]
         Command::Run {
             scenario,
-            dt,
-            duration,
-            model,
-            integrator,
+            overrides,
             out,
             no_mcap,
             no_plots,
@@ -233,36 +121,14 @@ fn run(command: Command) -> Result<(), SimError> {
             #[cfg(feature = "live")]
             port,
         } => {
-            let mut s = Scenario::resolve(&scenario)?;
-            if let Some(dt) = dt {
-                s.sim.dt = dt;
-                if dt.is_finite() && dt > 0.0 {
-                    s.sim.record_interval = s.sim.record_interval.max(dt);
-                }
-            }
-            if let Some(d) = duration {
-                s.sim.duration = d;
-            }
-            if let Some(m) = model {
-                s.controller.model = match m {
-                    Model::Gravity => BiasModel::Gravity,
-                    Model::Full => BiasModel::Full,
-                };
-            }
-            if let Some(i) = integrator {
-                s.sim.integrator = match i {
-                    Integrator::Rk3 => IntegratorKind::Rk3,
-                    Integrator::Rk4 => IntegratorKind::Rk4,
-                    Integrator::Bs23 => IntegratorKind::Bs23,
-                };
-            }
-            s.validate()?;
+            // Validated once, when the simulation starts.
+            let s = resolve(&scenario, &overrides.overrides())?;
             #[cfg(feature = "live")]
             let result = if live { run_live(&s, port)? } else { run_with_bar(&s)? };
             #[cfg(not(feature = "live"))]
             let result = run_with_bar(&s)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-            let saved = crate::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
             if json {
                 let text = serde_json::to_string_pretty(&result.metrics)
                     .map_err(|e| SimError::Parse { what: "metrics (to JSON)".into(), reason: e.to_string() })?;
@@ -277,22 +143,16 @@ fn run(command: Command) -> Result<(), SimError> {
                 );
             }
         }
-        Command::Show { scenario, toml } => {
-            let s = Scenario::resolve(&scenario)?;
+        Command::Show { scenario, overrides, toml, json: _ } => {
+            let s = resolve(&scenario, &overrides.overrides())?;
+            s.validate()?;
             say!("{}", if toml { s.to_toml()? } else { s.to_json()? });
         }
         Command::Reproduce { out, report, dt, no_mcap, no_plots } => {
-            let adjust = |s: &mut Scenario| {
-                if let Some(dt) = dt {
-                    s.sim.dt = dt;
-                    if dt.is_finite() && dt > 0.0 {
-                        s.sim.record_interval = s.sim.record_interval.max(dt);
-                    }
-                }
-            };
+            let overrides = Overrides { dt, ..Overrides::default() };
             let started = Instant::now();
-            let repro = reproduce::run_all(&adjust)?;
-            reproduce::write_report(&repro, &out, &report, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            let repro = lwa4_report::run_all(&overrides)?;
+            lwa4_report::write_report(&repro, &out, &report, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
             for e in &repro.runs {
                 let m = &e.result.metrics;
                 say!(
@@ -306,7 +166,7 @@ fn run(command: Command) -> Result<(), SimError> {
             let figures = if no_plots {
                 String::new()
             } else {
-                format!(" (figures in {}/)", reproduce::figure_dir(&report).display())
+                format!(" (figures in {}/)", lwa4_report::figure_dir(&report).display())
             };
             say!(
                 "wrote {}{figures} and {}/ in {:.1} s",
@@ -339,10 +199,12 @@ pub fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::from(2);
             }
-            // One line: clap's first line ("error: …"), without the usage block.
+            // One line: clap's first line ("error: …") and the valid names if it lists them,
+            // without the usage block.
             let text = e.render().to_string();
             let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: invalid arguments");
-            eprintln!("{} (see lwa4 --help)", first.trim_end());
+            let names = text.lines().map(str::trim).find(|l| l.starts_with("[possible values:"));
+            eprintln!("{}{} (see lwa4 --help)", first.trim_end(), names.map_or(String::new(), |n| format!(" {n}")));
             return ExitCode::from(2);
         }
     };

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use lwa4_ctrl::{GainValue, PinvPolicy};
 use lwa4_sim::record::{write_mcap, write_plots};
 use lwa4_sim::series::Trace;
-use lwa4_sim::{ControlMode, IntegratorKind, RunResult, SaveOptions, Scenario};
+use lwa4_sim::{ControlMode, IntegratorKind, Overrides, RunResult, SaveOptions, Scenario};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
@@ -53,30 +53,9 @@ pub struct PyScenario {
     pub inner: Scenario,
 }
 
-/// Names accepted by `Scenario.replace`, `lwa4.run` and `lwa4.run_many`.
-pub const OVERRIDES: [&str; 21] = [
-    "name",
-    "description",
-    "dt",
-    "duration",
-    "record_interval",
-    "integrator",
-    "control_period",
-    "model",
-    "pinv",
-    "pinv_threshold",
-    "pinv_damping",
-    "kp",
-    "kv",
-    "kn",
-    "objective",
-    "q0",
-    "qd0",
-    "mass_scale",
-    "compatibility_direction",
-    "stage_timers",
-    "share_kinematics",
-];
+/// Names accepted by `Scenario.replace`, `lwa4.run` and `lwa4.run_many`: the settings of
+/// [`Overrides`], in the order it applies them (the CLI's `--dt` follows the same rule).
+pub const OVERRIDES: [&str; 21] = Overrides::NAMES;
 
 fn integrator(s: &str) -> PyResult<IntegratorKind> {
     match s {
@@ -107,42 +86,45 @@ fn type_name(ob: &Bound<'_, PyAny>) -> String {
     ob.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into())
 }
 
-/// Applies one override to `s` (not yet validated).
-fn apply(s: &mut Scenario, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-    let c = &mut s.controller;
+/// Reads the Python value of the override `key` into its field of `o`.
+fn read(o: &mut Overrides, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    let opt_scalar = |v: &Bound<'_, PyAny>| if v.is_none() { Ok(None) } else { scalar(v, key).map(Some) };
     match key {
-        "name" => s.name = string(value, key)?,
-        "description" => s.description = string(value, key)?,
-        "dt" => s.sim.dt = scalar(value, key)?,
-        "duration" => s.sim.duration = scalar(value, key)?,
-        "record_interval" => s.sim.record_interval = scalar(value, key)?,
-        "integrator" => s.sim.integrator = integrator(&string(value, key)?)?,
-        "control_period" => {
-            s.sim.control =
-                if value.is_none() { ControlMode::Continuous } else { ControlMode::Zoh { period: scalar(value, key)? } }
-        }
-        "model" => c.model = bias_model(&string(value, key)?)?,
-        "pinv" => c.pinv = pinv_policy(&string(value, key)?, None, None)?,
-        "pinv_threshold" | "pinv_damping" => {
-            let x = if value.is_none() { None } else { Some(scalar(value, key)?) };
-            let (name, t, d) = pinv_parts(&c.pinv);
-            c.pinv = if key == "pinv_threshold" { pinv_policy(name, x, d)? } else { pinv_policy(name, t, x)? };
-        }
-        "kp" => c.gains.kp = gain(value, key)?,
-        "kv" => c.gains.kv = gain(value, key)?,
-        "kn" => c.gains.kn = gain(value, key)?,
-        "objective" => c.objective = objective_arg(Some(value))?,
-        "q0" => s.q0 = opt_vector(value, key)?,
-        "qd0" => s.qd0 = opt_vector(value, key)?,
-        "mass_scale" => s.plant.mass_scale = scalar(value, key)?,
-        "compatibility_direction" => c.compatibility_direction = crate::conversion::vec3(value, key)?,
-        "stage_timers" => s.sim.stage_timers = flag(value, key)?,
-        "share_kinematics" => s.sim.share_kinematics = flag(value, key)?,
+        "name" => o.name = Some(string(value, key)?),
+        "description" => o.description = Some(string(value, key)?),
+        "dt" => o.dt = Some(scalar(value, key)?),
+        "duration" => o.duration = Some(scalar(value, key)?),
+        "record_interval" => o.record_interval = Some(scalar(value, key)?),
+        "integrator" => o.integrator = Some(integrator(&string(value, key)?)?),
+        "control_period" => o.control_period = Some(opt_scalar(value)?),
+        "model" => o.model = Some(bias_model(&string(value, key)?)?),
+        "pinv" => o.pinv = Some(pinv_policy(&string(value, key)?, None, None)?),
+        "pinv_threshold" => o.pinv_threshold = Some(opt_scalar(value)?),
+        "pinv_damping" => o.pinv_damping = Some(opt_scalar(value)?),
+        "kp" => o.kp = Some(gain(value, key)?),
+        "kv" => o.kv = Some(gain(value, key)?),
+        "kn" => o.kn = Some(gain(value, key)?),
+        "objective" => o.objective = Some(objective_arg(Some(value))?),
+        "q0" => o.q0 = Some(opt_vector(value, key)?),
+        "qd0" => o.qd0 = Some(opt_vector(value, key)?),
+        "mass_scale" => o.mass_scale = Some(scalar(value, key)?),
+        "compatibility_direction" => o.compatibility_direction = Some(crate::conversion::vec3(value, key)?),
+        "stage_timers" => o.stage_timers = Some(flag(value, key)?),
+        "share_kinematics" => o.share_kinematics = Some(flag(value, key)?),
         other => {
             return Err(error::scenario(format!("unknown override '{other}'; known: {}", OVERRIDES.join(", "))));
         }
     }
     Ok(())
+}
+
+/// `s` with `o` applied ([`Overrides::apply`]: one fixed order, `dt` raising the record
+/// interval unless it is set too) and checked; `s` itself is unchanged.
+fn applied(s: &Scenario, o: &Overrides) -> PyResult<Scenario> {
+    let mut out = s.clone();
+    o.apply(&mut out).map_err(sim_err)?;
+    check(&out)?;
+    Ok(out)
 }
 
 /// Checks what can be checked without building the robot: the simulator's fields and the
@@ -162,34 +144,24 @@ fn check(s: &Scenario) -> PyResult<()> {
     Ok(())
 }
 
-/// `s` with `overrides` applied and checked; `s` itself is unchanged.
+/// `s` with the keyword `overrides` applied and checked; `s` itself is unchanged.
 fn with_overrides(s: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
-    let mut out = s.clone();
+    let mut o = Overrides::default();
     if let Some(kw) = overrides {
-        for k in kw.keys() {
-            let key: String = k.extract()?;
-            if !OVERRIDES.contains(&key.as_str()) {
-                return Err(error::scenario(format!("unknown override '{key}'; known: {}", OVERRIDES.join(", "))));
-            }
-        }
-        // In the order of OVERRIDES, not of the call: `pinv` before its threshold and damping.
-        for key in OVERRIDES {
-            if let Some(v) = kw.get_item(key)? {
-                apply(&mut out, key, &v)?;
-            }
+        for (k, v) in kw.iter() {
+            read(&mut o, &k.extract::<String>()?, &v)?;
         }
     }
-    check(&out)?;
-    Ok(out)
+    applied(s, &o)
 }
 
 impl PyScenario {
-    /// Sets one field through a checked copy (a failed setter changes nothing).
+    /// Sets one field through a checked copy (a failed setter changes nothing), by the same
+    /// rule as the keyword overrides (setting `dt` alone raises the record interval).
     fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let mut s = self.inner.clone();
-        apply(&mut s, key, value)?;
-        check(&s)?;
-        self.inner = s;
+        let mut o = Overrides::default();
+        read(&mut o, key, value)?;
+        self.inner = applied(&self.inner, &o)?;
         Ok(())
     }
 }

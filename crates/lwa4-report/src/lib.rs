@@ -28,13 +28,14 @@ use std::path::{Component, Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::error::{Result, SimError};
-use crate::metrics::Metrics;
-use crate::output::{SaveOptions, save};
-use crate::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
-use crate::run::{RunResult, Simulation, run};
-use crate::scenario::{BUILTIN, Scenario};
-use crate::series::Series;
+use lwa4_sim::metrics::Metrics;
+use lwa4_sim::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
+use lwa4_sim::series::Series;
+use lwa4_sim::{BUILTIN, Overrides, RunResult, SaveOptions, Scenario, SimError, Simulation, run, save};
+
+pub mod error;
+
+pub use error::{ReportError, Result};
 
 /// One run of the reproduction.
 #[derive(Debug, Clone)]
@@ -99,7 +100,7 @@ pub fn slowed_reference(slowdown: f64) -> lwa4_ctrl::TrajectorySpec {
 /// A study run before it runs: label, slowdown, mass scale, scenario.
 type StudyPlan = Vec<(String, f64, f64, Scenario)>;
 
-fn study_plan(adjust: &dyn Fn(&mut Scenario)) -> Result<StudyPlan> {
+fn study_plan(overrides: &Overrides) -> Result<StudyPlan> {
     let base = Scenario::builtin("free_motion")?;
     let mut plan = vec![];
     for mass_scale in [0.5, 3.7] {
@@ -117,7 +118,7 @@ fn study_plan(adjust: &dyn Fn(&mut Scenario)) -> Result<StudyPlan> {
         plan.push((format!("reference {slowdown} × slower"), slowdown, 1.0, s));
     }
     for (_, _, _, s) in &mut plan {
-        adjust(s);
+        overrides.apply(s)?;
     }
     Ok(plan)
 }
@@ -137,9 +138,9 @@ fn run_study(plan: StudyPlan) -> Result<Vec<StudyRun>> {
 /// controller and plant scaled together by 0.5 and 3.7 (the neglected term enters the
 /// closed loop as `M⁻¹ C q̇`, which a common mass scale leaves alone), and with the
 /// reference 2 and 4 times slower (the Coriolis and centrifugal torques ¼ and 1/16 as large).
-/// `adjust` is applied to each, as to [`scenarios`].
-pub fn free_motion_study(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<StudyRun>> {
-    run_study(study_plan(adjust)?)
+/// `overrides` are applied to each, as to [`scenarios`].
+pub fn free_motion_study(overrides: &Overrides) -> Result<Vec<StudyRun>> {
+    run_study(study_plan(overrides)?)
 }
 
 impl Reproduction {
@@ -148,17 +149,20 @@ impl Reproduction {
         self.runs.iter().find(|e| e.scenario.name == name)
     }
 
+    /// The run called `name`, or [`ReportError::MissingRun`].
+    pub fn run(&self, name: &str) -> Result<&Experiment> {
+        self.get(name).ok_or_else(|| ReportError::MissingRun { name: name.to_string() })
+    }
+
     fn metrics(&self, name: &str) -> Result<&Metrics> {
-        self.get(name)
-            .map(|e| &e.result.metrics)
-            .ok_or_else(|| SimError::invalid("reproduction", format!("run '{name}' is missing")))
+        self.get(name).map(|e| &e.result.metrics).ok_or_else(|| ReportError::MissingRun { name: name.to_string() })
     }
 }
 
-/// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs). `adjust`
-/// is applied to each (e.g. a step override from the command line).
-pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
-    let mut list = BUILTIN.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>>>()?;
+/// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs).
+/// `overrides` are applied to each (e.g. a step from the command line, `lwa4 reproduce --dt`).
+pub fn scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
+    let mut list = BUILTIN.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>, SimError>>()?;
     let mut full = Scenario::builtin("free_motion")?;
     full.name = "free_motion_full".into();
     full.description = "free self-motion with N_c = C q̇ + G (the full bias, not the thesis's gravity only)".into();
@@ -174,20 +178,20 @@ pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
     calm.controller.clearance = moving.obstacle_scene();
     list.push(calm);
     for s in &mut list {
-        adjust(s);
+        overrides.apply(s)?;
     }
     Ok(list)
 }
 
 /// Runs every scenario of [`scenarios`] and the [`free_motion_study`] in parallel.
-pub fn run_all(adjust: &dyn Fn(&mut Scenario)) -> Result<Reproduction> {
-    let list = scenarios(adjust)?;
-    let plan = study_plan(adjust)?;
+pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
+    let list = scenarios(overrides)?;
+    let plan = study_plan(overrides)?;
     let (runs, study) = rayon::join(
         || {
             list.into_par_iter()
                 .map(|scenario| run(&scenario).map(|result| Experiment { scenario, result }))
-                .collect::<Result<Vec<_>>>()
+                .collect::<std::result::Result<Vec<_>, SimError>>()
         },
         || run_study(plan),
     );
@@ -663,10 +667,8 @@ fn seconds(t: Option<f64>) -> String {
 /// The free-motion section's explanation: why our free self-motion leaves the thesis's
 /// figures, from the free-motion, full-bias and [`free_motion_study`] runs.
 fn free_motion_findings(r: &Reproduction) -> Result<String> {
-    let free = r.get("free_motion").ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion' is missing"))?;
-    let full = r
-        .get("free_motion_full")
-        .ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion_full' is missing"))?;
+    let free = r.run("free_motion")?;
+    let full = r.run("free_motion_full")?;
     let robot = free.scenario.robot.build()?;
     let base = divergence(&free.result.series, &robot, 1.0)?;
     let calm = divergence(&full.result.series, &robot, 1.0)?;
@@ -833,7 +835,7 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
 
 /// A figure embedded in the report.
 enum Figure {
-    /// One of the run's own plots (a file stem of [`crate::record::write_plots`]).
+    /// One of the run's own plots (a file stem of [`lwa4_sim::record::write_plots`]).
     Own(&'static str),
     /// One quantity of several runs on one axis: file stem, title, quantity, (legend, run).
     Compare(&'static str, &'static str, Quantity, &'static [(&'static str, &'static str)]),
@@ -939,8 +941,8 @@ pub fn figure_dir(report: &Path) -> PathBuf {
     report.with_extension("")
 }
 
-fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
-    move |e| SimError::Io { path: path.display().to_string(), reason: e.to_string() }
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |e| ReportError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
 
 /// Removes the `.png` files directly in `dir` (a figure directory this module manages), so a
@@ -1125,7 +1127,7 @@ mod tests {
 
     #[test]
     fn the_reproduction_runs_the_eight_and_their_baselines() {
-        let list = scenarios(&|_| {}).unwrap();
+        let list = scenarios(&Overrides::default()).unwrap();
         let names: Vec<_> = list.iter().map(|s| s.name.as_str()).collect();
         for b in BUILTIN {
             assert!(names.contains(&b));

@@ -21,19 +21,19 @@
 //! | the arm: `M q̈ + C q̇ + G + F + ξ_d = τ`, friction, disturbance, scaled masses | [`plant`], [`aba`] | eq. 5.8 |
 //! | Bogacki–Shampine RK3 (fixed, FSAL), RK4, adaptive BS 3(2) as tableaux | [`integrator`] | §6.1 |
 //! | the experiments as data, by name | [`scenario`] | §6.3, DESIGN §6 |
+//! | changing a few settings, one rule for every caller (`--dt`, Python's `dt=`) | [`overrides`] | — |
 //! | the run loop: control, kinematics, dynamics, record, integrate | [`mod@run`] | eq. 5.9–5.14 |
 //! | metrics at every step (`metrics.json`) | [`metrics`] | DESIGN §6 |
 //! | recorded time series | [`series`] | — |
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |
-//! | every experiment next to the thesis's figures, `docs/reproduction.md` | [`reproduce`] | §6.3 |
 //!
-//! The `lwa4` command line wraps these: `lwa4 list`, `lwa4 run NAME|FILE`,
-//! `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`. Its implementation is the module `cli`
-//! (feature `cli`, on by default: clap and indicatif); the binary is the root package's
-//! (`cargo run --release -- list` from the repository root, `cargo install --path .`).
-//! The `live` feature adds `record::live` (and `lwa4 run NAME --live`): the Foxglove
-//! websocket server.
+//! This crate is the library only: the `lwa4` command line that wraps it (`lwa4 list`,
+//! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`) is the crate
+//! `lwa4-cli`, and every experiment next to the thesis's figures (`docs/reproduction.md`)
+//! is `lwa4-report`, so a program embedding the simulator (the Python module) builds
+//! neither. The `live` feature adds `record::live` (and with it `lwa4 run NAME --live`):
+//! the Foxglove websocket server.
 //!
 //! The run loop allocates nothing after [`Simulation::new`]; the `alloc` test counts
 //! allocations to prove it.
@@ -41,15 +41,13 @@
 #![warn(missing_docs)]
 
 pub mod aba;
-#[cfg(feature = "cli")]
-pub mod cli;
 pub mod error;
 pub mod integrator;
 pub mod metrics;
 pub mod output;
+pub mod overrides;
 pub mod plant;
 pub mod record;
-pub mod reproduce;
 pub mod run;
 pub mod scenario;
 pub mod series;
@@ -57,5 +55,6 @@ pub mod series;
 pub use error::{Result, SimError};
 pub use metrics::Metrics;
 pub use output::{SaveOptions, Saved, save};
+pub use overrides::Overrides;
 pub use run::{RunResult, Simulation, run, run_with_progress};
 pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};

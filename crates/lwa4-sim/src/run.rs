@@ -213,7 +213,7 @@ impl Simulation {
     /// Validates `scenario`, builds the robot, plant, controller and integrator, and
     /// allocates the recording.
     pub fn new(scenario: &Scenario) -> Result<Simulation> {
-        scenario.validate()?;
+        // Validated once, in `with_robot`.
         Simulation::with_robot(scenario, scenario.robot.build()?)
     }
 

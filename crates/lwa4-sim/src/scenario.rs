@@ -183,10 +183,22 @@ impl SimSpec {
         true
     }
 
-    /// Switches to the thesis's 10 ms step (record interval at least one step).
+    /// Sets the step `dt`, s, and raises the record interval to one step if it is shorter
+    /// (a fixed-step run records at most once per step). The rule of every path that
+    /// changes the step alone — `lwa4 run --dt`, `lwa4 reproduce --dt`, Python's `dt=`
+    /// ([`crate::Overrides`], which sets the interval as given instead when the same call
+    /// sets it too). A `dt` that is not finite and positive changes nothing else; it is
+    /// left for [`Scenario::validate`] to reject.
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+        if dt.is_finite() && dt > 0.0 {
+            self.record_interval = self.record_interval.max(dt);
+        }
+    }
+
+    /// Switches to the thesis's 10 ms step ([`SimSpec::set_dt`]).
     pub fn thesis_step(&mut self) {
-        self.dt = Self::THESIS_DT;
-        self.record_interval = self.record_interval.max(self.dt);
+        self.set_dt(Self::THESIS_DT);
     }
 }
 

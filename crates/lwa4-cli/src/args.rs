@@ -1,0 +1,130 @@
+//! The command line's grammar (clap): subcommands, flags, and the scenario overrides that
+//! `run` and `show` share.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+use lwa4_ctrl::BiasModel;
+use lwa4_sim::{IntegratorKind, Overrides};
+
+use crate::names;
+
+/// `lwa4`.
+#[derive(Parser)]
+#[command(
+    name = "lwa4",
+    version,
+    about = "Self-motion control of redundant arms: the thesis's experiments on the SCHUNK LWA4"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Settings of a scenario to change before it runs or is shown ([`Overrides`]: a longer
+/// step raises the record interval to one step, as everywhere).
+#[derive(Args)]
+pub struct OverrideArgs {
+    /// Integration step, s (default 0.001; the thesis's is 0.01).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
+    /// Simulated time, s.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// The controller's model of the nonlinear terms N_c: gravity = G(q), the thesis's
+    /// (§6.1); full = C(q, q̇) q̇ + G(q).
+    #[arg(long, value_parser = names::parser::<BiasModel>())]
+    pub model: Option<BiasModel>,
+    /// Integration method: rk3 = Bogacki–Shampine RK3, fixed step (the thesis's); rk4 =
+    /// classic RK4, fixed step; bs23 = adaptive Bogacki–Shampine 3(2).
+    #[arg(long, value_parser = names::parser::<IntegratorKind>())]
+    pub integrator: Option<IntegratorKind>,
+}
+
+impl OverrideArgs {
+    /// The overrides these flags set.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            dt: self.dt,
+            duration: self.duration,
+            model: self.model,
+            integrator: self.integrator,
+            ..Overrides::default()
+        }
+    }
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// List the built-in scenarios.
+    List,
+    /// Run a built-in scenario or a scenario file (.json or .toml).
+    #[command(allow_negative_numbers = true)]
+    Run {
+        /// A name from `lwa4 list`, or a scenario file.
+        scenario: String,
+        /// Settings to change.
+        #[command(flatten)]
+        overrides: OverrideArgs,
+        /// Output directory (default `out/<name>`).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Do not write run.mcap.
+        #[arg(long)]
+        no_mcap: bool,
+        /// Do not write the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// Print the metrics as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Stream the run to the Foxglove app (websocket, ws://127.0.0.1:PORT) at real-time
+        /// speed while it runs (built with the `live` feature).
+        #[cfg(feature = "live")]
+        #[arg(long)]
+        live: bool,
+        /// Port of the live view.
+        #[cfg(feature = "live")]
+        #[arg(long, default_value_t = 8765)]
+        port: u16,
+    },
+    /// Print a scenario as JSON (or TOML), to copy and edit, with any overrides applied.
+    #[command(allow_negative_numbers = true)]
+    Show {
+        /// A name from `lwa4 list`, or a scenario file.
+        scenario: String,
+        /// Settings to change.
+        #[command(flatten)]
+        overrides: OverrideArgs,
+        /// TOML instead of JSON.
+        #[arg(long, conflicts_with = "json")]
+        toml: bool,
+        /// JSON (the default).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every experiment and write the reproduction report (its figures beside it, in
+    /// the directory named like the report without `.md`; every run's files under --out).
+    #[command(allow_negative_numbers = true)]
+    Reproduce {
+        /// Where the runs' files go.
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
+        /// The Markdown report.
+        #[arg(long, value_name = "FILE", default_value = "docs/reproduction.md")]
+        report: PathBuf,
+        /// Integration step for every run, s.
+        #[arg(long, value_name = "S")]
+        dt: Option<f64>,
+        /// Do not write the MCAP recordings.
+        #[arg(long)]
+        no_mcap: bool,
+        /// Do not draw plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Print the built-in LWA4 as URDF.
+    Urdf,
+}
