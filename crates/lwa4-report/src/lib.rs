@@ -28,13 +28,14 @@ use std::path::{Component, Path, PathBuf};
 
 use rayon::prelude::*;
 
-use lwa4_sim::metrics::Metrics;
 use lwa4_sim::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
 use lwa4_sim::series::Series;
 use lwa4_sim::{BUILTIN, Overrides, RunResult, SaveOptions, Scenario, SimError, Simulation, run, save};
 
+pub mod claims;
 pub mod error;
 
+pub use claims::Claims;
 pub use error::{ReportError, Result};
 
 /// One run of the reproduction.
@@ -153,10 +154,6 @@ impl Reproduction {
     pub fn run(&self, name: &str) -> Result<&Experiment> {
         self.get(name).ok_or_else(|| ReportError::MissingRun { name: name.to_string() })
     }
-
-    fn metrics(&self, name: &str) -> Result<&Metrics> {
-        self.get(name).map(|e| &e.result.metrics).ok_or_else(|| ReportError::MissingRun { name: name.to_string() })
-    }
 }
 
 /// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs).
@@ -222,356 +219,6 @@ fn relative(path: &Path, base: &Path) -> String {
     let mut parts: Vec<String> = std::iter::repeat_n("..".to_string(), bc.len() - common).collect();
     parts.extend(pc[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
     parts.join("/")
-}
-
-/// One row of an experiment's table.
-struct Row {
-    what: String,
-    thesis: String,
-    ours: String,
-    holds: Option<bool>,
-}
-
-fn row(what: &str, thesis: &str, ours: String, holds: Option<bool>) -> Row {
-    Row { what: what.into(), thesis: thesis.into(), ours, holds }
-}
-
-fn mm(v: f64) -> String {
-    format!("{:.3} mm", v * 1e3)
-}
-
-fn axes_mm(m: &Metrics) -> String {
-    let e = &m.max_abs_error_m;
-    format!("x {:.3}, y {:.3}, z {:.3} mm", e.x * 1e3, e.y * 1e3, e.z * 1e3)
-}
-
-fn peak_joint(v: &[f64]) -> (usize, f64) {
-    v.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, x)| if x > a.1 { (i, x) } else { a })
-}
-
-/// The largest |q̇_j| over the recorded samples with `t ≤ until`, and when it occurred.
-fn peak(e: &Experiment, joint: usize, until: f64) -> (f64, f64) {
-    let s = &e.result.series;
-    let (mut best, mut tb) = (0.0, 0.0);
-    for i in 0..s.len() {
-        if s.t[i] > until {
-            break;
-        }
-        let v = s.qd.row(i)[joint].abs();
-        if v > best {
-            best = v;
-            tb = s.t[i];
-        }
-    }
-    (best, tb)
-}
-
-/// "|q̇_j| peaks at v rad/s at t s" for the given joints (1-based), over `t ≤ until`.
-fn peaks(e: &Experiment, joints: &[usize], until: f64) -> String {
-    joints
-        .iter()
-        .map(|&j| {
-            let (v, t) = peak(e, j - 1, until);
-            format!("|q̇{j}| {v:.3} rad/s at {t:.2} s")
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// The tables: thesis statement vs our figure, experiment by experiment.
-fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
-    let free = r.metrics("free_motion")?;
-    let full = r.metrics("free_motion_full")?;
-    let jm = r.metrics("joint_motion_min")?;
-    let sing = r.metrics("singularity")?;
-    let imax = r.metrics("impact_max")?;
-    let imin = r.metrics("impact_min")?;
-    let mut out = vec![];
-
-    let (j, v) = peak_joint(&free.max_joint_speed.per_joint);
-    out.push((
-        "free_motion".to_string(),
-        "§6.3.1, Figs. 6.4–6.6, 6.15".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 0.5 mm (Fig. 6.4)",
-                axes_mm(free),
-                Some(free.max_abs_error_m.max_axis() <= 0.5e-3),
-            ),
-            row(
-                "max joint speed",
-                "up to 1.2 rad/s (Fig. 6.5)",
-                format!("{v:.3} rad/s (joint {}); ‖q̇‖ {:.3} rad/s", j + 1, free.max_joint_speed.overall),
-                Some(v <= 1.2 * 1.1),
-            ),
-            row(
-                "max torque",
-                "up to 15 N·m (Fig. 6.6)",
-                format!("{:.2} N·m", free.max_abs_torque.overall),
-                Some(free.max_abs_torque.overall <= 15.0 * 1.1),
-            ),
-            row(
-                "manipulability",
-                "approaches zero after 12 s (Fig. 6.15)",
-                format!("min {:.4} at t = {:.2} s", free.manipulability_min, free.manipulability_min_time_s),
-                None,
-            ),
-            row(
-                "same run with N_c = C q̇ + G (ours)",
-                "— (the thesis neglects C q̇, §6.1)",
-                format!(
-                    "max ‖e‖ {} (gravity only: {}); max ‖q̇‖ {:.3} rad/s",
-                    mm(full.max_abs_error_m.norm),
-                    mm(free.max_abs_error_m.norm),
-                    full.max_joint_speed.overall
-                ),
-                None,
-            ),
-        ],
-    ));
-
-    out.push((
-        "joint_motion_min".to_string(),
-        "§6.3.2, Figs. 6.7–6.11".to_string(),
-        vec![
-            row(
-                "tracking error",
-                "less than free motion (Fig. 6.7)",
-                format!("max ‖e‖ {} vs {}", mm(jm.max_abs_error_m.norm), mm(free.max_abs_error_m.norm)),
-                Some(jm.max_abs_error_m.norm < free.max_abs_error_m.norm),
-            ),
-            row(
-                "joint motion",
-                "less than free motion (Figs. 6.8, 6.10)",
-                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", jm.max_joint_speed.overall, free.max_joint_speed.overall),
-                Some(jm.max_joint_speed.overall < free.max_joint_speed.overall),
-            ),
-            row(
-                "torque",
-                "less than free motion (Fig. 6.9)",
-                format!("max |τ| {:.2} vs {:.2} N·m", jm.max_abs_torque.overall, free.max_abs_torque.overall),
-                Some(jm.max_abs_torque.overall < free.max_abs_torque.overall),
-            ),
-            row(
-                "subtask error",
-                "bounded (Fig. 6.11)",
-                format!("max ‖ė_N‖ {:.4} rad/s", jm.subtask_error_max),
-                Some(jm.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    out.push((
-        "singularity".to_string(),
-        "§6.3.3, Figs. 6.12–6.16".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 0.2 mm (Fig. 6.12)",
-                axes_mm(sing),
-                Some(sing.max_abs_error_m.max_axis() <= 0.2e-3),
-            ),
-            row(
-                "joint motion",
-                "less than free motion (Fig. 6.13)",
-                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", sing.max_joint_speed.overall, free.max_joint_speed.overall),
-                Some(sing.max_joint_speed.overall < free.max_joint_speed.overall),
-            ),
-            row(
-                "torque",
-                "smaller than free motion (Fig. 6.14)",
-                format!("max |τ| {:.2} vs {:.2} N·m", sing.max_abs_torque.overall, free.max_abs_torque.overall),
-                Some(sing.max_abs_torque.overall < free.max_abs_torque.overall),
-            ),
-            row(
-                "manipulability",
-                "kept up where free motion's falls (Fig. 6.15)",
-                format!(
-                    "min {:.4} vs {:.4}; mean {:.4} vs {:.4}",
-                    sing.manipulability_min,
-                    free.manipulability_min,
-                    sing.manipulability_mean,
-                    free.manipulability_mean
-                ),
-                Some(sing.manipulability_min > free.manipulability_min),
-            ),
-            row(
-                "subtask error",
-                "bounded (Fig. 6.16)",
-                format!("max ‖ė_N‖ {:.4} rad/s", sing.subtask_error_max),
-                Some(sing.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    let imax_run = r.get("impact_max").expect("checked above");
-    out.push((
-        "impact_max".to_string(),
-        "§6.3.4.1, Figs. 6.17–6.22".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 1.5 mm (Fig. 6.17)",
-                axes_mm(imax),
-                Some(imax.max_abs_error_m.max_axis() <= 1.5e-3),
-            ),
-            row(
-                "max torque",
-                "≤ 13 N·m: below free motion, above joint-motion min. (Fig. 6.19)",
-                format!(
-                    "{:.2} N·m (free {:.2}, joint-motion min. {:.2})",
-                    imax.max_abs_torque.overall, free.max_abs_torque.overall, jm.max_abs_torque.overall
-                ),
-                Some(imax.max_abs_torque.overall <= 13.0),
-            ),
-            row(
-                "torque ordering",
-                "free > impact max > joint-motion min. (Fig. 6.19)",
-                format!(
-                    "{:.2} > {:.2} > {:.2}",
-                    free.max_abs_torque.overall, imax.max_abs_torque.overall, jm.max_abs_torque.overall
-                ),
-                Some(
-                    free.max_abs_torque.overall > imax.max_abs_torque.overall
-                        && imax.max_abs_torque.overall > jm.max_abs_torque.overall,
-                ),
-            ),
-            row(
-                "uᵀJJᵀu",
-                "minimised (Fig. 6.20)",
-                format!("mean {:.4} m² vs free {:.4}", imax.impact_index_mean, free.impact_index_mean),
-                Some(imax.impact_index_mean < free.impact_index_mean),
-            ),
-            row(
-                "configuration change",
-                "joints 1 and 3 fast at ≈ 2 s (Fig. 6.18)",
-                format!("peaks in the first 4 s: {}", peaks(imax_run, &[1, 2, 3], 4.0)),
-                None,
-            ),
-            row(
-                "subtask error",
-                "bounded, largest at the change (Fig. 6.22)",
-                format!("max ‖ė_N‖ {:.4} rad/s", imax.subtask_error_max),
-                Some(imax.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    let (jt, _) = peak_joint(&imin.max_abs_torque.per_joint);
-    let imin_run = r.get("impact_min").expect("checked above");
-    out.push((
-        "impact_min".to_string(),
-        "§6.3.4.2, Figs. 6.23–6.28".to_string(),
-        vec![
-            row(
-                "uᵀJJᵀu",
-                "maximised; above impact max's (Fig. 6.26)",
-                format!(
-                    "mean {:.4} m² vs free {:.4}, impact max {:.4}",
-                    imin.impact_index_mean, free.impact_index_mean, imax.impact_index_mean
-                ),
-                Some(
-                    imin.impact_index_mean > free.impact_index_mean && imin.impact_index_mean > imax.impact_index_mean,
-                ),
-            ),
-            row(
-                "largest torque",
-                "on joint 2 (Fig. 6.25)",
-                format!("joint {} ({:.2} N·m)", jt + 1, imin.max_abs_torque.overall),
-                Some(jt == 1),
-            ),
-            row(
-                "extended singularity",
-                "approached between 2 and 4 s (Figs. 6.24, 6.28)",
-                format!(
-                    "min manipulability {:.4} at t = {:.2} s",
-                    imin.manipulability_min, imin.manipulability_min_time_s
-                ),
-                None,
-            ),
-            row(
-                "configuration change",
-                "joints 2, 4 and 6 fast between 2 and 4 s (Fig. 6.24)",
-                format!("peaks in the first 5 s: {}", peaks(imin_run, &[2, 4, 6], 5.0)),
-                None,
-            ),
-            row("tracking error", "small; rises during the change (Fig. 6.23)", axes_mm(imin), None),
-        ],
-    ));
-
-    for (name, figs, thesis_v) in [
-        ("obstacle_one", "§6.3.5, Figs. 6.29–6.34 (a)", "v_m = 50, X_o = (0, −0.05, 0.6)"),
-        ("obstacle_two", "§6.3.5, Figs. 6.29–6.34 (b)", "v_m = 30, two points"),
-    ] {
-        let m = r.metrics(name)?;
-        let b = r.metrics(&format!("{name}_free"))?;
-        let c = m.min_clearance_m.unwrap_or(f64::NAN);
-        let cb = b.min_clearance_m.unwrap_or(f64::NAN);
-        out.push((
-            name.to_string(),
-            figs.to_string(),
-            vec![
-                row("parameters", thesis_v, "the same (point obstacles, line links, eq. 5.41)".into(), None),
-                row("tracking error", "bounded (Fig. 6.30)", axes_mm(m), Some(m.max_abs_error_m.norm.is_finite())),
-                row(
-                    "joint speeds",
-                    "larger than in the previous runs (Fig. 6.31)",
-                    format!(
-                        "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
-                        m.max_joint_speed.overall, jm.max_joint_speed.overall
-                    ),
-                    Some(m.max_joint_speed.overall > jm.max_joint_speed.overall),
-                ),
-                row(
-                    "collision",
-                    "none (Fig. 6.34)",
-                    format!("min clearance {} (free motion: {})", mm(c), mm(cb)),
-                    Some(c > 0.0 && c > cb),
-                ),
-                row(
-                    "subtask error",
-                    "bounded, small (Fig. 6.33)",
-                    format!("max ‖ė_N‖ {:.4} rad/s", m.subtask_error_max),
-                    Some(m.subtask_error_max.is_finite()),
-                ),
-            ],
-        ));
-    }
-
-    let m = r.metrics("obstacle_moving")?;
-    let f = r.metrics("obstacle_moving_free")?;
-    let calm = r.metrics("obstacle_moving_calm")?;
-    let clear = |m: &Metrics| m.min_clearance_m.unwrap_or(f64::NAN);
-    out.push((
-        "obstacle_moving".to_string(),
-        "ours (the thesis's runs are static, §6.3.5)".to_string(),
-        vec![
-            row(
-                "collision",
-                "— (no moving-obstacle run)",
-                format!(
-                    "min clearance {} at t = {:.2} s; without avoidance: free motion {}, joint-motion min. {}",
-                    mm(clear(m)),
-                    m.min_clearance_time_s.unwrap_or(f64::NAN),
-                    mm(clear(f)),
-                    mm(clear(calm))
-                ),
-                Some(clear(m) > 0.0 && clear(f) < 0.0 && clear(calm) < 0.0),
-            ),
-            row("tracking error", "—", axes_mm(m), None),
-            row(
-                "joint speeds",
-                "—",
-                format!(
-                    "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
-                    m.max_joint_speed.overall, jm.max_joint_speed.overall
-                ),
-                None,
-            ),
-        ],
-    ));
-    Ok(out)
 }
 
 /// The thesis's error bound for free motion, m (Fig. 6.4).
@@ -1018,6 +665,8 @@ fn draw_figures(r: &Reproduction, fig_dir: &Path) -> Result<Vec<SectionFigures>>
 /// `docs/reproduction.md`), linked relative to the report, so the report and its figures can
 /// be committed together. Returns the report text.
 pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &SaveOptions) -> Result<String> {
+    // The table first: a bad row fails before anything is written.
+    let claims = Claims::builtin()?;
     r.runs
         .par_iter()
         .try_for_each(|e| save(&e.result, &e.scenario, &out_dir.join(&e.scenario.name), options).map(|_| ()))?;
@@ -1079,10 +728,14 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
          (`lwa4 run NAME` runs one alone).\n",
         rayon::current_num_threads()
     );
-    for (name, figs, rows) in tables(r)? {
-        let e = r.get(&name).expect("tables only name runs that exist");
+    let runs =
+        claims::Runs::new(r.runs.iter().map(|e| (e.scenario.name.as_str(), &e.result.metrics, &e.result.series)))?;
+    for section in &claims.sections {
+        let name = &section.run;
+        let e = r.run(name)?;
+        let rows = section.claims.iter().map(|c| c.evaluate(&runs)).collect::<Result<Vec<_>>>()?;
         let _ = writeln!(md, "## `{name}` — {}\n", e.scenario.description);
-        let _ = writeln!(md, "Thesis: {figs}.\n");
+        let _ = writeln!(md, "Thesis: {}.\n", section.thesis);
         let _ = writeln!(md, "| | the thesis reports | ours | |");
         let _ = writeln!(md, "|---|---|---|---|");
         for r in rows {
@@ -1098,7 +751,7 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
         if name == "free_motion" && !r.study.is_empty() {
             md.push_str(&free_motion_findings(r)?);
         }
-        if let Some((_, list)) = section_figures.iter().find(|(n, _)| *n == name) {
+        if let Some((_, list)) = section_figures.iter().find(|(n, _)| n == name) {
             for (alt, p) in list {
                 let _ = writeln!(md, "![{alt}]({})\n", link(p));
             }
