@@ -14,6 +14,10 @@
 //! - [`sim`] (`lwa4-sim`): the closed-loop simulation, the thesis experiments, MCAP
 //!   recordings and plots.
 //!
+//! The applications on top are crates of their own: `lwa4-cli` is the `lwa4` command line
+//! (this package's binary, `src/bin/lwa4.rs`), `lwa4-report` the thesis reproduction
+//! report (`lwa4 reproduce`).
+//!
 //! ```
 //! use lwa4::kin::{Robot, Workspace};
 //! let robot = Robot::lwa4();

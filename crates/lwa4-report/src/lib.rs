@@ -1,4 +1,11 @@
-//! `lwa4 reproduce`: every experiment of thesis §6.3, next to what the thesis reports.
+//! # lwa4-report: `lwa4 reproduce`, every experiment of thesis §6.3 next to what the thesis reports
+//!
+//! | concern | where |
+//! |---|---|
+//! | the runs: the eight experiments, their baselines, the free-motion study | this module: [`run_all`] |
+//! | the thesis's claims and when each holds, as data | `claims.toml`, read by [`claims`] |
+//! | why our free motion leaves the thesis's figures (prose over the study's numbers) | this module |
+//! | the Markdown report and its figures | this module: [`write_report`] |
 //!
 //! [`run_all`] runs the eight built-in scenarios and the baselines the thesis compares
 //! against, in parallel (rayon):
@@ -17,7 +24,8 @@
 //! [`write_report`] saves every run (metrics, scenario, plots, MCAP) under an output
 //! directory (`out/`, not committed) and writes a Markdown report: per experiment a table
 //! of the thesis's statements (DESIGN §6, thesis §6.3 with figure numbers) and our figures,
-//! each marked *holds* or *differs*, and a few figures — the run's own and the thesis's
+//! each marked *holds* or *differs* — the rows are [`claims`]' table, evaluated against the
+//! runs — and a few figures — the run's own and the thesis's
 //! comparison figures (Figs. 6.10, 6.15, 6.20/6.26, clearances) — drawn smaller into a
 //! directory beside the report (`docs/reproduction/`) and linked relative to it, so the
 //! report and its figures are committed together and read on a fresh clone. It writes
@@ -221,12 +229,24 @@ fn relative(path: &Path, base: &Path) -> String {
     parts.join("/")
 }
 
-/// The thesis's error bound for free motion, m (Fig. 6.4).
+/// The thesis's error bound for free motion, m (Fig. 6.4; the bound of the table's
+/// `free_motion / max tracking error per axis` row): where the error onset is.
 const THESIS_ERROR_BOUND: f64 = 0.5e-3;
-/// The thesis's largest free-motion joint speed, rad/s (Fig. 6.5).
+/// The thesis's largest free-motion joint speed, rad/s (Fig. 6.5; the bound of the table's
+/// `free_motion / max joint speed` row, without its tolerance): where the speed onset is.
 const THESIS_SPEED: f64 = 1.2;
 /// Path time of the reference's first corner, s (DESIGN §5).
 const FIRST_CORNER: f64 = 4.0;
+/// Two slowed-down runs leave the thesis's speed "at the same point of the path" when their
+/// onsets (path time) are within this fraction of the thesis-speed run's (ours: the onsets
+/// differ by far less, 10.03 s at every speed).
+const SAME_PLACE: f64 = 0.05;
+/// ... and have "the same null-space motion" when λ‖P q̇‖ at the first corner is within
+/// this fraction of the thesis-speed run's (ours: 0.1115 vs 0.1116 rad/s).
+const SAME_NULL_SPEED: f64 = 0.01;
+/// Joint positions within this, rad, of the thesis's set-up are reported as "nothing"
+/// changed by a common mass scale (round-off; otherwise "little").
+const SAME_POSITION: f64 = 1e-9;
 
 /// How and when one free-motion run leaves the thesis's figures. Times are path times
 /// `t / λ` (the same point of the reference path whatever its speed).
@@ -404,7 +424,7 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
             "Scaling every mass of controller and plant together changes {} (joint positions within {worst:.1e} rad) \
              while ‖C q̇‖ scales with the masses: the closed loop sees the neglected term as M⁻¹ C q̇, which a common \
              mass scale leaves alone, so its size in N·m is no measure of its effect.",
-            if worst < 1e-9 { "nothing" } else { "little" }
+            if worst < SAME_POSITION { "nothing" } else { "little" }
         ));
     }
     // rows[1..] are the study runs, in order.
@@ -419,12 +439,12 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
         let at = |f: &dyn Fn(&Divergence) -> String| -> String {
             slowed.iter().map(|(l, d)| format!("{} at {l} × slower", f(d))).collect::<Vec<_>>().join(", ")
         };
-        let same_place = slowed.iter().all(|(_, d)| d.onset_speed.is_some_and(|t| (t - t0).abs() < 0.05 * t0));
+        let same_place = slowed.iter().all(|(_, d)| d.onset_speed.is_some_and(|t| (t - t0).abs() < SAME_PLACE * t0));
         let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => (a - b).abs() / b,
             _ => f64::INFINITY,
         };
-        let same_null = slowed.iter().all(|(_, d)| rel(d.null_speed_corner, base.null_speed_corner) < 0.01);
+        let same_null = slowed.iter().all(|(_, d)| rel(d.null_speed_corner, base.null_speed_corner) < SAME_NULL_SPEED);
         let corner = |d: &Divergence| d.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s"));
         if same_place && same_null {
             text.push(format!(
@@ -769,6 +789,21 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_findings_use_the_tables_bounds() {
+        let claims = Claims::builtin().unwrap();
+        let bound = |claim: &str| {
+            let c = claims.sections[0].claims.iter().find(|c| c.claim == claim).unwrap();
+            match c.check[..] {
+                [claims::Comparison { with: Some(claims::Bound::Value(b)), .. }] => b,
+                _ => panic!("{claim}: one comparison with a bound"),
+            }
+        };
+        assert_eq!(claims.sections[0].run, "free_motion");
+        assert_eq!(bound("max tracking error per axis"), THESIS_ERROR_BOUND);
+        assert_eq!(bound("max joint speed"), THESIS_SPEED);
+    }
 
     #[test]
     fn relative_links() {
