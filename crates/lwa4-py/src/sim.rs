@@ -148,6 +148,13 @@ fn check(s: &Scenario) -> PyResult<()> {
 fn with_overrides(s: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
     let mut o = Overrides::default();
     if let Some(kw) = overrides {
+        // An unknown name first, whatever the values.
+        for k in kw.keys() {
+            let key: String = k.extract()?;
+            if !OVERRIDES.contains(&key.as_str()) {
+                return Err(error::scenario(format!("unknown override '{key}'; known: {}", OVERRIDES.join(", "))));
+            }
+        }
         for (k, v) in kw.iter() {
             read(&mut o, &k.extract::<String>()?, &v)?;
         }
@@ -330,7 +337,8 @@ impl PyScenario {
         self.set("description", v)
     }
 
-    /// Integration step, s (default 1 ms; the thesis's 10 ms).
+    /// Integration step, s (default 1 ms; the thesis's 10 ms). Setting a longer step than
+    /// the record interval raises the interval to one step (as ``lwa4 run --dt`` does).
     #[getter]
     fn get_dt(&self) -> f64 {
         self.inner.sim.dt
@@ -796,7 +804,9 @@ pub fn scenario(name: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
 /// Runs a scenario (a name, a file, an ``lwa4.Scenario`` or its dict) to its end with the
 /// keyword overrides applied (``Scenario.OVERRIDES``: ``dt``, ``duration``, ``model``,
 /// ``integrator``, ``pinv``, ``record_interval``, ``control_period``, ``objective``, ...;
-/// an unknown name raises ``lwa4.ScenarioError``). Releases the GIL while it runs.
+/// an unknown name raises ``lwa4.ScenarioError``), in one fixed order and by the CLI's
+/// rule: ``dt`` alone raises the record interval to one step, ``dt`` with
+/// ``record_interval`` takes both as given. Releases the GIL while it runs.
 ///
 /// >>> import lwa4
 /// >>> r = lwa4.run("impact_max", duration=0.5)
