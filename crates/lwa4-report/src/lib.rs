@@ -31,6 +31,8 @@
 //! report and its figures are committed together and read on a fresh clone. It writes
 //! files only; committing is left to the user.
 
+#![warn(missing_docs)]
+
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
@@ -189,7 +191,10 @@ pub fn scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
 }
 
 /// Runs every scenario of [`scenarios`] and the [`free_motion_study`] in parallel.
+///
+/// The claims table is read first, so a bad row fails before anything runs.
 pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
+    Claims::builtin()?;
     let list = scenarios(overrides)?;
     let plan = study_plan(overrides)?;
     let (runs, study) = rayon::join(
@@ -803,6 +808,25 @@ mod tests {
         assert_eq!(claims.sections[0].run, "free_motion");
         assert_eq!(bound("max tracking error per axis"), THESIS_ERROR_BOUND);
         assert_eq!(bound("max joint speed"), THESIS_SPEED);
+    }
+
+    #[test]
+    fn a_missing_run_or_an_unwritable_figure_directory_is_a_typed_error() {
+        let empty = Reproduction { runs: vec![], study: vec![] };
+        let dir = std::env::temp_dir().join(format!("lwa4-report-errors-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let no_plots = SaveOptions { mcap: false, plots: false };
+        let e = write_report(&empty, &dir.join("out"), &dir.join("r.md"), &no_plots).unwrap_err();
+        assert!(matches!(&e, ReportError::MissingRun { name } if name == "free_motion"), "{e:?}");
+        assert!(!dir.join("r.md").exists(), "nothing is written without the runs");
+        // The figures' directory would sit under a regular file.
+        let file = dir.join("a-file");
+        std::fs::write(&file, "").unwrap();
+        let plots = SaveOptions { mcap: false, plots: true };
+        let e = write_report(&empty, &dir.join("out"), &file.join("r.md"), &plots).unwrap_err();
+        assert!(matches!(e, ReportError::Io { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("cannot access"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
