@@ -1,4 +1,11 @@
-//! `lwa4 reproduce`: every experiment of thesis §6.3, next to what the thesis reports.
+//! # lwa4-report: `lwa4 reproduce`, every experiment of thesis §6.3 next to what the thesis reports
+//!
+//! | concern | where |
+//! |---|---|
+//! | the runs: the eight experiments, their baselines, the free-motion study | this module: [`run_all`] |
+//! | the thesis's claims and when each holds, as data | `claims.toml`, read by [`claims`] |
+//! | why our free motion leaves the thesis's figures (prose over the study's numbers) | this module |
+//! | the Markdown report and its figures | this module: [`write_report`] |
 //!
 //! [`run_all`] runs the eight built-in scenarios and the baselines the thesis compares
 //! against, in parallel (rayon):
@@ -17,24 +24,29 @@
 //! [`write_report`] saves every run (metrics, scenario, plots, MCAP) under an output
 //! directory (`out/`, not committed) and writes a Markdown report: per experiment a table
 //! of the thesis's statements (DESIGN §6, thesis §6.3 with figure numbers) and our figures,
-//! each marked *holds* or *differs*, and a few figures — the run's own and the thesis's
+//! each marked *holds* or *differs* — the rows are [`claims`]' table, evaluated against the
+//! runs — and a few figures — the run's own and the thesis's
 //! comparison figures (Figs. 6.10, 6.15, 6.20/6.26, clearances) — drawn smaller into a
 //! directory beside the report (`docs/reproduction/`) and linked relative to it, so the
 //! report and its figures are committed together and read on a fresh clone. It writes
 //! files only; committing is left to the user.
+
+#![warn(missing_docs)]
 
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::error::{Result, SimError};
-use crate::metrics::Metrics;
-use crate::output::{SaveOptions, save};
-use crate::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
-use crate::run::{RunResult, Simulation, run};
-use crate::scenario::{BUILTIN, Scenario};
-use crate::series::Series;
+use lwa4_sim::record::{PlotOptions, Quantity, RunInfo, plot_comparison_with, write_plots_with};
+use lwa4_sim::series::Series;
+use lwa4_sim::{BUILTIN, Overrides, RunResult, SaveOptions, Scenario, SimError, Simulation, run, save};
+
+pub mod claims;
+pub mod error;
+
+pub use claims::Claims;
+pub use error::{ReportError, Result};
 
 /// One run of the reproduction.
 #[derive(Debug, Clone)]
@@ -99,7 +111,7 @@ pub fn slowed_reference(slowdown: f64) -> lwa4_ctrl::TrajectorySpec {
 /// A study run before it runs: label, slowdown, mass scale, scenario.
 type StudyPlan = Vec<(String, f64, f64, Scenario)>;
 
-fn study_plan(adjust: &dyn Fn(&mut Scenario)) -> Result<StudyPlan> {
+fn study_plan(overrides: &Overrides) -> Result<StudyPlan> {
     let base = Scenario::builtin("free_motion")?;
     let mut plan = vec![];
     for mass_scale in [0.5, 3.7] {
@@ -117,7 +129,7 @@ fn study_plan(adjust: &dyn Fn(&mut Scenario)) -> Result<StudyPlan> {
         plan.push((format!("reference {slowdown} × slower"), slowdown, 1.0, s));
     }
     for (_, _, _, s) in &mut plan {
-        adjust(s);
+        overrides.apply(s)?;
     }
     Ok(plan)
 }
@@ -137,9 +149,9 @@ fn run_study(plan: StudyPlan) -> Result<Vec<StudyRun>> {
 /// controller and plant scaled together by 0.5 and 3.7 (the neglected term enters the
 /// closed loop as `M⁻¹ C q̇`, which a common mass scale leaves alone), and with the
 /// reference 2 and 4 times slower (the Coriolis and centrifugal torques ¼ and 1/16 as large).
-/// `adjust` is applied to each, as to [`scenarios`].
-pub fn free_motion_study(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<StudyRun>> {
-    run_study(study_plan(adjust)?)
+/// `overrides` are applied to each, as to [`scenarios`].
+pub fn free_motion_study(overrides: &Overrides) -> Result<Vec<StudyRun>> {
+    run_study(study_plan(overrides)?)
 }
 
 impl Reproduction {
@@ -148,17 +160,16 @@ impl Reproduction {
         self.runs.iter().find(|e| e.scenario.name == name)
     }
 
-    fn metrics(&self, name: &str) -> Result<&Metrics> {
-        self.get(name)
-            .map(|e| &e.result.metrics)
-            .ok_or_else(|| SimError::invalid("reproduction", format!("run '{name}' is missing")))
+    /// The run called `name`, or [`ReportError::MissingRun`].
+    pub fn run(&self, name: &str) -> Result<&Experiment> {
+        self.get(name).ok_or_else(|| ReportError::MissingRun { name: name.to_string() })
     }
 }
 
-/// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs). `adjust`
-/// is applied to each (e.g. a step override from the command line).
-pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
-    let mut list = BUILTIN.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>>>()?;
+/// The scenarios [`run_all`] runs: the built-ins, then the baselines (module docs).
+/// `overrides` are applied to each (e.g. a step from the command line, `lwa4 reproduce --dt`).
+pub fn scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
+    let mut list = BUILTIN.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>, SimError>>()?;
     let mut full = Scenario::builtin("free_motion")?;
     full.name = "free_motion_full".into();
     full.description = "free self-motion with N_c = C q̇ + G (the full bias, not the thesis's gravity only)".into();
@@ -174,20 +185,23 @@ pub fn scenarios(adjust: &dyn Fn(&mut Scenario)) -> Result<Vec<Scenario>> {
     calm.controller.clearance = moving.obstacle_scene();
     list.push(calm);
     for s in &mut list {
-        adjust(s);
+        overrides.apply(s)?;
     }
     Ok(list)
 }
 
 /// Runs every scenario of [`scenarios`] and the [`free_motion_study`] in parallel.
-pub fn run_all(adjust: &dyn Fn(&mut Scenario)) -> Result<Reproduction> {
-    let list = scenarios(adjust)?;
-    let plan = study_plan(adjust)?;
+///
+/// The claims table is read first, so a bad row fails before anything runs.
+pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
+    Claims::builtin()?;
+    let list = scenarios(overrides)?;
+    let plan = study_plan(overrides)?;
     let (runs, study) = rayon::join(
         || {
             list.into_par_iter()
                 .map(|scenario| run(&scenario).map(|result| Experiment { scenario, result }))
-                .collect::<Result<Vec<_>>>()
+                .collect::<std::result::Result<Vec<_>, SimError>>()
         },
         || run_study(plan),
     );
@@ -220,362 +234,24 @@ fn relative(path: &Path, base: &Path) -> String {
     parts.join("/")
 }
 
-/// One row of an experiment's table.
-struct Row {
-    what: String,
-    thesis: String,
-    ours: String,
-    holds: Option<bool>,
-}
-
-fn row(what: &str, thesis: &str, ours: String, holds: Option<bool>) -> Row {
-    Row { what: what.into(), thesis: thesis.into(), ours, holds }
-}
-
-fn mm(v: f64) -> String {
-    format!("{:.3} mm", v * 1e3)
-}
-
-fn axes_mm(m: &Metrics) -> String {
-    let e = &m.max_abs_error_m;
-    format!("x {:.3}, y {:.3}, z {:.3} mm", e.x * 1e3, e.y * 1e3, e.z * 1e3)
-}
-
-fn peak_joint(v: &[f64]) -> (usize, f64) {
-    v.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, x)| if x > a.1 { (i, x) } else { a })
-}
-
-/// The largest |q̇_j| over the recorded samples with `t ≤ until`, and when it occurred.
-fn peak(e: &Experiment, joint: usize, until: f64) -> (f64, f64) {
-    let s = &e.result.series;
-    let (mut best, mut tb) = (0.0, 0.0);
-    for i in 0..s.len() {
-        if s.t[i] > until {
-            break;
-        }
-        let v = s.qd.row(i)[joint].abs();
-        if v > best {
-            best = v;
-            tb = s.t[i];
-        }
-    }
-    (best, tb)
-}
-
-/// "|q̇_j| peaks at v rad/s at t s" for the given joints (1-based), over `t ≤ until`.
-fn peaks(e: &Experiment, joints: &[usize], until: f64) -> String {
-    joints
-        .iter()
-        .map(|&j| {
-            let (v, t) = peak(e, j - 1, until);
-            format!("|q̇{j}| {v:.3} rad/s at {t:.2} s")
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// The tables: thesis statement vs our figure, experiment by experiment.
-fn tables(r: &Reproduction) -> Result<Vec<(String, String, Vec<Row>)>> {
-    let free = r.metrics("free_motion")?;
-    let full = r.metrics("free_motion_full")?;
-    let jm = r.metrics("joint_motion_min")?;
-    let sing = r.metrics("singularity")?;
-    let imax = r.metrics("impact_max")?;
-    let imin = r.metrics("impact_min")?;
-    let mut out = vec![];
-
-    let (j, v) = peak_joint(&free.max_joint_speed.per_joint);
-    out.push((
-        "free_motion".to_string(),
-        "§6.3.1, Figs. 6.4–6.6, 6.15".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 0.5 mm (Fig. 6.4)",
-                axes_mm(free),
-                Some(free.max_abs_error_m.max_axis() <= 0.5e-3),
-            ),
-            row(
-                "max joint speed",
-                "up to 1.2 rad/s (Fig. 6.5)",
-                format!("{v:.3} rad/s (joint {}); ‖q̇‖ {:.3} rad/s", j + 1, free.max_joint_speed.overall),
-                Some(v <= 1.2 * 1.1),
-            ),
-            row(
-                "max torque",
-                "up to 15 N·m (Fig. 6.6)",
-                format!("{:.2} N·m", free.max_abs_torque.overall),
-                Some(free.max_abs_torque.overall <= 15.0 * 1.1),
-            ),
-            row(
-                "manipulability",
-                "approaches zero after 12 s (Fig. 6.15)",
-                format!("min {:.4} at t = {:.2} s", free.manipulability_min, free.manipulability_min_time_s),
-                None,
-            ),
-            row(
-                "same run with N_c = C q̇ + G (ours)",
-                "— (the thesis neglects C q̇, §6.1)",
-                format!(
-                    "max ‖e‖ {} (gravity only: {}); max ‖q̇‖ {:.3} rad/s",
-                    mm(full.max_abs_error_m.norm),
-                    mm(free.max_abs_error_m.norm),
-                    full.max_joint_speed.overall
-                ),
-                None,
-            ),
-        ],
-    ));
-
-    out.push((
-        "joint_motion_min".to_string(),
-        "§6.3.2, Figs. 6.7–6.11".to_string(),
-        vec![
-            row(
-                "tracking error",
-                "less than free motion (Fig. 6.7)",
-                format!("max ‖e‖ {} vs {}", mm(jm.max_abs_error_m.norm), mm(free.max_abs_error_m.norm)),
-                Some(jm.max_abs_error_m.norm < free.max_abs_error_m.norm),
-            ),
-            row(
-                "joint motion",
-                "less than free motion (Figs. 6.8, 6.10)",
-                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", jm.max_joint_speed.overall, free.max_joint_speed.overall),
-                Some(jm.max_joint_speed.overall < free.max_joint_speed.overall),
-            ),
-            row(
-                "torque",
-                "less than free motion (Fig. 6.9)",
-                format!("max |τ| {:.2} vs {:.2} N·m", jm.max_abs_torque.overall, free.max_abs_torque.overall),
-                Some(jm.max_abs_torque.overall < free.max_abs_torque.overall),
-            ),
-            row(
-                "subtask error",
-                "bounded (Fig. 6.11)",
-                format!("max ‖ė_N‖ {:.4} rad/s", jm.subtask_error_max),
-                Some(jm.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    out.push((
-        "singularity".to_string(),
-        "§6.3.3, Figs. 6.12–6.16".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 0.2 mm (Fig. 6.12)",
-                axes_mm(sing),
-                Some(sing.max_abs_error_m.max_axis() <= 0.2e-3),
-            ),
-            row(
-                "joint motion",
-                "less than free motion (Fig. 6.13)",
-                format!("max ‖q̇‖ {:.3} vs {:.3} rad/s", sing.max_joint_speed.overall, free.max_joint_speed.overall),
-                Some(sing.max_joint_speed.overall < free.max_joint_speed.overall),
-            ),
-            row(
-                "torque",
-                "smaller than free motion (Fig. 6.14)",
-                format!("max |τ| {:.2} vs {:.2} N·m", sing.max_abs_torque.overall, free.max_abs_torque.overall),
-                Some(sing.max_abs_torque.overall < free.max_abs_torque.overall),
-            ),
-            row(
-                "manipulability",
-                "kept up where free motion's falls (Fig. 6.15)",
-                format!(
-                    "min {:.4} vs {:.4}; mean {:.4} vs {:.4}",
-                    sing.manipulability_min,
-                    free.manipulability_min,
-                    sing.manipulability_mean,
-                    free.manipulability_mean
-                ),
-                Some(sing.manipulability_min > free.manipulability_min),
-            ),
-            row(
-                "subtask error",
-                "bounded (Fig. 6.16)",
-                format!("max ‖ė_N‖ {:.4} rad/s", sing.subtask_error_max),
-                Some(sing.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    let imax_run = r.get("impact_max").expect("checked above");
-    out.push((
-        "impact_max".to_string(),
-        "§6.3.4.1, Figs. 6.17–6.22".to_string(),
-        vec![
-            row(
-                "max tracking error per axis",
-                "≤ 1.5 mm (Fig. 6.17)",
-                axes_mm(imax),
-                Some(imax.max_abs_error_m.max_axis() <= 1.5e-3),
-            ),
-            row(
-                "max torque",
-                "≤ 13 N·m: below free motion, above joint-motion min. (Fig. 6.19)",
-                format!(
-                    "{:.2} N·m (free {:.2}, joint-motion min. {:.2})",
-                    imax.max_abs_torque.overall, free.max_abs_torque.overall, jm.max_abs_torque.overall
-                ),
-                Some(imax.max_abs_torque.overall <= 13.0),
-            ),
-            row(
-                "torque ordering",
-                "free > impact max > joint-motion min. (Fig. 6.19)",
-                format!(
-                    "{:.2} > {:.2} > {:.2}",
-                    free.max_abs_torque.overall, imax.max_abs_torque.overall, jm.max_abs_torque.overall
-                ),
-                Some(
-                    free.max_abs_torque.overall > imax.max_abs_torque.overall
-                        && imax.max_abs_torque.overall > jm.max_abs_torque.overall,
-                ),
-            ),
-            row(
-                "uᵀJJᵀu",
-                "minimised (Fig. 6.20)",
-                format!("mean {:.4} m² vs free {:.4}", imax.impact_index_mean, free.impact_index_mean),
-                Some(imax.impact_index_mean < free.impact_index_mean),
-            ),
-            row(
-                "configuration change",
-                "joints 1 and 3 fast at ≈ 2 s (Fig. 6.18)",
-                format!("peaks in the first 4 s: {}", peaks(imax_run, &[1, 2, 3], 4.0)),
-                None,
-            ),
-            row(
-                "subtask error",
-                "bounded, largest at the change (Fig. 6.22)",
-                format!("max ‖ė_N‖ {:.4} rad/s", imax.subtask_error_max),
-                Some(imax.subtask_error_max.is_finite()),
-            ),
-        ],
-    ));
-
-    let (jt, _) = peak_joint(&imin.max_abs_torque.per_joint);
-    let imin_run = r.get("impact_min").expect("checked above");
-    out.push((
-        "impact_min".to_string(),
-        "§6.3.4.2, Figs. 6.23–6.28".to_string(),
-        vec![
-            row(
-                "uᵀJJᵀu",
-                "maximised; above impact max's (Fig. 6.26)",
-                format!(
-                    "mean {:.4} m² vs free {:.4}, impact max {:.4}",
-                    imin.impact_index_mean, free.impact_index_mean, imax.impact_index_mean
-                ),
-                Some(
-                    imin.impact_index_mean > free.impact_index_mean && imin.impact_index_mean > imax.impact_index_mean,
-                ),
-            ),
-            row(
-                "largest torque",
-                "on joint 2 (Fig. 6.25)",
-                format!("joint {} ({:.2} N·m)", jt + 1, imin.max_abs_torque.overall),
-                Some(jt == 1),
-            ),
-            row(
-                "extended singularity",
-                "approached between 2 and 4 s (Figs. 6.24, 6.28)",
-                format!(
-                    "min manipulability {:.4} at t = {:.2} s",
-                    imin.manipulability_min, imin.manipulability_min_time_s
-                ),
-                None,
-            ),
-            row(
-                "configuration change",
-                "joints 2, 4 and 6 fast between 2 and 4 s (Fig. 6.24)",
-                format!("peaks in the first 5 s: {}", peaks(imin_run, &[2, 4, 6], 5.0)),
-                None,
-            ),
-            row("tracking error", "small; rises during the change (Fig. 6.23)", axes_mm(imin), None),
-        ],
-    ));
-
-    for (name, figs, thesis_v) in [
-        ("obstacle_one", "§6.3.5, Figs. 6.29–6.34 (a)", "v_m = 50, X_o = (0, −0.05, 0.6)"),
-        ("obstacle_two", "§6.3.5, Figs. 6.29–6.34 (b)", "v_m = 30, two points"),
-    ] {
-        let m = r.metrics(name)?;
-        let b = r.metrics(&format!("{name}_free"))?;
-        let c = m.min_clearance_m.unwrap_or(f64::NAN);
-        let cb = b.min_clearance_m.unwrap_or(f64::NAN);
-        out.push((
-            name.to_string(),
-            figs.to_string(),
-            vec![
-                row("parameters", thesis_v, "the same (point obstacles, line links, eq. 5.41)".into(), None),
-                row("tracking error", "bounded (Fig. 6.30)", axes_mm(m), Some(m.max_abs_error_m.norm.is_finite())),
-                row(
-                    "joint speeds",
-                    "larger than in the previous runs (Fig. 6.31)",
-                    format!(
-                        "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
-                        m.max_joint_speed.overall, jm.max_joint_speed.overall
-                    ),
-                    Some(m.max_joint_speed.overall > jm.max_joint_speed.overall),
-                ),
-                row(
-                    "collision",
-                    "none (Fig. 6.34)",
-                    format!("min clearance {} (free motion: {})", mm(c), mm(cb)),
-                    Some(c > 0.0 && c > cb),
-                ),
-                row(
-                    "subtask error",
-                    "bounded, small (Fig. 6.33)",
-                    format!("max ‖ė_N‖ {:.4} rad/s", m.subtask_error_max),
-                    Some(m.subtask_error_max.is_finite()),
-                ),
-            ],
-        ));
-    }
-
-    let m = r.metrics("obstacle_moving")?;
-    let f = r.metrics("obstacle_moving_free")?;
-    let calm = r.metrics("obstacle_moving_calm")?;
-    let clear = |m: &Metrics| m.min_clearance_m.unwrap_or(f64::NAN);
-    out.push((
-        "obstacle_moving".to_string(),
-        "ours (the thesis's runs are static, §6.3.5)".to_string(),
-        vec![
-            row(
-                "collision",
-                "— (no moving-obstacle run)",
-                format!(
-                    "min clearance {} at t = {:.2} s; without avoidance: free motion {}, joint-motion min. {}",
-                    mm(clear(m)),
-                    m.min_clearance_time_s.unwrap_or(f64::NAN),
-                    mm(clear(f)),
-                    mm(clear(calm))
-                ),
-                Some(clear(m) > 0.0 && clear(f) < 0.0 && clear(calm) < 0.0),
-            ),
-            row("tracking error", "—", axes_mm(m), None),
-            row(
-                "joint speeds",
-                "—",
-                format!(
-                    "max ‖q̇‖ {:.3} rad/s (joint-motion min. {:.3})",
-                    m.max_joint_speed.overall, jm.max_joint_speed.overall
-                ),
-                None,
-            ),
-        ],
-    ));
-    Ok(out)
-}
-
-/// The thesis's error bound for free motion, m (Fig. 6.4).
+/// The thesis's error bound for free motion, m (Fig. 6.4; the bound of the table's
+/// `free_motion / max tracking error per axis` row): where the error onset is.
 const THESIS_ERROR_BOUND: f64 = 0.5e-3;
-/// The thesis's largest free-motion joint speed, rad/s (Fig. 6.5).
+/// The thesis's largest free-motion joint speed, rad/s (Fig. 6.5; the bound of the table's
+/// `free_motion / max joint speed` row, without its tolerance): where the speed onset is.
 const THESIS_SPEED: f64 = 1.2;
 /// Path time of the reference's first corner, s (DESIGN §5).
 const FIRST_CORNER: f64 = 4.0;
+/// Two slowed-down runs leave the thesis's speed "at the same point of the path" when their
+/// onsets (path time) are within this fraction of the thesis-speed run's (ours: the onsets
+/// differ by far less, 10.03 s at every speed).
+const SAME_PLACE: f64 = 0.05;
+/// ... and have "the same null-space motion" when λ‖P q̇‖ at the first corner is within
+/// this fraction of the thesis-speed run's (ours: 0.1115 vs 0.1116 rad/s).
+const SAME_NULL_SPEED: f64 = 0.01;
+/// Joint positions within this, rad, of the thesis's set-up are reported as "nothing"
+/// changed by a common mass scale (round-off; otherwise "little").
+const SAME_POSITION: f64 = 1e-9;
 
 /// How and when one free-motion run leaves the thesis's figures. Times are path times
 /// `t / λ` (the same point of the reference path whatever its speed).
@@ -603,12 +279,7 @@ struct Divergence {
 
 /// `σ_min` of the 3 × n position Jacobian: √ of the smallest eigenvalue of `J Jᵀ`.
 fn sigma_min(robot: &lwa4_kin::Robot, ws: &mut lwa4_kin::Workspace, q: &[f64]) -> Result<f64> {
-    let j = lwa4_kin::tool_jacobian(robot, ws, q)?;
-    let mut a = nalgebra::Matrix3::<f64>::zeros();
-    for c in 0..q.len() {
-        let col = lwa4_kin::math::Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-        a += col * col.transpose();
-    }
+    let a = lwa4_kin::math::jjt(lwa4_kin::tool_jacobian(robot, ws, q)?);
     Ok(a.symmetric_eigenvalues().min().max(0.0).sqrt())
 }
 
@@ -663,10 +334,8 @@ fn seconds(t: Option<f64>) -> String {
 /// The free-motion section's explanation: why our free self-motion leaves the thesis's
 /// figures, from the free-motion, full-bias and [`free_motion_study`] runs.
 fn free_motion_findings(r: &Reproduction) -> Result<String> {
-    let free = r.get("free_motion").ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion' is missing"))?;
-    let full = r
-        .get("free_motion_full")
-        .ok_or_else(|| SimError::invalid("reproduction", "run 'free_motion_full' is missing"))?;
+    let free = r.run("free_motion")?;
+    let full = r.run("free_motion_full")?;
     let robot = free.scenario.robot.build()?;
     let base = divergence(&free.result.series, &robot, 1.0)?;
     let calm = divergence(&full.result.series, &robot, 1.0)?;
@@ -755,7 +424,7 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
             "Scaling every mass of controller and plant together changes {} (joint positions within {worst:.1e} rad) \
              while ‖C q̇‖ scales with the masses: the closed loop sees the neglected term as M⁻¹ C q̇, which a common \
              mass scale leaves alone, so its size in N·m is no measure of its effect.",
-            if worst < 1e-9 { "nothing" } else { "little" }
+            if worst < SAME_POSITION { "nothing" } else { "little" }
         ));
     }
     // rows[1..] are the study runs, in order.
@@ -770,12 +439,12 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
         let at = |f: &dyn Fn(&Divergence) -> String| -> String {
             slowed.iter().map(|(l, d)| format!("{} at {l} × slower", f(d))).collect::<Vec<_>>().join(", ")
         };
-        let same_place = slowed.iter().all(|(_, d)| d.onset_speed.is_some_and(|t| (t - t0).abs() < 0.05 * t0));
+        let same_place = slowed.iter().all(|(_, d)| d.onset_speed.is_some_and(|t| (t - t0).abs() < SAME_PLACE * t0));
         let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => (a - b).abs() / b,
             _ => f64::INFINITY,
         };
-        let same_null = slowed.iter().all(|(_, d)| rel(d.null_speed_corner, base.null_speed_corner) < 0.01);
+        let same_null = slowed.iter().all(|(_, d)| rel(d.null_speed_corner, base.null_speed_corner) < SAME_NULL_SPEED);
         let corner = |d: &Divergence| d.null_speed_corner.map_or("—".to_string(), |v| format!("{v:.4} rad/s"));
         if same_place && same_null {
             text.push(format!(
@@ -833,7 +502,7 @@ fn free_motion_findings(r: &Reproduction) -> Result<String> {
 
 /// A figure embedded in the report.
 enum Figure {
-    /// One of the run's own plots (a file stem of [`crate::record::write_plots`]).
+    /// One of the run's own plots (a file stem of [`lwa4_sim::record::write_plots`]).
     Own(&'static str),
     /// One quantity of several runs on one axis: file stem, title, quantity, (legend, run).
     Compare(&'static str, &'static str, Quantity, &'static [(&'static str, &'static str)]),
@@ -939,8 +608,8 @@ pub fn figure_dir(report: &Path) -> PathBuf {
     report.with_extension("")
 }
 
-fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
-    move |e| SimError::Io { path: path.display().to_string(), reason: e.to_string() }
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |e| ReportError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
 
 /// Removes the `.png` files directly in `dir` (a figure directory this module manages), so a
@@ -1016,6 +685,8 @@ fn draw_figures(r: &Reproduction, fig_dir: &Path) -> Result<Vec<SectionFigures>>
 /// `docs/reproduction.md`), linked relative to the report, so the report and its figures can
 /// be committed together. Returns the report text.
 pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &SaveOptions) -> Result<String> {
+    // The table first: a bad row fails before anything is written.
+    let claims = Claims::builtin()?;
     r.runs
         .par_iter()
         .try_for_each(|e| save(&e.result, &e.scenario, &out_dir.join(&e.scenario.name), options).map(|_| ()))?;
@@ -1077,10 +748,14 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
          (`lwa4 run NAME` runs one alone).\n",
         rayon::current_num_threads()
     );
-    for (name, figs, rows) in tables(r)? {
-        let e = r.get(&name).expect("tables only name runs that exist");
+    let runs =
+        claims::Runs::new(r.runs.iter().map(|e| (e.scenario.name.as_str(), &e.result.metrics, &e.result.series)))?;
+    for section in &claims.sections {
+        let name = &section.run;
+        let e = r.run(name)?;
+        let rows = section.claims.iter().map(|c| c.evaluate(&runs)).collect::<Result<Vec<_>>>()?;
         let _ = writeln!(md, "## `{name}` — {}\n", e.scenario.description);
-        let _ = writeln!(md, "Thesis: {figs}.\n");
+        let _ = writeln!(md, "Thesis: {}.\n", section.thesis);
         let _ = writeln!(md, "| | the thesis reports | ours | |");
         let _ = writeln!(md, "|---|---|---|---|");
         for r in rows {
@@ -1096,7 +771,7 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
         if name == "free_motion" && !r.study.is_empty() {
             md.push_str(&free_motion_findings(r)?);
         }
-        if let Some((_, list)) = section_figures.iter().find(|(n, _)| *n == name) {
+        if let Some((_, list)) = section_figures.iter().find(|(n, _)| n == name) {
             for (alt, p) in list {
                 let _ = writeln!(md, "![{alt}]({})\n", link(p));
             }
@@ -1116,6 +791,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_findings_use_the_tables_bounds() {
+        let claims = Claims::builtin().unwrap();
+        let bound = |claim: &str| {
+            let c = claims.sections[0].claims.iter().find(|c| c.claim == claim).unwrap();
+            match c.check[..] {
+                [claims::Comparison { with: Some(claims::Bound::Value(b)), .. }] => b,
+                _ => panic!("{claim}: one comparison with a bound"),
+            }
+        };
+        assert_eq!(claims.sections[0].run, "free_motion");
+        assert_eq!(bound("max tracking error per axis"), THESIS_ERROR_BOUND);
+        assert_eq!(bound("max joint speed"), THESIS_SPEED);
+    }
+
+    #[test]
+    fn a_missing_run_or_an_unwritable_figure_directory_is_a_typed_error() {
+        let empty = Reproduction { runs: vec![], study: vec![] };
+        let dir = std::env::temp_dir().join(format!("lwa4-report-errors-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let no_plots = SaveOptions { mcap: false, plots: false };
+        let e = write_report(&empty, &dir.join("out"), &dir.join("r.md"), &no_plots).unwrap_err();
+        assert!(matches!(&e, ReportError::MissingRun { name } if name == "free_motion"), "{e:?}");
+        assert!(!dir.join("r.md").exists(), "nothing is written without the runs");
+        // The figures' directory would sit under a regular file.
+        let file = dir.join("a-file");
+        std::fs::write(&file, "").unwrap();
+        let plots = SaveOptions { mcap: false, plots: true };
+        let e = write_report(&empty, &dir.join("out"), &file.join("r.md"), &plots).unwrap_err();
+        assert!(matches!(e, ReportError::Io { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("cannot access"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn relative_links() {
         assert_eq!(relative(Path::new("out/a/b.png"), Path::new("docs")), "../out/a/b.png");
         assert_eq!(relative(Path::new("docs/r/a.png"), Path::new("docs")), "r/a.png");
@@ -1125,7 +834,7 @@ mod tests {
 
     #[test]
     fn the_reproduction_runs_the_eight_and_their_baselines() {
-        let list = scenarios(&|_| {}).unwrap();
+        let list = scenarios(&Overrides::default()).unwrap();
         let names: Vec<_> = list.iter().map(|s| s.name.as_str()).collect();
         for b in BUILTIN {
             assert!(names.contains(&b));

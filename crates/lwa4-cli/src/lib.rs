@@ -1,0 +1,229 @@
+//! # lwa4-cli: the `lwa4` command line
+//!
+//! ```text
+//! lwa4 list                         the built-in scenarios
+//! lwa4 run impact_max               run one, print its metrics, write out/impact_max/
+//! lwa4 run my.json --dt 0.01        a scenario file, with overrides
+//! lwa4 show impact_max > my.json    a scenario as JSON, to copy and edit
+//! lwa4 show free_motion --dt 0.02   ... with overrides applied, as `run` would run it
+//! lwa4 reproduce                    all eight, and docs/reproduction.md with its figures
+//! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
+//! ```
+//!
+//! | concern | module |
+//! |---|---|
+//! | subcommands and flags (clap) | [`args`] |
+//! | enum flags by their serde names (`--integrator rk4`, `--model full`) | [`names`] |
+//! | the progress bar of a long run (indicatif) | [`progress`] |
+//! | running a subcommand, one-line errors | this module, [`main`] |
+//!
+//! The simulation is `lwa4-sim`'s and the report `lwa4-report`'s; the override flags
+//! (`--dt`, `--duration`, `--model`, `--integrator`) go through [`lwa4_sim::Overrides`],
+//! the rule Python's keyword overrides follow too. The binary itself lives in the root
+//! package `lwa4` (`src/bin/lwa4.rs`, one line calling [`main`]), so from the repository
+//! root `cargo run --release -- list` and `cargo install --path .` work. With the `live`
+//! feature, `lwa4 run NAME --live` streams the run to the Foxglove app.
+//!
+//! Errors are one line on stderr and exit code 2, never a backtrace.
+
+#![warn(missing_docs)]
+
+pub mod args;
+pub mod names;
+pub mod progress;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+#[cfg(feature = "live")]
+use std::time::Duration;
+use std::time::Instant;
+
+use clap::Parser;
+use lwa4_report::ReportError;
+use lwa4_sim::{Overrides, SaveOptions, Scenario, SimError};
+
+use crate::args::{Cli, Command};
+use crate::progress::run_with_bar;
+
+/// Why a subcommand failed: the simulator's or the report's error.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A scenario, a run or its output failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The reproduction report failed.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+/// Runs `s` at real-time speed, publishing every recorded sample to the Foxglove app.
+#[cfg(feature = "live")]
+fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
+    let mut sim = lwa4_sim::Simulation::new(s)?;
+    let mut view = lwa4_sim::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
+    eprintln!("live view: connect the Foxglove app to ws://127.0.0.1:{} (Ctrl-C stops)", view.port());
+    let started = Instant::now();
+    let mut published = 0;
+    loop {
+        let more = sim.step()?;
+        while published < sim.series().len() {
+            // Real time: wait until the wall clock reaches the sample's time.
+            let t = sim.series().t[published];
+            let wait = Duration::from_secs_f64(t).saturating_sub(started.elapsed());
+            std::thread::sleep(wait);
+            view.publish(sim.series(), published)?;
+            published += 1;
+        }
+        if !more {
+            break;
+        }
+    }
+    view.stop();
+    Ok(sim.finish())
+}
+
+/// Writes `text` to stdout; a closed pipe (`lwa4 urdf | head`) is not an error.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}
+
+macro_rules! say {
+    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `name_or_path` with `overrides` applied.
+fn resolve(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, SimError> {
+    let mut s = Scenario::resolve(name_or_path)?;
+    overrides.apply(&mut s)?;
+    Ok(s)
+}
+
+fn run(command: Command) -> Result<(), CliError> {
+    match command {
+        Command::List => {
+            for name in lwa4_sim::BUILTIN {
+                let s = Scenario::builtin(name)?;
+                say!("{name:<18} {}", s.description);
+            }
+        }
+        #[cfg_attr(not(feature = "live"), allow(unused_variables))]
+        Command::Run {
+            scenario,
+            overrides,
+            out,
+            no_mcap,
+            no_plots,
+            json,
+            #[cfg(feature = "live")]
+            live,
+            #[cfg(feature = "live")]
+            port,
+        } => {
+            // Validated once, when the simulation starts.
+            let s = resolve(&scenario, &overrides.overrides())?;
+            #[cfg(feature = "live")]
+            let result = if live { run_live(&s, port)? } else { run_with_bar(&s)? };
+            #[cfg(not(feature = "live"))]
+            let result = run_with_bar(&s)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+            let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            if json {
+                let text = serde_json::to_string_pretty(&result.metrics)
+                    .map_err(|e| SimError::Parse { what: "metrics (to JSON)".into(), reason: e.to_string() })?;
+                say!("{text}");
+            } else {
+                emit(&result.metrics.table());
+                say!(
+                    "  wrote {} ({} plots{})",
+                    saved.dir.display(),
+                    saved.plots.len(),
+                    if saved.mcap.is_some() { ", run.mcap" } else { "" }
+                );
+            }
+        }
+        Command::Show { scenario, overrides, toml, json: _ } => {
+            let s = resolve(&scenario, &overrides.overrides())?;
+            s.validate()?;
+            say!("{}", if toml { s.to_toml()? } else { s.to_json()? });
+        }
+        Command::Reproduce { out, report, dt, no_mcap, no_plots } => {
+            let overrides = Overrides { dt, ..Overrides::default() };
+            let started = Instant::now();
+            let repro = lwa4_report::run_all(&overrides)?;
+            lwa4_report::write_report(&repro, &out, &report, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            for e in &repro.runs {
+                let m = &e.result.metrics;
+                say!(
+                    "{:<22} max |e| {:8.3} mm  max ‖q̇‖ {:6.3} rad/s  {:.3} s",
+                    e.scenario.name,
+                    m.max_abs_error_m.max_axis() * 1e3,
+                    m.max_joint_speed.overall,
+                    m.wall_time_s
+                );
+            }
+            let figures = if no_plots {
+                String::new()
+            } else {
+                format!(" (figures in {}/)", lwa4_report::figure_dir(&report).display())
+            };
+            say!(
+                "wrote {}{figures} and {}/ in {:.1} s",
+                report.display(),
+                out.display(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+        Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
+    }
+    Ok(())
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Parses the command line (`std::env::args`), runs the subcommand and returns the exit
+/// code: success, or 2 after one line on stderr for bad arguments, bad input or a failed run.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(2);
+            }
+            // One line: clap's first line ("error: …") and the valid names if it lists them,
+            // without the usage block.
+            let text = e.render().to_string();
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: invalid arguments");
+            let names = text.lines().map(str::trim).find(|l| l.starts_with("[possible values:"));
+            eprintln!("{}{} (see lwa4 --help)", first.trim_end(), names.map_or(String::new(), |n| format!(" {n}")));
+            return ExitCode::from(2);
+        }
+    };
+    // A panic is a bug; still, the user sees one line and exit code 2, no backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        eprintln!("error: internal error (please report): {}", one_line(&msg));
+    }));
+    match std::panic::catch_unwind(|| run(cli.command)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {}", one_line(&e.to_string()));
+            ExitCode::from(2)
+        }
+        Err(_) => ExitCode::from(2),
+    }
+}
