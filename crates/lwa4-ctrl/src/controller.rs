@@ -265,9 +265,13 @@ impl Controller {
 
     /// Reports clearances against `spheres` (with link capsules of `link_radius`) instead
     /// of the objective's obstacles — e.g. to measure a free-motion run against the
-    /// obstacles of an avoidance run. Does not change the control law.
+    /// obstacles of an avoidance run. Does not change the control law. The link segments
+    /// are the objective's (shared) when it has obstacles, else computed here.
     pub fn set_clearance_monitor(&mut self, spheres: Vec<Sphere>, link_radius: f64) -> Result<()> {
-        let scene = ObstacleScene::new(&self.robot, spheres, link_radius)?;
+        let scene = match self.clearance_scene() {
+            Some(s) => s.with_spheres(spheres, link_radius)?,
+            None => ObstacleScene::new(&self.robot, spheres, link_radius)?,
+        };
         self.out.clearance = vec![f64::INFINITY; scene.pairs().len()];
         self.out.min_clearance = f64::INFINITY;
         self.monitor = Some(scene);

@@ -10,6 +10,12 @@
 //! An [`ObstacleScene`] holds the segments of one robot and a list of spheres and updates
 //! the geometry of every (segment, sphere) pair from the kinematic stages of a workspace,
 //! without allocating. Pair `(i, j)` (segment i, sphere j) is at index `i · n_spheres + j`.
+//!
+//! The segments are computed once per robot ([`link_segments`] runs forward kinematics
+//! at `q = 0`) and shared: [`ObstacleScene::with_spheres`] makes a scene of the same
+//! segments with other obstacles without recomputing them (the controller's clearance
+//! monitor and the simulator's recorder build theirs from the objective's scene that way),
+//! and [`ObstacleScene::shared_segments`] hands them out.
 
 mod distance;
 mod segments;
@@ -19,6 +25,8 @@ pub use distance::{DEGENERATE_DISTANCE, PairGeometry, fallback_direction, pair_g
 pub use segments::{COINCIDENT_TOLERANCE, LinkSegment, link_segments};
 pub use sphere::{ObstacleMotion, Sphere};
 
+use std::sync::Arc;
+
 use lwa4_kin::{Robot, Workspace};
 
 use crate::error::{Result, check_nonneg};
@@ -26,7 +34,7 @@ use crate::error::{Result, check_nonneg};
 /// The link segments of a robot, a set of spheres and the geometry of every pair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObstacleScene {
-    segments: Vec<LinkSegment>,
+    segments: Arc<[LinkSegment]>,
     spheres: Vec<Sphere>,
     link_radius: f64,
     pairs: Vec<PairGeometry>,
@@ -38,18 +46,38 @@ impl ObstacleScene {
     /// `spheres`.
     pub fn new(robot: &Robot, spheres: Vec<Sphere>, link_radius: f64) -> Result<ObstacleScene> {
         check_nonneg("link radius", link_radius)?;
-        let segments = link_segments(robot)?;
+        ObstacleScene::build(link_segments(robot)?.into(), robot.dof(), spheres, link_radius)
+    }
+
+    /// A scene of the same robot's link segments (shared, not recomputed) with other
+    /// `spheres` and capsule radius `link_radius` (m, ≥ 0).
+    pub fn with_spheres(&self, spheres: Vec<Sphere>, link_radius: f64) -> Result<ObstacleScene> {
+        check_nonneg("link radius", link_radius)?;
+        ObstacleScene::build(self.segments.clone(), self.dof, spheres, link_radius)
+    }
+
+    fn build(
+        segments: Arc<[LinkSegment]>,
+        dof: usize,
+        spheres: Vec<Sphere>,
+        link_radius: f64,
+    ) -> Result<ObstacleScene> {
         let mut pairs = Vec::with_capacity(segments.len() * spheres.len());
         for (i, s) in segments.iter().enumerate() {
             for j in 0..spheres.len() {
                 pairs.push(PairGeometry { segment: i, sphere: j, link: s.link, ..PairGeometry::default() });
             }
         }
-        Ok(ObstacleScene { segments, spheres, link_radius, pairs, dof: robot.dof() })
+        Ok(ObstacleScene { segments, spheres, link_radius, pairs, dof })
     }
 
     /// The link segments.
     pub fn segments(&self) -> &[LinkSegment] {
+        &self.segments
+    }
+
+    /// The link segments as a shared handle (cloning it copies no segment).
+    pub fn shared_segments(&self) -> &Arc<[LinkSegment]> {
         &self.segments
     }
 
