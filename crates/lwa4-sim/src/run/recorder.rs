@@ -1,0 +1,310 @@
+//! The **record** stage: measures at the step's start, full-rate metrics, the series.
+//!
+//! [`Recorder::record`] runs once per step, after the first Runge–Kutta stage, at the
+//! step's start `(t, q, q̇)`; it reads the plant's workspace (left at that state by the
+//! first stage), the applied `τ` and the controller's last output, and writes the
+//! [`MetricsAccumulator`] (every step) and the [`Series`] (every record interval, and the
+//! final point):
+//!
+//! | measure | from |
+//! |---|---|
+//! | tool point `x` | the plant's position stage |
+//! | `J` (position rows) | the controller's workspace when it has just evaluated at this `(t, q)` ([`ClosedLoop::evaluated_at`]), else the plant's state |
+//! | `x_d`, `e = x_d − x` | the controller's output when it has just evaluated here, else the trajectory |
+//! | manipulability `√det(J Jᵀ)` (eq. 5.27), `uᵀ J Jᵀ u` (eq. 5.34) | `J` |
+//! | clearance of every (link segment, obstacle) pair | see below |
+//! | `τ`, `ė_N`, objective `f` | the controller's last evaluation (at the step's start in continuous mode, at the last update under a hold) |
+//! | link frames, obstacle centres (series only) | the plant's position stage, the obstacles' motion at `t` |
+//!
+//! **Clearances.** The scene measured is the scenario's [`Scenario::obstacle_scene`]: the
+//! controller's `clearance` scene, else the objective's obstacles. When the obstacle
+//! objective's scene is that very scene (same spheres, same link radius) and the
+//! controller has just evaluated at this `(t, q)`, its [`StepOutput::clearance`] holds
+//! the distances the record stage needs (same positions, same code: bitwise the same), and
+//! they are read from there; otherwise — between updates of a zero-order hold, or in a
+//! free-motion baseline whose controller has no obstacle objective — the recorder updates
+//! its own [`ObstacleScene`] from the plant's workspace. Both scenes share one set of
+//! link segments (computed once per run, [`ObstacleScene::with_spheres`]), as do the
+//! capsules of the [`RunInfo`].
+//!
+//! Everything is allocated in [`Recorder::new`]: the series for every sample it will hold,
+//! the rows it copies into it, the scene.
+//!
+//! [`StepOutput::clearance`]: lwa4_ctrl::StepOutput::clearance
+//! [`Scenario::obstacle_scene`]: crate::Scenario::obstacle_scene
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use lwa4_ctrl::{Controller, ObstacleScene, Trajectory};
+use lwa4_kin::math::{Mat3, Vec3, iso_rot};
+use lwa4_kin::{Robot, tool_jacobian_from_state};
+use nalgebra::{Rotation3, UnitQuaternion};
+
+use super::closed_loop::ClosedLoop;
+use super::lap;
+use crate::error::Result;
+use crate::metrics::{Metrics, MetricsAccumulator, Sample};
+use crate::record::{LinkSegment, RunInfo, SegmentEnd};
+use crate::scenario::Scenario;
+use crate::series::Series;
+
+/// Measures, metrics and the series of a run. See the [module docs](self).
+pub(super) struct Recorder {
+    /// Scenario name (of the metrics).
+    name: String,
+    /// The recorded samples.
+    pub(super) series: Series,
+    acc: MetricsAccumulator,
+    /// The obstacles clearances are measured against, with the link segments (None: no
+    /// obstacles).
+    scene: Option<ObstacleScene>,
+    /// True when the controller's obstacle scene is `scene` (same spheres and radius): its
+    /// clearances are then read whenever it has just evaluated at the recorded `(t, q)`.
+    controller_clearances: bool,
+    trajectory: Arc<dyn Trajectory>,
+    /// Direction `u` of `uᵀ J Jᵀ u`.
+    u: Vec3,
+    /// The recorder's own clearances (when not read from the controller), one per pair.
+    clearance: Vec<f64>,
+    /// One row of `Series::frames`, 7(n + 1).
+    frame_row: Vec<f64>,
+    /// Rotation and origin of every link frame `L_k` in its body frame `B_k`.
+    link_frames: Vec<(Mat3, Vec3)>,
+    /// One row of `Series::obstacles`, 3 per sphere.
+    obstacle_row: Vec<f64>,
+    record_interval: f64,
+    /// `1e-9 · dt`: the tolerance of the time comparisons.
+    eps: f64,
+    duration: f64,
+    /// Series samples so far: the next is due at `records · record_interval`.
+    records: usize,
+    last_record_t: f64,
+    /// What the outputs read.
+    pub(super) info: RunInfo,
+    joint_names: Vec<String>,
+    pair_labels: Vec<String>,
+    /// Wall time of the record stage, s.
+    pub(super) record_time: f64,
+}
+
+fn segment_end(frame: Option<usize>) -> (SegmentEnd, String) {
+    match frame {
+        Some(k) => (SegmentEnd::Frame(k), format!("O{k}")),
+        None => (SegmentEnd::Tool, "tool".into()),
+    }
+}
+
+impl Recorder {
+    /// The recorder of `scenario` for `robot` (the controller's model) and the
+    /// `controller` built from it.
+    pub(super) fn new(scenario: &Scenario, robot: &Robot, controller: &Controller) -> Result<Recorder> {
+        let n = robot.dof();
+        let scene_spec = scenario.obstacle_scene();
+        let ctrl_scene = controller.clearance_scene();
+        // One set of link segments per run: the controller's when it has a scene.
+        let scene = match (&scene_spec, ctrl_scene) {
+            (Some(s), Some(c)) => Some(c.with_spheres(s.build_spheres()?, s.link_radius)?),
+            (Some(s), None) => Some(ObstacleScene::new(robot, s.build_spheres()?, s.link_radius)?),
+            (None, _) => None,
+        };
+        let controller_clearances = match (&scene, ctrl_scene) {
+            (Some(s), Some(c)) => {
+                s.spheres() == c.spheres()
+                    && s.link_radius() == c.link_radius()
+                    && controller.output().clearance.len() == s.pairs().len()
+            }
+            _ => false,
+        };
+        let segs: Arc<[lwa4_ctrl::LinkSegment]> = match &scene {
+            Some(s) => s.shared_segments().clone(),
+            None => lwa4_ctrl::link_segments(robot)?.into(),
+        };
+        let link_radius = scene_spec.as_ref().map_or(0.0, |s| s.link_radius);
+        let segments: Vec<LinkSegment> = segs
+            .iter()
+            .map(|s| {
+                let (from, a) = segment_end(Some(s.from_frame));
+                let (to, b) = segment_end(s.to_frame);
+                LinkSegment { label: format!("{a}-{b}"), from, to, radius: link_radius }
+            })
+            .collect();
+        let spheres = scene.as_ref().map_or(0, |s| s.spheres().len());
+        let obstacle_names: Vec<String> = (1..=spheres).map(|j| format!("obstacle{j}")).collect();
+        let pair_labels: Vec<String> = scene
+            .as_ref()
+            .map(|s| {
+                s.pairs()
+                    .iter()
+                    .map(|p| format!("{}/{}", segments[p.segment].label, obstacle_names[p.sphere]))
+                    .collect()
+            })
+            .unwrap_or_default();
+
+        let sim = &scenario.sim;
+        let capacity = (sim.duration / sim.record_interval + 1e-9).floor() as usize + 2;
+        let mut series = Series::with_capacity(n, spheres, pair_labels.clone(), capacity);
+        series.obstacle_radii =
+            scene.as_ref().map_or_else(Vec::new, |s| s.spheres().iter().map(|s| s.radius()).collect());
+        let joint_names = robot.joint_names();
+        let u = controller.config().compatibility_direction;
+        let (objective_label, objective_unit) = objective_label(scenario);
+        let info = RunInfo {
+            name: scenario.name.clone(),
+            title: if scenario.description.is_empty() { scenario.name.clone() } else { scenario.description.clone() },
+            joint_names: joint_names.clone(),
+            dt_record: sim.record_interval,
+            segments,
+            desired_path: Vec::new(),
+            obstacle_names,
+            objective_label,
+            objective_unit,
+            impact_direction: Some([u.x, u.y, u.z]),
+        };
+        Ok(Recorder {
+            name: scenario.name.clone(),
+            series,
+            acc: MetricsAccumulator::new(robot.limits(), pair_labels.len()),
+            scene,
+            controller_clearances,
+            trajectory: controller.trajectory().clone(),
+            u,
+            clearance: vec![0.0; pair_labels.len()],
+            frame_row: vec![0.0; 7 * (n + 1)],
+            link_frames: robot.links().iter().map(|l| (iso_rot(&l.frame), l.frame.translation.vector)).collect(),
+            obstacle_row: vec![0.0; 3 * spheres],
+            record_interval: sim.record_interval,
+            eps: 1e-9 * sim.dt,
+            duration: sim.duration,
+            records: 0,
+            last_record_t: f64::NEG_INFINITY,
+            info,
+            joint_names,
+            pair_labels,
+            record_time: 0.0,
+        })
+    }
+
+    /// Time of the next series sample, s.
+    pub(super) fn next_record_time(&self) -> f64 {
+        self.records as f64 * self.record_interval
+    }
+
+    /// Gives the last sample its time weight: the length `h` of the step that followed it.
+    pub(super) fn weigh(&mut self, h: f64) {
+        self.acc.weigh(h);
+    }
+
+    /// The **record** stage at `(t, y)`, the state the first stage left in `sys`'s plant:
+    /// measures, full-rate metrics, and a series sample when one is due.
+    pub(super) fn record(&mut self, t: f64, y: &[f64], sys: &mut ClosedLoop) -> Result<()> {
+        let mut clock = sys.timers.is_some().then(Instant::now);
+        let n = sys.n;
+        let (q, qd) = y.split_at(n);
+        // The controller has just evaluated at this very (t, q) — every step in continuous
+        // mode, at each update under a hold — so its J, x_d and clearances are the plant's
+        // (same kinematic model, same code: bitwise the same numbers); else compute them.
+        let shared = sys.evaluated_at(t, q);
+        let out = sys.controller.output();
+        let (robot, ws) = sys.plant.parts_mut();
+        // Tool point and J of the plant (its position stage is at q already).
+        let j = if shared { &sys.controller.workspace().jacobian } else { tool_jacobian_from_state(robot, ws) };
+        // A = J Jᵀ of the position rows: manipulability √det A (eq. 5.27), uᵀ A u (eq. 5.34).
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        for c in 0..n {
+            let col = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
+            a += col * col.transpose();
+        }
+        let manipulability = a.determinant().max(0.0).sqrt();
+        let impact_index = self.u.dot(&(a * self.u));
+        let x = ws.tool;
+        let x_d = if shared { out.x_d } else { self.trajectory.sample(t).x };
+        let e = x_d - x;
+        // Clearances: the controller's, just computed at this (t, q), or our own scene's.
+        let clearance: &[f64] = match self.scene.as_mut() {
+            Some(_) if shared && self.controller_clearances => &out.clearance,
+            Some(scene) => {
+                scene.update(ws, t);
+                for (c, p) in self.clearance.iter_mut().zip(scene.pairs()) {
+                    *c = p.distance;
+                }
+                &self.clearance
+            }
+            None => &self.clearance,
+        };
+        self.acc.sample(&Sample {
+            t,
+            q,
+            qd,
+            tau: &sys.tau,
+            e: [e.x, e.y, e.z],
+            e_n: out.e_n_dot.as_slice(),
+            manipulability,
+            impact_index,
+            objective: out.objective,
+            clearance,
+        });
+        let due = t >= self.records as f64 * self.record_interval - self.eps;
+        let last = self.duration - t <= self.eps && t > self.last_record_t;
+        if due || last {
+            let s = &mut self.series;
+            s.t.push(t);
+            s.q.push(q);
+            s.qd.push(qd);
+            s.tau.push(&sys.tau);
+            s.x.push(x.as_slice());
+            s.x_d.push(x_d.as_slice());
+            s.e.push(e.as_slice());
+            s.e_n.push(out.e_n_dot.as_slice());
+            s.manipulability.push(manipulability);
+            s.impact_index.push(impact_index);
+            s.objective.push(out.objective);
+            s.clearance.push(clearance);
+            // World link frames L_k = B_k · frame_k: origin and unit quaternion (i, j, k, w).
+            self.frame_row[..7].copy_from_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+            for (k, (fr, ft)) in self.link_frames.iter().enumerate() {
+                let b = k + 1;
+                let p = ws.pos[b] + ws.rot[b] * ft;
+                let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(ws.rot[b] * fr));
+                let c = r.coords;
+                self.frame_row[7 * b..7 * b + 7].copy_from_slice(&[p.x, p.y, p.z, c.x, c.y, c.z, c.w]);
+            }
+            s.frames.push(&self.frame_row);
+            if let Some(scene) = &self.scene {
+                for (k, sph) in scene.spheres().iter().enumerate() {
+                    let c = sph.position(t);
+                    self.obstacle_row[3 * k..3 * k + 3].copy_from_slice(c.as_slice());
+                }
+                s.obstacles.push(&self.obstacle_row);
+            }
+            self.last_record_t = t;
+            while self.records as f64 * self.record_interval <= t + self.eps {
+                self.records += 1;
+            }
+        }
+        self.record_time += lap(&mut clock);
+        Ok(())
+    }
+
+    /// The metrics of the samples so far (the caller adds the counts and times), the
+    /// series and the run info.
+    pub(super) fn finish(self) -> (Metrics, Series, RunInfo) {
+        let metrics = self.acc.finish(&self.name, &self.joint_names, &self.pair_labels);
+        (metrics, self.series, self.info)
+    }
+}
+
+/// Title and unit of the objective plot.
+fn objective_label(s: &Scenario) -> (String, String) {
+    use lwa4_ctrl::ObjectiveSpec as O;
+    match &s.controller.objective {
+        None => ("none (free self-motion)".into(), String::new()),
+        Some(O::JointMotion { .. }) => ("f = 0 (joint-motion minimisation)".into(), String::new()),
+        Some(O::Singularity { k }) => (format!("{k}·det(JJᵀ)"), "m⁶".into()),
+        Some(O::ImpactForce { k, .. }) => (format!("{k}·uᵀJJᵀu"), "m²".into()),
+        Some(O::Obstacles { .. }) => ("undefined (obstacle avoidance)".into(), String::new()),
+        Some(O::JointLimits { k }) => (format!("{k}·joint-limit measure"), String::new()),
+        Some(O::PotentialEnergy { k }) => (format!("{k}·(−P(q))"), "J".into()),
+        Some(O::Sum { .. }) => ("weighted sum".into(), String::new()),
+    }
+}
