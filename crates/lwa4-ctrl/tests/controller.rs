@@ -311,6 +311,12 @@ fn clearances_from_the_objective_or_a_monitor() {
     let fo = free.step(0.0, &LWA4_Q0, &[0.0; 7]).unwrap();
     assert_eq!(fo.clearance, out.clearance);
     assert!(matches!(free.set_clearance_monitor(vec![], -1.0), Err(CtrlError::InvalidParameter { .. })));
+    // A monitor on the avoidance controller reuses the objective's link segments.
+    let other = vec![Sphere::fixed(Vec3::new(0.2, 0.2, 0.5), 0.03).unwrap()];
+    c.set_clearance_monitor(other, 0.01).unwrap();
+    let objective_segments = c.objective().unwrap().clearance_scene().unwrap().shared_segments();
+    assert!(std::sync::Arc::ptr_eq(c.clearance_scene().unwrap().shared_segments(), objective_segments));
+    assert_eq!(c.clearance_scene().unwrap().link_radius(), 0.01);
 }
 
 #[test]

@@ -290,6 +290,32 @@ fn scene_pairs_are_ordered_segment_major() {
     assert!(matches!(ObstacleScene::new(&robot, vec![], -1.0), Err(lwa4_ctrl::CtrlError::InvalidParameter { .. })));
 }
 
+/// A scene made from another with other spheres shares its link segments (no recomputation)
+/// and is the scene `ObstacleScene::new` builds from the robot.
+#[test]
+fn with_spheres_shares_the_segments() {
+    let robot = Robot::lwa4();
+    let base = ObstacleScene::new(&robot, vec![Sphere::fixed(Vec3::new(0.3, 0.0, 0.5), 0.0).unwrap()], 0.0).unwrap();
+    let spheres = vec![
+        Sphere::fixed(Vec3::new(0.0, -0.05, 0.6), 0.01).unwrap(),
+        Sphere::fixed(Vec3::new(-0.3, 0.2, 0.4), 0.05).unwrap(),
+    ];
+    let mut shared = base.with_spheres(spheres.clone(), 0.02).unwrap();
+    assert!(std::sync::Arc::ptr_eq(shared.shared_segments(), base.shared_segments()));
+    let mut fresh = ObstacleScene::new(&robot, spheres, 0.02).unwrap();
+    assert!(!std::sync::Arc::ptr_eq(fresh.shared_segments(), base.shared_segments()));
+    assert_eq!(shared, fresh);
+    let mut ws = Workspace::new(&robot);
+    lwa4_kin::forward_kinematics(&robot, &mut ws, &lwa4_kin::LWA4_Q0).unwrap();
+    lwa4_kin::forward_velocity(&robot, &mut ws, &[0.1; 7]).unwrap();
+    shared.update(&ws, 0.3);
+    fresh.update(&ws, 0.3);
+    assert_eq!(shared.pairs(), fresh.pairs());
+    assert_eq!((shared.dof(), shared.link_radius(), shared.pairs().len()), (7, 0.02, 8));
+    assert!(matches!(base.with_spheres(vec![], -1.0), Err(lwa4_ctrl::CtrlError::InvalidParameter { .. })));
+    assert!(matches!(base.with_spheres(vec![], f64::NAN), Err(lwa4_ctrl::CtrlError::InvalidParameter { .. })));
+}
+
 #[test]
 fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
     // O4→O5 of this arm has length a5 = 0.1 at q = 0 but joint 5 slides along z4: no single
