@@ -31,7 +31,6 @@
 use lwa4_ctrl::CtrlError;
 use lwa4_kin::KinError;
 use lwa4_sim::SimError;
-use lwa4_sim::record::SimOutputError;
 use pyo3::create_exception;
 use pyo3::exceptions::{
     PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyNotADirectoryError, PyOSError, PyPermissionError,
@@ -172,7 +171,7 @@ fn sim_class(e: &SimError, msg: String) -> PyErr {
         SimError::Io { .. } => PyOSError::new_err(msg),
         SimError::Kin(k) | SimError::Dynamics { source: k, .. } => kin_class(k, msg),
         SimError::Ctrl(c) | SimError::Control { source: c, .. } => ctrl_class(c, msg),
-        SimError::Output(SimOutputError::Io { path, source }) => io(&path.display().to_string(), source),
+        SimError::Write { path, source } => io(&path.display().to_string(), source),
         SimError::Diverged { .. } | SimError::StepTooSmall { .. } => SimulationError::new_err(msg),
         _ => Error::new_err(msg),
     }

@@ -745,8 +745,7 @@ impl PyRun {
     /// (``tf``, ``scene``, ``path``, ``trace``, ``signals``). Releases the GIL.
     fn save_mcap<'py>(&self, py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
         let r = &self.result;
-        let summary =
-            py.detach(|| write_mcap(&r.series, &r.info, &path)).map_err(|e| sim_err(lwa4_sim::SimError::Output(e)))?;
+        let summary = py.detach(|| write_mcap(&r.series, &r.info, &path)).map_err(sim_err)?;
         let d = PyDict::new(py);
         d.set_item("tf", summary.tf)?;
         d.set_item("scene", summary.scene)?;
@@ -764,7 +763,7 @@ impl PyRun {
             .detach(|| {
                 std::fs::create_dir_all(&dir)
                     .map_err(|e| lwa4_sim::SimError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
-                write_plots(&r.series, &r.info, &dir).map_err(lwa4_sim::SimError::Output)
+                write_plots(&r.series, &r.info, &dir)
             })
             .map_err(sim_err)?;
         let list = PyList::empty(py);

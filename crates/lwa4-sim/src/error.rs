@@ -3,9 +3,12 @@
 //! Every fallible call returns [`SimError`]; nothing in this crate panics on user input.
 //! Messages are one line and say what to change (the CLI prints them as they are).
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
-/// Errors of scenario loading and validation, of a run, and of writing its results.
+/// Errors of scenario loading and validation, of a run, and of writing its results (the
+/// MCAP recording, the plots, the live view: [`crate::record`]).
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum SimError {
@@ -56,9 +59,58 @@ pub enum SimError {
         /// The controller's error.
         source: lwa4_ctrl::CtrlError,
     },
-    /// Writing the MCAP recording or the plots failed.
-    #[error(transparent)]
-    Output(#[from] crate::record::SimOutputError),
+    /// An output file or directory (recording, plot) could not be created or written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file or directory.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The Foxglove SDK's MCAP writer failed.
+    #[error("cannot write the MCAP recording {path}: {source}")]
+    Mcap {
+        /// The recording.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: foxglove::FoxgloveError,
+    },
+    /// Drawing a plot failed.
+    #[error("cannot draw the plot {path}: {message}")]
+    Plot {
+        /// The PNG file.
+        path: PathBuf,
+        /// What the plotting backend reported.
+        message: String,
+    },
+    /// A recorded signal handed to an output has a row count different from the number of
+    /// samples.
+    #[error("series: `{what}` has {found} samples, expected {expected} (one per entry of `t`) or none")]
+    SeriesLength {
+        /// The field of [`Series`](crate::series::Series).
+        what: &'static str,
+        /// `Series::t.len()`.
+        expected: usize,
+        /// Its row count.
+        found: usize,
+    },
+    /// The series or the run info handed to an output is inconsistent in another way
+    /// (widths, indices, times, a plot size).
+    #[error("series: {0}")]
+    SeriesShape(String),
+    /// The live view's websocket server could not start (feature `live`).
+    #[cfg(feature = "live")]
+    #[error("cannot start the Foxglove websocket server: {source}")]
+    Live {
+        /// The underlying error.
+        #[source]
+        source: foxglove::FoxgloveError,
+    },
+    /// The embedded font could not be registered with the plotting library.
+    #[error("the embedded DejaVu Sans font could not be loaded")]
+    Font,
     /// The plant's forward dynamics failed (the mass matrix is not positive definite).
     #[error("plant dynamics failed at t = {t:.4} s: {source}")]
     Dynamics {

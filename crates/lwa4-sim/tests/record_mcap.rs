@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 
 use foxglove::Decode;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
-use lwa4_sim::record::{McapSummary, SegmentEnd, SimOutputError, write_mcap};
+use lwa4_sim::SimError;
+use lwa4_sim::record::{McapSummary, SegmentEnd, write_mcap};
 use lwa4_sim::series::Series;
 
 fn scratch(name: &str) -> PathBuf {
@@ -282,33 +283,33 @@ fn inconsistent_input_is_a_typed_error() {
     s.manipulability.pop();
     assert!(matches!(
         write_mcap(&s, &info, &path),
-        Err(SimOutputError::Length { what: "manipulability", expected: 10, found: 9 })
+        Err(SimError::SeriesLength { what: "manipulability", expected: 10, found: 9 })
     ));
     let mut s = series.clone();
     s.t[5] = 0.0;
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(m)) if m.contains("t[5]")));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(m)) if m.contains("t[5]")));
     let mut s = series.clone();
     s.t[0] = f64::NAN;
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(_))));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(_))));
     let mut s = series.clone();
     s.obstacle_radii.push(0.1);
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(m)) if m.contains("obstacle")));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(m)) if m.contains("obstacle")));
     let mut s = series.clone();
     s.obstacle_radii[0] = -0.1;
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(_))));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(_))));
     let mut s = series.clone();
     s.frames.width = 13;
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(_))));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(_))));
     let mut s = series.clone();
     s.tau.width = 6;
     s.tau.data.truncate(60);
-    assert!(matches!(write_mcap(&s, &info, &path), Err(SimOutputError::Shape(m)) if m.contains("tau")));
+    assert!(matches!(write_mcap(&s, &info, &path), Err(SimError::SeriesShape(m)) if m.contains("tau")));
     let mut bad = info.clone();
     bad.segments[0].to = SegmentEnd::Frame(8);
-    assert!(matches!(write_mcap(&series, &bad, &path), Err(SimOutputError::Shape(m)) if m.contains("frame 8")));
+    assert!(matches!(write_mcap(&series, &bad, &path), Err(SimError::SeriesShape(m)) if m.contains("frame 8")));
     let mut bad = info.clone();
     bad.segments[0].radius = f64::NAN;
-    assert!(matches!(write_mcap(&series, &bad, &path), Err(SimOutputError::Shape(_))));
+    assert!(matches!(write_mcap(&series, &bad, &path), Err(SimError::SeriesShape(_))));
     let missing = scratch("no-such-dir").join("x").join("run.mcap");
-    assert!(matches!(write_mcap(&series, &info, &missing), Err(SimOutputError::Io { .. })));
+    assert!(matches!(write_mcap(&series, &info, &missing), Err(SimError::Write { .. })));
 }

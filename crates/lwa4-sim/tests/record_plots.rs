@@ -7,9 +7,9 @@ mod record_support;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+use lwa4_sim::SimError;
 use lwa4_sim::record::{
-    PlotOptions, Quantity, RunInfo, SimOutputError, plot_comparison, plot_comparison_with, write_plots,
-    write_plots_with,
+    PlotOptions, Quantity, RunInfo, plot_comparison, plot_comparison_with, write_plots, write_plots_with,
 };
 use lwa4_sim::series::{Series, Trace};
 
@@ -152,13 +152,13 @@ fn comparison_of_two_runs_on_one_axis() {
 
     let q = scratch("compare").join("speed.png");
     plot_comparison(&[("free", &free), ("min", &other)], Quantity::JointSpeedNorm, "‖q̇‖", &q).unwrap();
-    assert!(matches!(plot_comparison(&[], Quantity::Manipulability, "nothing", &q), Err(SimOutputError::Shape(_))));
+    assert!(matches!(plot_comparison(&[], Quantity::Manipulability, "nothing", &q), Err(SimError::SeriesShape(_))));
     let mut none = free.clone();
     none.clearance = Trace::default();
     none.clearance_labels.clear();
     assert!(matches!(
         plot_comparison(&[("no obstacles", &none)], Quantity::MinClearance, "clearance", &q),
-        Err(SimOutputError::Shape(_))
+        Err(SimError::SeriesShape(_))
     ));
 }
 
@@ -181,15 +181,15 @@ fn bad_input_is_a_typed_error() {
     let dir = scratch("bad");
     let mut s = series.clone();
     s.e.data.truncate(27);
-    assert!(matches!(write_plots(&s, &info, &dir), Err(SimOutputError::Length { what: "e", .. })));
+    assert!(matches!(write_plots(&s, &info, &dir), Err(SimError::SeriesLength { what: "e", .. })));
     let mut s = series.clone();
     s.x.width = 2;
     s.x.data.truncate(20);
-    assert!(matches!(write_plots(&s, &info, &dir), Err(SimOutputError::Shape(_))));
+    assert!(matches!(write_plots(&s, &info, &dir), Err(SimError::SeriesShape(_))));
     // The output directory is an existing file.
     let file = dir.join("file");
     std::fs::write(&file, b"x").unwrap();
-    assert!(matches!(write_plots(&series, &info, &file), Err(SimOutputError::Io { .. })));
+    assert!(matches!(write_plots(&series, &info, &file), Err(SimError::Write { .. })));
 }
 
 #[test]
@@ -218,7 +218,7 @@ fn plot_options_choose_figures_and_sizes() {
         let bad = PlotOptions { size, ..PlotOptions::default() };
         let d = scratch("options-bad");
         assert!(
-            matches!(write_plots_with(&series, &info, &d, &bad), Err(SimOutputError::Shape(m)) if m.contains("px"))
+            matches!(write_plots_with(&series, &info, &d, &bad), Err(SimError::SeriesShape(m)) if m.contains("px"))
         );
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
         let bad = PlotOptions { snapshot_size: size, ..PlotOptions::default() };

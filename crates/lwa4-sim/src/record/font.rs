@@ -6,10 +6,10 @@ use std::sync::OnceLock;
 
 use plotters::style::FontStyle;
 
-use super::SimOutputError;
+use crate::error::{Result, SimError};
 
 /// Registers the embedded fonts once per process (later calls return the first outcome).
-pub(crate) fn ensure_fonts() -> Result<(), SimOutputError> {
+pub(crate) fn ensure_fonts() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         let regular = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
@@ -17,5 +17,5 @@ pub(crate) fn ensure_fonts() -> Result<(), SimOutputError> {
         let oblique = plotters::style::register_font("sans-serif", FontStyle::Oblique, dejavu::sans::oblique());
         regular.is_ok() && bold.is_ok() && oblique.is_ok()
     });
-    if ok { Ok(()) } else { Err(SimOutputError::Font) }
+    if ok { Ok(()) } else { Err(SimError::Font) }
 }

@@ -9,7 +9,7 @@
 //! not for benchmarks.
 //!
 //! ```no_run
-//! # fn main() -> Result<(), lwa4_sim::record::SimOutputError> {
+//! # fn main() -> Result<(), lwa4_sim::SimError> {
 //! use lwa4_sim::record::{RunInfo, live::LiveView};
 //! use lwa4_sim::series::Series;
 //! let info = RunInfo::default();
@@ -27,7 +27,8 @@ use std::sync::Arc;
 use foxglove::{Context, WebSocketServerHandle};
 
 use super::scene::{SceneLogger, Topics, time_ns};
-use super::{RunInfo, SimOutputError, check};
+use super::{RunInfo, check};
+use crate::error::{Result, SimError};
 use crate::series::Series;
 
 /// Samples between two tool-trace messages of the live view.
@@ -53,8 +54,8 @@ impl LiveView {
     /// Must not be called from inside an async runtime (the SDK starts its own).
     ///
     /// # Errors
-    /// [`SimOutputError::Live`] when the server cannot bind.
-    pub fn start(host: &str, port: u16, info: &RunInfo) -> Result<LiveView, SimOutputError> {
+    /// [`SimError::Live`] when the server cannot bind.
+    pub fn start(host: &str, port: u16, info: &RunInfo) -> Result<LiveView> {
         let ctx = Context::new();
         let name = if info.name.is_empty() { "lwa4".to_string() } else { format!("lwa4 {}", info.name) };
         let server = ctx
@@ -62,7 +63,7 @@ impl LiveView {
             .name(name)
             .bind(host, port)
             .start_blocking()
-            .map_err(|source| SimOutputError::Live { source })?;
+            .map_err(|source| SimError::Live { source })?;
         let start_ns = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
@@ -78,15 +79,15 @@ impl LiveView {
     /// the channels from the series' widths and also publishes the static scene.
     ///
     /// # Errors
-    /// [`SimOutputError::Shape`]/[`SimOutputError::Length`] when `i` is not a recorded
+    /// [`SimError::SeriesShape`]/[`SimError::SeriesLength`] when `i` is not a recorded
     /// sample or the series is inconsistent.
-    pub fn publish(&mut self, series: &Series, i: usize) -> Result<(), SimOutputError> {
+    pub fn publish(&mut self, series: &Series, i: usize) -> Result<()> {
         if i >= series.len() {
-            return Err(SimOutputError::Shape(format!("sample {i} is not recorded ({} samples)", series.len())));
+            return Err(SimError::SeriesShape(format!("sample {i} is not recorded ({} samples)", series.len())));
         }
         if self.logger.is_none() {
             let shape = check(series, &self.info)?;
-            let topics = Topics::new(&self.ctx, series, &self.info, &shape).map_err(SimOutputError::Shape)?;
+            let topics = Topics::new(&self.ctx, series, &self.info, &shape).map_err(SimError::SeriesShape)?;
             let mut logger = SceneLogger::new(shape, topics, LIVE_TRACE_STRIDE);
             logger.log_static(series, &self.info, self.start_ns.saturating_add(time_ns(series.t[0])));
             self.logger = Some(logger);

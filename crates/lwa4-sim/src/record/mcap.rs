@@ -13,7 +13,8 @@ use std::path::Path;
 use foxglove::{Context, McapWriteOptions};
 
 use super::scene::{SceneLogger, TRACE_MESSAGES, Topics, time_ns};
-use super::{RunInfo, SimOutputError, check};
+use super::{RunInfo, check};
+use crate::error::{Result, SimError};
 use crate::series::Series;
 
 /// What [`write_mcap`] wrote: messages per topic.
@@ -39,19 +40,19 @@ pub struct McapSummary {
 /// `/signals` they are JSON `null`.
 ///
 /// # Errors
-/// [`SimOutputError::Length`]/[`SimOutputError::Shape`] for an inconsistent series or run
-/// info, [`SimOutputError::Io`] when the file cannot be created,
-/// [`SimOutputError::Mcap`] when the writer fails.
-pub fn write_mcap(series: &Series, info: &RunInfo, path: &Path) -> Result<McapSummary, SimOutputError> {
+/// [`SimError::SeriesLength`]/[`SimError::SeriesShape`] for an inconsistent series or run
+/// info, [`SimError::Write`] when the file cannot be created,
+/// [`SimError::Mcap`] when the writer fails.
+pub fn write_mcap(series: &Series, info: &RunInfo, path: &Path) -> Result<McapSummary> {
     let shape = check(series, info)?;
-    let io = |source| SimOutputError::Io { path: path.to_path_buf(), source };
-    let mcap = |source| SimOutputError::Mcap { path: path.to_path_buf(), source };
+    let io = |source| SimError::Write { path: path.to_path_buf(), source };
+    let mcap = |source| SimError::Mcap { path: path.to_path_buf(), source };
     let file = File::create(path).map_err(io)?;
 
     let ctx = Context::new();
     let options = McapWriteOptions::default().compression(None);
     let writer = ctx.mcap_writer_with_options(options).create(BufWriter::new(file)).map_err(mcap)?;
-    let topics = Topics::new(&ctx, series, info, &shape).map_err(|m| SimOutputError::Shape(m.to_string()))?;
+    let topics = Topics::new(&ctx, series, info, &shape).map_err(|m| SimError::SeriesShape(m.to_string()))?;
     let mut logger = SceneLogger::new(shape, topics, shape.len.div_ceil(TRACE_MESSAGES));
 
     let start = series.t.first().map_or(0, |&t| time_ns(t));

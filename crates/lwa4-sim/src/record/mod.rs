@@ -47,69 +47,12 @@ mod mcap;
 mod plots;
 mod scene;
 
-use std::path::PathBuf;
-
+use crate::error::{Result, SimError};
 use crate::series::Series;
 
 pub use self::info::{LinkSegment, RunInfo, SegmentEnd};
 pub use self::mcap::{McapSummary, write_mcap};
 pub use self::plots::{PlotOptions, Quantity, plot_comparison, plot_comparison_with, write_plots, write_plots_with};
-
-/// Errors of the output writers.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SimOutputError {
-    /// A file or directory could not be created or written.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The Foxglove SDK's MCAP writer failed.
-    #[error("cannot write the MCAP recording {path}: {source}")]
-    Mcap {
-        /// The recording.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: foxglove::FoxgloveError,
-    },
-    /// Drawing a plot failed.
-    #[error("cannot draw the plot {path}: {message}")]
-    Plot {
-        /// The PNG file.
-        path: PathBuf,
-        /// What the plotting backend reported.
-        message: String,
-    },
-    /// A recorded signal has a row count different from the number of samples.
-    #[error("series: `{what}` has {found} samples, expected {expected} (one per entry of `t`) or none")]
-    Length {
-        /// The field of [`Series`].
-        what: &'static str,
-        /// `Series::t.len()`.
-        expected: usize,
-        /// Its row count.
-        found: usize,
-    },
-    /// The series or the run info is inconsistent in another way (widths, indices, times).
-    #[error("series: {0}")]
-    Shape(String),
-    /// The live view's websocket server could not start (feature `live`).
-    #[cfg(feature = "live")]
-    #[error("cannot start the Foxglove websocket server: {source}")]
-    Live {
-        /// The underlying error.
-        #[source]
-        source: foxglove::FoxgloveError,
-    },
-    /// The embedded font could not be registered with the plotting library.
-    #[error("the embedded DejaVu Sans font could not be loaded")]
-    Font,
-}
 
 /// The sizes of a checked series: every output validates first, then indexes freely.
 #[derive(Debug, Clone, Copy)]
@@ -127,10 +70,10 @@ pub(crate) struct Shape {
 /// Checks that every recorded signal has one row per sample (or none), that the widths
 /// agree, that times are finite, non-negative and non-decreasing, and that the run info's
 /// segments name recorded frames.
-pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputError> {
+pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape> {
     let len = series.t.len();
-    let rows = |what: &'static str, found: usize| -> Result<(), SimOutputError> {
-        if found == 0 || found == len { Ok(()) } else { Err(SimOutputError::Length { what, expected: len, found }) }
+    let rows = |what: &'static str, found: usize| -> Result<()> {
+        if found == 0 || found == len { Ok(()) } else { Err(SimError::SeriesLength { what, expected: len, found }) }
     };
     for (what, trace) in [
         ("q", &series.q),
@@ -145,10 +88,10 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
         ("obstacles", &series.obstacles),
     ] {
         if trace.width == 0 && !trace.data.is_empty() {
-            return Err(SimOutputError::Shape(format!("`{what}` has data but width 0")));
+            return Err(SimError::SeriesShape(format!("`{what}` has data but width 0")));
         }
         if trace.width != 0 && trace.data.len() % trace.width != 0 {
-            return Err(SimOutputError::Shape(format!(
+            return Err(SimError::SeriesShape(format!(
                 "`{what}` holds {} values, not a multiple of its width {}",
                 trace.data.len(),
                 trace.width
@@ -161,7 +104,7 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
     rows("objective", series.objective.len())?;
     for (what, trace) in [("x", &series.x), ("x_d", &series.x_d), ("e", &series.e)] {
         if !trace.is_empty() && trace.width != 3 {
-            return Err(SimOutputError::Shape(format!("`{what}` must be 3 wide, is {}", trace.width)));
+            return Err(SimError::SeriesShape(format!("`{what}` must be 3 wide, is {}", trace.width)));
         }
     }
     let mut joints = 0;
@@ -172,7 +115,7 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
         if joints == 0 {
             joints = trace.width;
         } else if trace.width != joints {
-            return Err(SimOutputError::Shape(format!(
+            return Err(SimError::SeriesShape(format!(
                 "`{what}` is {} wide but another joint signal is {joints} wide",
                 trace.width
             )));
@@ -183,26 +126,26 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
     } else if series.frames.width % 7 == 0 {
         series.frames.width / 7
     } else {
-        return Err(SimOutputError::Shape(format!(
+        return Err(SimError::SeriesShape(format!(
             "`frames` width {} is not 7 per frame (x y z qx qy qz qw)",
             series.frames.width
         )));
     };
     let obstacles = series.obstacle_radii.len();
     if !series.obstacles.is_empty() && series.obstacles.width != 3 * obstacles {
-        return Err(SimOutputError::Shape(format!(
+        return Err(SimError::SeriesShape(format!(
             "`obstacles` is {} wide but {obstacles} obstacle radii are given (3 per obstacle)",
             series.obstacles.width
         )));
     }
     if let Some(r) = series.obstacle_radii.iter().find(|r| !(r.is_finite() && **r >= 0.0)) {
-        return Err(SimOutputError::Shape(format!("obstacle radius {r} is not a finite, non-negative length")));
+        return Err(SimError::SeriesShape(format!("obstacle radius {r} is not a finite, non-negative length")));
     }
     if !series.clearance.is_empty()
         && !series.clearance_labels.is_empty()
         && series.clearance_labels.len() != series.clearance.width
     {
-        return Err(SimOutputError::Shape(format!(
+        return Err(SimError::SeriesShape(format!(
             "{} clearance labels for {} clearance columns",
             series.clearance_labels.len(),
             series.clearance.width
@@ -211,7 +154,7 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
     let mut previous = 0.0;
     for (i, &t) in series.t.iter().enumerate() {
         if !(t.is_finite() && t >= previous) {
-            return Err(SimOutputError::Shape(format!(
+            return Err(SimError::SeriesShape(format!(
                 "t[{i}] = {t}: sample times must be finite, non-negative and non-decreasing"
             )));
         }
@@ -221,7 +164,7 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
         for end in [segment.from, segment.to] {
             if let SegmentEnd::Frame(k) = end {
                 if k >= frames && frames > 0 {
-                    return Err(SimOutputError::Shape(format!(
+                    return Err(SimError::SeriesShape(format!(
                         "segment `{}` names frame {k}, but {frames} frames are recorded",
                         segment.label
                     )));
@@ -229,7 +172,7 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape, SimOutputE
             }
         }
         if !(segment.radius.is_finite() && segment.radius >= 0.0) {
-            return Err(SimOutputError::Shape(format!(
+            return Err(SimError::SeriesShape(format!(
                 "segment `{}` radius {} is not a finite, non-negative length",
                 segment.label, segment.radius
             )));

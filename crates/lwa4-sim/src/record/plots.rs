@@ -17,7 +17,8 @@ use plotters::style::text_anchor;
 
 use super::font::ensure_fonts;
 use super::geometry::{end_point, obstacle_centre, row3, stick, tool};
-use super::{RunInfo, Shape, SimOutputError, check};
+use super::{RunInfo, Shape, check};
+use crate::error::SimError;
 use crate::series::{Series, Trace};
 
 /// Figure size of the time plots, px (the default of [`PlotOptions::size`]).
@@ -173,10 +174,10 @@ impl PlotOptions {
         self.only.is_empty() || self.only.iter().any(|s| s == stem)
     }
 
-    fn check(&self) -> Result<(), SimOutputError> {
+    fn check(&self) -> Result<(), SimError> {
         for (what, (w, h)) in [("size", self.size), ("snapshot_size", self.snapshot_size)] {
             if w < MIN_SIZE.0 || h < MIN_SIZE.1 || w > 16_384 || h > 16_384 {
-                return Err(SimOutputError::Shape(format!(
+                return Err(SimError::SeriesShape(format!(
                     "plot {what} {w} × {h} px: the figures need at least {} × {} px and at most 16384 × 16384",
                     MIN_SIZE.0, MIN_SIZE.1
                 )));
@@ -196,25 +197,25 @@ impl PlotOptions {
 /// is not recorded or has no finite value is skipped; an empty series writes nothing.
 ///
 /// # Errors
-/// [`SimOutputError::Length`]/[`SimOutputError::Shape`] for an inconsistent series or run
-/// info, [`SimOutputError::Io`] when `dir` cannot be created, [`SimOutputError::Plot`] when
-/// drawing or encoding fails, [`SimOutputError::Font`] if the embedded font is unusable.
-pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<PathBuf>, SimOutputError> {
+/// [`SimError::SeriesLength`]/[`SimError::SeriesShape`] for an inconsistent series or run
+/// info, [`SimError::Write`] when `dir` cannot be created, [`SimError::Plot`] when
+/// drawing or encoding fails, [`SimError::Font`] if the embedded font is unusable.
+pub fn write_plots(series: &Series, info: &RunInfo, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
     write_plots_with(series, info, dir, &PlotOptions::default())
 }
 
 /// [`write_plots`] with a choice of figures and sizes (`lwa4 reproduce` embeds a few smaller
-/// figures in its report). A size below 480 × 320 px is a [`SimOutputError::Shape`].
+/// figures in its report). A size below 480 × 320 px is a [`SimError::SeriesShape`].
 pub fn write_plots_with(
     series: &Series,
     info: &RunInfo,
     dir: &Path,
     options: &PlotOptions,
-) -> Result<Vec<PathBuf>, SimOutputError> {
+) -> Result<Vec<PathBuf>, SimError> {
     options.check()?;
     let shape = check(series, info)?;
     ensure_fonts()?;
-    std::fs::create_dir_all(dir).map_err(|source| SimOutputError::Io { path: dir.to_path_buf(), source })?;
+    std::fs::create_dir_all(dir).map_err(|source| SimError::Write { path: dir.to_path_buf(), source })?;
     let title = info.display_title();
     let suffix = if title.is_empty() { String::new() } else { format!(" — {title}") };
     let t = &series.t;
@@ -300,14 +301,9 @@ pub fn write_plots_with(
 /// minimisation) and writes it to `path` as PNG. `runs` pairs a legend label with a series.
 ///
 /// # Errors
-/// [`SimOutputError::Shape`] when `runs` is empty or no run has a finite value of the
+/// [`SimError::SeriesShape`] when `runs` is empty or no run has a finite value of the
 /// quantity, the errors of [`write_plots`] otherwise.
-pub fn plot_comparison(
-    runs: &[(&str, &Series)],
-    quantity: Quantity,
-    title: &str,
-    path: &Path,
-) -> Result<(), SimOutputError> {
+pub fn plot_comparison(runs: &[(&str, &Series)], quantity: Quantity, title: &str, path: &Path) -> Result<(), SimError> {
     plot_comparison_with(runs, quantity, title, path, &PlotOptions::default())
 }
 
@@ -318,7 +314,7 @@ pub fn plot_comparison_with(
     title: &str,
     path: &Path,
     options: &PlotOptions,
-) -> Result<(), SimOutputError> {
+) -> Result<(), SimError> {
     options.check()?;
     let mut figure = Figure::new(title.to_string(), quantity.axis_label());
     for (label, series) in runs {
@@ -329,14 +325,14 @@ pub fn plot_comparison_with(
         }
     }
     if !figure.has_finite() {
-        return Err(SimOutputError::Shape(format!("no run has a finite value of {quantity:?} to compare")));
+        return Err(SimError::SeriesShape(format!("no run has a finite value of {quantity:?} to compare")));
     }
     if quantity == Quantity::MinClearance {
         figure.refs.push((0.0, "contact".to_string()));
     }
     ensure_fonts()?;
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|source| SimOutputError::Io { path: parent.to_path_buf(), source })?;
+        std::fs::create_dir_all(parent).map_err(|source| SimError::Write { path: parent.to_path_buf(), source })?;
     }
     draw_sized(path, options.size, |root| draw_time_plot(root, &figure))
 }
@@ -350,8 +346,8 @@ fn draw_sized(
     path: &Path,
     size: (u32, u32),
     body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
-) -> Result<(), SimOutputError> {
-    let plot_error = |e: Box<dyn Error>| SimOutputError::Plot { path: path.to_path_buf(), message: e.to_string() };
+) -> Result<(), SimError> {
+    let plot_error = |e: Box<dyn Error>| SimError::Plot { path: path.to_path_buf(), message: e.to_string() };
     let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
@@ -359,14 +355,14 @@ fn draw_sized(
         body(&root).map_err(plot_error)?;
         root.present().map_err(|e| plot_error(e.into()))?;
     }
-    let file = std::fs::File::create(path).map_err(|source| SimOutputError::Io { path: path.to_path_buf(), source })?;
+    let file = std::fs::File::create(path).map_err(|source| SimError::Write { path: path.to_path_buf(), source })?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_compression(png::Compression::Best);
     encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let encode_error = |e: png::EncodingError| match e {
-        png::EncodingError::IoError(source) => SimOutputError::Io { path: path.to_path_buf(), source },
+        png::EncodingError::IoError(source) => SimError::Write { path: path.to_path_buf(), source },
         other => plot_error(other.into()),
     };
     let mut writer = encoder.write_header().map_err(encode_error)?;
@@ -733,7 +729,7 @@ fn draw_snapshots_file(
     info: &RunInfo,
     shape: &Shape,
     size: (u32, u32),
-) -> Result<bool, SimOutputError> {
+) -> Result<bool, SimError> {
     let indices = snapshot_indices(&series.t);
     // Everything drawn, to fix one metric scale per view.
     let mut points: Vec<[f64; 3]> = Vec::new();

@@ -16,11 +16,12 @@ use foxglove::messages::{
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 use serde::Serialize;
 
+use super::Shape;
 use super::geometry::{
     end_point, frame_pose, norm, obstacle_centre, quat_conj, quat_mul, quat_rotate, quat_z_to, row3, stick, sub, tool,
 };
 use super::info::RunInfo;
-use super::{Shape, SimOutputError};
+use crate::error::SimError;
 use crate::series::Series;
 
 /// Topic of the link-frame transforms.
@@ -139,7 +140,7 @@ impl SceneLogger {
         info: &RunInfo,
         i: usize,
         time_ns: u64,
-    ) -> Result<(), SimOutputError> {
+    ) -> Result<(), SimError> {
         let ts = timestamp(time_ns);
         if self.shape.frames > 0 {
             let tf = self.transforms(series, i, ts);
@@ -161,7 +162,7 @@ impl SceneLogger {
         }
         self.json.clear();
         serde_json::to_writer(&mut self.json, &Signals::at(series, i))
-            .map_err(|e| SimOutputError::Shape(format!("signals of sample {i} do not serialise: {e}")))?;
+            .map_err(|e| SimError::SeriesShape(format!("signals of sample {i} do not serialise: {e}")))?;
         self.topics.signals.log_with_meta(&self.json, PartialMetadata::with_log_time(time_ns));
         self.counts[4] += 1;
         Ok(())
