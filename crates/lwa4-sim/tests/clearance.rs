@@ -57,10 +57,11 @@ fn recorded_clearances_are_the_distances_at_the_recorded_state() {
     }
 }
 
-/// Reading the controller's clearances changes nothing: the same run with sharing off
-/// (every clearance recomputed by the recorder) has bitwise the same series and metrics.
+/// Reading the controller's clearances, manipulability and `uᵀ J Jᵀ u` changes nothing:
+/// the same run with sharing off (every measure recomputed by the recorder) has bitwise
+/// the same series and metrics.
 #[test]
-fn sharing_changes_no_clearance() {
+fn sharing_changes_no_measure() {
     let mut s = Scenario::builtin("obstacle_one").unwrap();
     s.sim.duration = 2.0;
     let shared = run(&s).unwrap();
@@ -68,6 +69,10 @@ fn sharing_changes_no_clearance() {
     let own = run(&s).unwrap();
     assert_eq!(shared.series.clearance, own.series.clearance);
     assert_eq!(shared.series.q, own.series.q);
+    assert_eq!(shared.series.manipulability, own.series.manipulability);
+    assert_eq!(shared.series.impact_index, own.series.impact_index);
+    assert_eq!(shared.metrics.manipulability_min, own.metrics.manipulability_min);
+    assert_eq!(shared.metrics.impact_index_mean, own.metrics.impact_index_mean);
     assert_eq!(shared.metrics.clearance, own.metrics.clearance);
     assert_eq!(shared.metrics.min_clearance_m, own.metrics.min_clearance_m);
 }

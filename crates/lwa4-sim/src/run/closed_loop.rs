@@ -19,7 +19,7 @@
 //! kinematics are the plant's (same kinematic model, same code: bitwise the same numbers),
 //! so the kinematics stage copies them ([`Plant::kinematics_from`]) instead of recomputing.
 //! [`ClosedLoop::evaluated_at`] is the same test at a given `(t, q)`, which the recorder
-//! uses to take `J`, `x_d` and the clearances from the controller.
+//! uses to take the measures of `J Jᵀ`, `x_d` and the clearances from the controller.
 
 use std::time::Instant;
 
@@ -102,8 +102,9 @@ impl ClosedLoop {
     }
 
     /// True when sharing is on and the controller's last evaluation was at this very
-    /// `(t, q)`: its workspace and [`Controller::output`] then hold the plant's `J`, the
-    /// setpoint `x_d` and the clearances of its obstacle scene at this instant.
+    /// `(t, q)`: its [`Controller::output`] then holds the manipulability and `uᵀ J Jᵀ u` of
+    /// the plant's `J`, the setpoint `x_d` and the clearances of its obstacle scene at this
+    /// instant.
     pub(super) fn evaluated_at(&self, t: f64, q: &[f64]) -> bool {
         self.share_kinematics && self.controller.output().t == t && self.control_q.as_slice() == q
     }

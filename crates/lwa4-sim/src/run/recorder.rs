@@ -9,9 +9,8 @@
 //! | measure | from |
 //! |---|---|
 //! | tool point `x` | the plant's position stage |
-//! | `J` (position rows) | the controller's workspace when it has just evaluated at this `(t, q)` ([`ClosedLoop::evaluated_at`]), else the plant's state |
+//! | manipulability `√det(J Jᵀ)` (eq. 5.27), `uᵀ J Jᵀ u` (eq. 5.34) | the controller's output when it has just evaluated at this `(t, q)` ([`ClosedLoop::evaluated_at`]; the same `J Jᵀ` of the same `J`), else `J` of the plant's state |
 //! | `x_d`, `e = x_d − x` | the controller's output when it has just evaluated here, else the trajectory |
-//! | manipulability `√det(J Jᵀ)` (eq. 5.27), `uᵀ J Jᵀ u` (eq. 5.34) | `J` |
 //! | clearance of every (link segment, obstacle) pair | see below |
 //! | `τ`, `ė_N`, objective `f` | the controller's last evaluation (at the step's start in continuous mode, at the last update under a hold) |
 //! | link frames, obstacle centres (series only) | the plant's position stage, the obstacles' motion at `t` |
@@ -36,6 +35,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use lwa4_ctrl::pinv::jjt;
 use lwa4_ctrl::{Controller, ObstacleScene, Trajectory};
 use lwa4_kin::math::{Mat3, Vec3, iso_rot};
 use lwa4_kin::{Robot, tool_jacobian_from_state};
@@ -207,16 +207,15 @@ impl Recorder {
         let shared = sys.evaluated_at(t, q);
         let out = sys.controller.output();
         let (robot, ws) = sys.plant.parts_mut();
-        // Tool point and J of the plant (its position stage is at q already).
-        let j = if shared { &sys.controller.workspace().jacobian } else { tool_jacobian_from_state(robot, ws) };
-        // A = J Jᵀ of the position rows: manipulability √det A (eq. 5.27), uᵀ A u (eq. 5.34).
-        let mut a = nalgebra::Matrix3::<f64>::zeros();
-        for c in 0..n {
-            let col = Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]);
-            a += col * col.transpose();
-        }
-        let manipulability = a.determinant().max(0.0).sqrt();
-        let impact_index = self.u.dot(&(a * self.u));
+        // A = J Jᵀ of the position rows: manipulability √det A (eq. 5.27), uᵀ A u (eq. 5.34)
+        // — the controller's diagnostics of the same A, or from J of the plant (its position
+        // stage is at q already).
+        let (manipulability, impact_index) = if shared {
+            (out.manipulability, out.compatibility)
+        } else {
+            let a = jjt(tool_jacobian_from_state(robot, ws));
+            (a.determinant().max(0.0).sqrt(), self.u.dot(&(a * self.u)))
+        };
         let x = ws.tool;
         let x_d = if shared { out.x_d } else { self.trajectory.sample(t).x };
         let e = x_d - x;
