@@ -36,7 +36,7 @@
 //!   figures, what size), as `lwa4 reproduce` uses for the figures its report embeds.
 //!
 //! Every writer checks the series and the run info first and fails with the crate's one
-//! error type, [`SimError`](crate::SimError): `SeriesLength`/`SeriesShape` for inconsistent
+//! error type, [`SimError`]: `SeriesLength`/`SeriesShape` for inconsistent
 //! input, `Write` when a file or directory cannot be created, `Mcap`, `Plot` and `Font`
 //! when the MCAP writer, the plotting backend or the embedded font fails.
 //!
