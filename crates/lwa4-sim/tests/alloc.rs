@@ -1,6 +1,7 @@
 //! The integration loop allocates nothing: a counting global allocator sees zero
 //! allocations between `Simulation::new` and the end of the run, for every built-in
-//! experiment, both control modes and every integrator.
+//! experiment, both control modes and every integrator, and for each source of the
+//! recorded clearances (the controller's objective, the recorder's own scene, both).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -69,6 +70,12 @@ fn the_run_loop_allocates_nothing() {
     let mut base = Scenario::builtin("obstacle_two").unwrap().free_motion_baseline();
     base.sim.duration = 1.0;
     cases.push(("free-motion baseline with a clearance monitor".into(), base));
+    // Avoiding obstacle_two's spheres, measured against obstacle_one's: the recorder's own
+    // scene beside the objective's.
+    let mut both = Scenario::builtin("obstacle_two").unwrap();
+    both.sim.duration = 1.0;
+    both.controller.clearance = Scenario::builtin("obstacle_one").unwrap().obstacle_scene();
+    cases.push(("obstacle avoidance measured against other obstacles".into(), both));
     for (kind, control) in [
         (IntegratorKind::Rk4, ControlMode::Continuous),
         (IntegratorKind::Rk3, ControlMode::Zoh { period: 2e-3 }),
