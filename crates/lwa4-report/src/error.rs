@@ -41,10 +41,3 @@ impl From<lwa4_kin::KinError> for ReportError {
         ReportError::Sim(e.into())
     }
 }
-
-/// Through [`SimError`], which already names an output error.
-impl From<lwa4_sim::record::SimOutputError> for ReportError {
-    fn from(e: lwa4_sim::record::SimOutputError) -> Self {
-        ReportError::Sim(e.into())
-    }
-}
