@@ -31,8 +31,8 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lwa4_ctrl::{
-    Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective,
-    ObstacleAvoidance, PotentialEnergy, ReferenceTrajectory, SingularityAvoidance, Sphere,
+    Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, Obstacles,
+    PotentialEnergy, ReferenceTrajectory, Singularity, Sphere,
 };
 use lwa4_kin::{LWA4_Q0, Robot, Workspace};
 use nalgebra::Vector3;
@@ -40,7 +40,7 @@ use nalgebra::Vector3;
 /// Runs the closed loop (semi-implicit Euler, 1 ms, plant = model) to `t_end` and returns
 /// the state there.
 fn mid_trajectory_state(robot: &Robot, traj: &Arc<ReferenceTrajectory>, t_end: f64) -> (Vec<f64>, Vec<f64>) {
-    let obj: Box<dyn Objective> = Box::new(SingularityAvoidance::new(50.0).unwrap());
+    let obj: Box<dyn Objective> = Box::new(Singularity::new(50.0).unwrap());
     let mut c = Controller::new(robot, traj.clone(), Some(obj), ControllerConfig::thesis(7)).unwrap();
     let mut ws = Workspace::new(robot);
     let (mut q, mut qd) = (LWA4_Q0.to_vec(), vec![0.0; 7]);
@@ -71,15 +71,13 @@ fn control(c: &mut Criterion) {
     let cases: Vec<(&str, Option<Box<dyn Objective>>)> = vec![
         ("free_motion", None),
         ("joint_motion", Some(Box::new(JointMotion::new(50.0).unwrap()))),
-        ("singularity", Some(Box::new(SingularityAvoidance::new(50.0).unwrap()))),
+        ("singularity", Some(Box::new(Singularity::new(50.0).unwrap()))),
         ("impact_max", Some(Box::new(ImpactForce::new(30.0, Vector3::x(), ImpactMode::Maximize).unwrap()))),
         ("impact_min", Some(Box::new(ImpactForce::new(100.0, Vector3::x(), ImpactMode::Minimize).unwrap()))),
-        ("obstacles_thesis_2", Some(Box::new(ObstacleAvoidance::new(two(), 0.0, 30.0, EscapeLaw::Thesis).unwrap()))),
+        ("obstacles_thesis_2", Some(Box::new(Obstacles::new(two(), 0.0, 30.0, EscapeLaw::Thesis).unwrap()))),
         (
             "obstacles_soi_2",
-            Some(Box::new(
-                ObstacleAvoidance::new(two(), 0.04, 30.0, EscapeLaw::Soi { influence: 0.5, safety: 0.02 }).unwrap(),
-            )),
+            Some(Box::new(Obstacles::new(two(), 0.04, 30.0, EscapeLaw::Soi { influence: 0.5, safety: 0.02 }).unwrap())),
         ),
         ("joint_limits", Some(Box::new(JointLimits::new(1.0).unwrap()))),
         ("potential_energy", Some(Box::new(PotentialEnergy::new(1.0).unwrap()))),

@@ -57,6 +57,11 @@ pub enum BiasModel {
     Full,
 }
 
+/// The thesis's gain (§6.3): `k_p = k_v = 100` (eq. 5.9) and `K_N = 100 I` (eq. 5.14). The
+/// one place this number is written: [`Gains::thesis`], [`crate::GainsSpec`]'s defaults and
+/// the Python `Controller`'s all read it.
+pub const THESIS_GAIN: f64 = 100.0;
+
 /// Diagonal gains of eq. 5.9 (`K_p`, `K_v`, 3 each) and eq. 5.14 (`K_N`, n).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gains {
@@ -76,7 +81,7 @@ impl Gains {
 
     /// The thesis's gains (§6.3): `k_p = k_v = 100`, `K_N = 100 I`.
     pub fn thesis(n: usize) -> Gains {
-        Gains::uniform(100.0, 100.0, 100.0, n)
+        Gains::uniform(THESIS_GAIN, THESIS_GAIN, THESIS_GAIN, n)
     }
 
     /// Checks lengths and that every gain is finite and `≥ 0`.
@@ -85,14 +90,21 @@ impl Gains {
             return Err(CtrlError::DimensionMismatch { what: "kn", expected: n, got: self.kn.len() });
         }
         for (what, v) in [("kp", self.kp.as_slice()), ("kv", self.kv.as_slice()), ("kn", self.kn.as_slice())] {
-            if let Some(&x) = v.iter().find(|x| !x.is_finite() || **x < 0.0) {
-                return Err(CtrlError::InvalidParameter {
-                    what,
-                    reason: format!("gains must be finite and ≥ 0, got {x}"),
-                });
-            }
+            check_gain(what, v)?;
         }
         Ok(())
+    }
+}
+
+/// The rule every gain obeys, wherever it comes from (a [`Gains`], a scenario's
+/// [`crate::GainsSpec`], Python's `kp=`): each value finite and `≥ 0`. `what` names the gain
+/// in the error (`"kp"`, `"kv"`, `"kn"`).
+pub fn check_gain(what: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().find(|x| !x.is_finite() || **x < 0.0) {
+        Some(&x) => {
+            Err(CtrlError::InvalidParameter { what, reason: format!("gains must be finite and ≥ 0, got {x}") })
+        }
+        None => Ok(()),
     }
 }
 
@@ -210,11 +222,11 @@ impl StepOutput {
 ///
 /// ```
 /// use std::sync::Arc;
-/// use lwa4_ctrl::{Controller, ControllerConfig, ReferenceTrajectory, SingularityAvoidance};
+/// use lwa4_ctrl::{Controller, ControllerConfig, ReferenceTrajectory, Singularity};
 /// use lwa4_kin::{Robot, LWA4_Q0};
 /// let robot = Robot::lwa4();
 /// let traj = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0)?);
-/// let obj = Box::new(SingularityAvoidance::new(50.0)?);
+/// let obj = Box::new(Singularity::new(50.0)?);
 /// let mut ctrl = Controller::new(&robot, traj, Some(obj), ControllerConfig::thesis(7))?;
 /// let out = ctrl.step(0.0, &LWA4_Q0, &[0.0; 7])?;
 /// assert!(out.e.norm() < 1e-12); // starts on the path

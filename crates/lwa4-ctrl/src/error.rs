@@ -60,6 +60,17 @@ pub enum CtrlError {
         /// The objective's name.
         objective: &'static str,
     },
+    /// A name that is not one of an enum's serde names (see [`crate::names`]): an unknown
+    /// integrator, model, policy or law. Recover by using one of `expected`.
+    #[error("{what}: unknown name '{got}'; expected one of {}", crate::names::quoted(expected))]
+    UnknownName {
+        /// The setting, e.g. `"integrator"` or `"--model"`.
+        what: String,
+        /// The name given.
+        got: String,
+        /// Every valid name.
+        expected: Vec<&'static str>,
+    },
     /// The robot's geometry does not allow the requested construction (e.g. a link segment
     /// whose endpoints are not fixed in one body).
     #[error("geometry: {0}")]

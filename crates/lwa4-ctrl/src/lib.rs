@@ -14,6 +14,7 @@
 //! | obstacles, link segments, distances | [`obstacle`] | eq. 5.41–5.48 |
 //! | the controller, one allocation-free step | [`controller`] | eq. 5.9 |
 //! | the controller as serde data | [`spec`] | — |
+//! | enum names ↔ values, one vocabulary for files, CLI and Python | [`names`] | — |
 //!
 //! ```
 //! use std::sync::Arc;
@@ -49,6 +50,7 @@
 pub mod controller;
 pub mod error;
 pub mod main_task;
+pub mod names;
 pub mod objective;
 pub mod obstacle;
 mod ops;
@@ -57,12 +59,14 @@ pub mod spec;
 pub mod subtask;
 pub mod trajectory;
 
-pub use controller::{BiasModel, Controller, ControllerConfig, Gains, StepOutput};
+pub use controller::{BiasModel, Controller, ControllerConfig, Gains, StepOutput, THESIS_GAIN};
 pub use error::{CtrlError, Result};
 pub use objective::{
-    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObjectiveClone, ObjectiveState,
-    ObstacleAvoidance, PotentialEnergy, SingularityAvoidance, Sum, evaluate_at,
+    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObjectiveClone, ObjectiveState, Obstacles,
+    PotentialEnergy, Singularity, Sum, evaluate_at,
 };
+#[allow(deprecated)]
+pub use objective::{ObstacleAvoidance, SingularityAvoidance};
 pub use obstacle::{LinkSegment, ObstacleMotion, ObstacleScene, PairGeometry, Sphere, link_segments};
 pub use pinv::{PinvPolicy, PinvWeights};
 pub use spec::{

@@ -81,24 +81,43 @@ pub const DEFAULT_MAX_DAMPING: f64 = 0.04;
 pub const DEFAULT_SVD_CUTOFF: f64 = 0.01;
 
 /// How `J⁺` is computed. See the [module docs](self).
+///
+/// As scenario data a tagged value whose omitted fields take the defaults above:
+/// `{"type": "exact"}`, `{"type": "damped", "threshold": 0.04, "max_damping": 0.04}`,
+/// `{"type": "svd", "threshold": 0.01}`; an unknown field is an error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(tag = "type", rename_all = "snake_case")]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PinvPolicy {
     /// `J⁺ = Jᵀ(J Jᵀ)⁻¹` (thesis eq. 5.7); an error at a singularity.
     #[default]
+    #[serde(deserialize_with = "crate::spec::no_fields")]
     Exact,
     /// Damped least squares, damping on below `threshold`.
     Damped {
-        /// `ε`: the damping starts when `σ_min < ε`, m/rad (> 0).
+        /// `ε`: the damping starts when `σ_min < ε`, m/rad (> 0; default
+        /// [`DEFAULT_DAMPING_THRESHOLD`]).
+        #[serde(default = "default_damping_threshold")]
         threshold: f64,
-        /// `λ_max`: the damping at `σ_min = 0`, m/rad (> 0).
+        /// `λ_max`: the damping at `σ_min = 0`, m/rad (> 0; default [`DEFAULT_MAX_DAMPING`]).
+        #[serde(default = "default_max_damping")]
         max_damping: f64,
     },
     /// Truncated SVD: singular values `≤ threshold` are dropped.
     Svd {
-        /// `σ_c`, m/rad (> 0).
+        /// `σ_c`, m/rad (> 0; default [`DEFAULT_SVD_CUTOFF`]).
+        #[serde(default = "default_svd_cutoff")]
         threshold: f64,
     },
+}
+
+fn default_damping_threshold() -> f64 {
+    DEFAULT_DAMPING_THRESHOLD
+}
+fn default_max_damping() -> f64 {
+    DEFAULT_MAX_DAMPING
+}
+fn default_svd_cutoff() -> f64 {
+    DEFAULT_SVD_CUTOFF
 }
 
 impl PinvPolicy {

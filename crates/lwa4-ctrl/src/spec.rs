@@ -30,17 +30,30 @@ use lwa4_kin::math::Vec3;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{BiasModel, Controller, ControllerConfig, Gains};
+use crate::controller::{BiasModel, Controller, ControllerConfig, Gains, THESIS_GAIN, check_gain};
 use crate::error::{CtrlError, Result};
 use crate::objective::{
-    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObstacleAvoidance, PotentialEnergy,
-    SingularityAvoidance, Sum,
+    EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, Obstacles, PotentialEnergy, Singularity,
+    Sum,
 };
 use crate::obstacle::{ObstacleMotion, Sphere};
 use crate::pinv::PinvPolicy;
 use crate::trajectory::{
     ConstantTarget, CubicSpline3, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, Trajectory,
 };
+
+/// Reads the fields of a field-less variant of a tagged enum: none, so any field is an
+/// error (`unknown field `bogus`, there are no fields`). serde ignores extra fields of a
+/// *unit* variant of an internally tagged enum even under `deny_unknown_fields`; every
+/// such variant of a spec type (`{"type": "exact"}`, `{"type": "reference"}`, ...) carries
+/// `#[serde(deserialize_with = "lwa4_ctrl::spec::no_fields")]` so that it is as strict as
+/// the others.
+pub fn no_fields<'de, D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<(), D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct NoFields {}
+    NoFields::deserialize(deserializer).map(|_| ())
+}
 
 /// A gain: one number for every axis/joint, or one per axis/joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -60,13 +73,20 @@ impl GainValue {
             GainValue::Vector(v) => Err(CtrlError::DimensionMismatch { what, expected: len, got: v.len() }),
         }
     }
+
+    fn values(&self) -> &[f64] {
+        match self {
+            GainValue::Scalar(x) => std::slice::from_ref(x),
+            GainValue::Vector(v) => v,
+        }
+    }
 }
 
 fn hundred() -> GainValue {
-    GainValue::Scalar(100.0)
+    GainValue::Scalar(THESIS_GAIN)
 }
 
-/// Gains of eq. 5.9 and 5.14 (default: the thesis's 100, §6.3).
+/// Gains of eq. 5.9 and 5.14 (default: the thesis's 100, [`THESIS_GAIN`], §6.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GainsSpec {
@@ -88,6 +108,15 @@ impl Default for GainsSpec {
 }
 
 impl GainsSpec {
+    /// Checks what can be checked without the robot: every value finite and `≥ 0`
+    /// ([`crate::controller::check_gain`]); [`GainsSpec::build`] checks the lengths too.
+    pub fn check_values(&self) -> Result<()> {
+        for (what, v) in [("kp", &self.kp), ("kv", &self.kv), ("kn", &self.kn)] {
+            check_gain(what, v.values())?;
+        }
+        Ok(())
+    }
+
     /// The gains for an `n`-joint robot (validated).
     pub fn build(&self, n: usize) -> Result<Gains> {
         let kp = self.kp.expand("kp", 3)?;
@@ -194,8 +223,19 @@ impl SceneSpec {
     }
 }
 
+/// The thesis's objective gain `k` = 50 (§6.3.2 joint motion, §6.3.3 singularity): the
+/// default `k` of [`ObjectiveSpec::JointMotion`] and [`ObjectiveSpec::Singularity`].
+pub const THESIS_OBJECTIVE_GAIN: f64 = 50.0;
+
+/// The default maximum escape speed `v_m` = 50 of [`ObjectiveSpec::Obstacles`] (the
+/// thesis's one-obstacle run, §6.3.5; its two-obstacle run uses 30).
+pub const THESIS_ESCAPE_SPEED: f64 = 50.0;
+
 fn fifty() -> f64 {
-    50.0
+    THESIS_OBJECTIVE_GAIN
+}
+fn escape_speed() -> f64 {
+    THESIS_ESCAPE_SPEED
 }
 fn one() -> f64 {
     1.0
@@ -203,6 +243,8 @@ fn one() -> f64 {
 fn yes() -> bool {
     true
 }
+/// The default direction `u` = (1, 0, 0) of the impact objective (§6.3.4) and of the
+/// compatibility diagnostic.
 fn x_axis() -> Vec3 {
     Vec3::x()
 }
@@ -238,7 +280,8 @@ pub enum ObjectiveSpec {
     Obstacles {
         /// The obstacles.
         spheres: Vec<SphereSpec>,
-        /// Maximum escape speed `v_m`.
+        /// Maximum escape speed `v_m` (default 50, [`THESIS_ESCAPE_SPEED`]).
+        #[serde(default = "escape_speed")]
         vm: f64,
         /// Escape law (default: the thesis's eq. 5.41).
         #[serde(default)]
@@ -282,13 +325,13 @@ impl ObjectiveSpec {
     pub fn build(&self) -> Result<Box<dyn Objective>> {
         Ok(match self {
             ObjectiveSpec::JointMotion { k } => Box::new(JointMotion::new(*k)?),
-            ObjectiveSpec::Singularity { k } => Box::new(SingularityAvoidance::new(*k)?),
+            ObjectiveSpec::Singularity { k } => Box::new(Singularity::new(*k)?),
             ObjectiveSpec::ImpactForce { k, u, maximize } => {
                 Box::new(ImpactForce::new(*k, *u, if *maximize { ImpactMode::Maximize } else { ImpactMode::Minimize })?)
             }
             ObjectiveSpec::Obstacles { spheres, vm, law, link_radius } => {
                 let spheres = spheres.iter().map(SphereSpec::build).collect::<Result<Vec<_>>>()?;
-                Box::new(ObstacleAvoidance::new(spheres, *link_radius, *vm, *law)?)
+                Box::new(Obstacles::new(spheres, *link_radius, *vm, *law)?)
             }
             ObjectiveSpec::JointLimits { k } => Box::new(JointLimits::new(*k)?),
             ObjectiveSpec::PotentialEnergy { k } => Box::new(PotentialEnergy::new(*k)?),
@@ -317,6 +360,7 @@ impl ObjectiveSpec {
 pub enum TrajectorySpec {
     /// DESIGN §5, from the tool point at `q0`.
     #[default]
+    #[serde(deserialize_with = "no_fields")]
     Reference,
     /// A fixed point (default: the tool point at `q0`).
     Constant {
@@ -377,10 +421,6 @@ impl TrajectorySpec {
     }
 }
 
-fn default_u() -> Vec3 {
-    Vec3::x()
-}
-
 /// The whole controller as data. See the [module docs](self).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -401,7 +441,7 @@ pub struct ControllerSpec {
     #[serde(default)]
     pub trajectory: TrajectorySpec,
     /// Direction of the `uᵀ J Jᵀ u` diagnostic (default (1, 0, 0)).
-    #[serde(default = "default_u")]
+    #[serde(default = "x_axis")]
     pub compatibility_direction: Vec3,
     /// Obstacles to report clearances against when the objective has none of its own (or
     /// others than its own); default: the objective's.
@@ -417,23 +457,32 @@ impl Default for ControllerSpec {
             model: BiasModel::Gravity,
             objective: None,
             trajectory: TrajectorySpec::Reference,
-            compatibility_direction: default_u(),
+            compatibility_direction: x_axis(),
             clearance: None,
         }
     }
 }
 
 impl ControllerSpec {
-    /// Builds the controller for `robot` starting at `q0` (the trajectory's start).
+    /// Builds the controller for `robot` starting at `q0` (the trajectory's start): builds
+    /// [`ControllerSpec::trajectory`] there, then [`ControllerSpec::build_tracking`].
     pub fn build(&self, robot: &Robot, q0: &[f64]) -> Result<Controller> {
         crate::error::check_vec("q0", q0, robot.dof())?;
+        let trajectory = self.trajectory.build(robot, q0)?;
+        self.build_tracking(robot, trajectory)
+    }
+
+    /// Builds the controller for `robot` tracking an already built `trajectory` (this
+    /// spec's own [`ControllerSpec::trajectory`] is not used): gains, policy, model,
+    /// objective and clearance monitor exactly as [`ControllerSpec::build`] builds them.
+    /// The Python `lwa4.Controller(robot, trajectory, ...)` is this call.
+    pub fn build_tracking(&self, robot: &Robot, trajectory: Arc<dyn Trajectory>) -> Result<Controller> {
         let config = ControllerConfig {
             gains: self.gains.build(robot.dof())?,
             pinv: self.pinv,
             model: self.model,
             compatibility_direction: self.compatibility_direction,
         };
-        let trajectory = self.trajectory.build(robot, q0)?;
         let objective = self.objective.as_ref().map(ObjectiveSpec::build).transpose()?;
         let mut c = Controller::new(robot, trajectory, objective, config)?;
         if let Some(scene) = &self.clearance {

@@ -7,8 +7,7 @@ use std::sync::Arc;
 
 use lwa4_ctrl::{
     BiasModel, Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective,
-    ObstacleAvoidance, ObstacleMotion, PinvPolicy, PotentialEnergy, ReferenceTrajectory, SingularityAvoidance, Sphere,
-    Sum,
+    ObstacleMotion, Obstacles, PinvPolicy, PotentialEnergy, ReferenceTrajectory, Singularity, Sphere, Sum,
 };
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{LWA4_Q0, Robot};
@@ -65,13 +64,13 @@ fn objectives() -> Vec<(&'static str, Option<Box<dyn Objective>>)> {
     vec![
         ("free", None),
         ("joint_motion", Some(Box::new(JointMotion::new(50.0).unwrap()))),
-        ("singularity", Some(Box::new(SingularityAvoidance::new(50.0).unwrap()))),
+        ("singularity", Some(Box::new(Singularity::new(50.0).unwrap()))),
         ("impact_max", Some(Box::new(ImpactForce::new(30.0, Vec3::x(), ImpactMode::Maximize).unwrap()))),
         ("impact_min", Some(Box::new(ImpactForce::new(100.0, Vec3::x(), ImpactMode::Minimize).unwrap()))),
         (
             "obstacles thesis",
             Some(Box::new(
-                ObstacleAvoidance::new(
+                Obstacles::new(
                     vec![sp([0.15, 0.15, 0.55], 0.0), sp([-0.05, -0.15, 0.65], 0.0)],
                     0.0,
                     30.0,
@@ -83,7 +82,7 @@ fn objectives() -> Vec<(&'static str, Option<Box<dyn Objective>>)> {
         (
             "obstacles soi moving",
             Some(Box::new(
-                ObstacleAvoidance::new(
+                Obstacles::new(
                     vec![moving, sp([-0.05, -0.15, 0.65], 0.05)],
                     0.04,
                     30.0,
@@ -98,12 +97,11 @@ fn objectives() -> Vec<(&'static str, Option<Box<dyn Objective>>)> {
             "sum",
             Some(Box::new(
                 Sum::new(vec![
-                    (1.0, Box::new(SingularityAvoidance::new(50.0).unwrap()) as Box<dyn Objective>),
+                    (1.0, Box::new(Singularity::new(50.0).unwrap()) as Box<dyn Objective>),
                     (
                         1.0,
                         Box::new(
-                            ObstacleAvoidance::new(vec![sp([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis)
-                                .unwrap(),
+                            Obstacles::new(vec![sp([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis).unwrap(),
                         ),
                     ),
                 ])

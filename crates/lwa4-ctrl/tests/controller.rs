@@ -9,8 +9,8 @@ use std::sync::Arc;
 use common::{Rng, assert_close_vec};
 use lwa4_ctrl::{
     BiasModel, ConstantTarget, Controller, ControllerConfig, CtrlError, EscapeLaw, Gains, ImpactForce, ImpactMode,
-    JointLimits, JointMotion, Objective, ObstacleAvoidance, PinvPolicy, PotentialEnergy, ReferenceTrajectory,
-    SingularityAvoidance, Sphere, StepOutput, Sum,
+    JointLimits, JointMotion, Objective, Obstacles, PinvPolicy, PotentialEnergy, ReferenceTrajectory, Singularity,
+    Sphere, StepOutput, Sum,
 };
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{LWA4_Q0, Robot, Workspace};
@@ -25,12 +25,12 @@ fn all_objectives() -> Vec<Option<Box<dyn Objective>>> {
     vec![
         None,
         Some(Box::new(JointMotion::new(50.0).unwrap())),
-        Some(Box::new(SingularityAvoidance::new(50.0).unwrap())),
+        Some(Box::new(Singularity::new(50.0).unwrap())),
         Some(Box::new(ImpactForce::new(30.0, Vec3::x(), ImpactMode::Maximize).unwrap())),
         Some(Box::new(ImpactForce::new(100.0, Vec3::x(), ImpactMode::Minimize).unwrap())),
-        Some(Box::new(ObstacleAvoidance::new(vec![sp([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis).unwrap())),
+        Some(Box::new(Obstacles::new(vec![sp([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis).unwrap())),
         Some(Box::new(
-            ObstacleAvoidance::new(
+            Obstacles::new(
                 vec![sp([0.15, 0.15, 0.55], 0.05), sp([-0.05, -0.15, 0.65], 0.05)],
                 0.04,
                 30.0,
@@ -42,7 +42,7 @@ fn all_objectives() -> Vec<Option<Box<dyn Objective>>> {
         Some(Box::new(PotentialEnergy::new(1.0).unwrap())),
         Some(Box::new(
             Sum::new(vec![
-                (1.0, Box::new(SingularityAvoidance::new(50.0).unwrap()) as Box<dyn Objective>),
+                (1.0, Box::new(Singularity::new(50.0).unwrap()) as Box<dyn Objective>),
                 (0.5, Box::new(JointLimits::new(1.0).unwrap())),
             ])
             .unwrap(),
@@ -62,7 +62,7 @@ fn controller_is_send_and_clone() {
     let mut a = Controller::new(
         &robot,
         reference(&robot),
-        Some(Box::new(SingularityAvoidance::new(50.0).unwrap())),
+        Some(Box::new(Singularity::new(50.0).unwrap())),
         ControllerConfig::thesis(7),
     )
     .unwrap();
@@ -92,7 +92,7 @@ fn diagnostics_are_the_kinematic_quantities() {
     let mut ws = Workspace::new(&robot);
     let u = Vec3::new(0.0, 1.0, 1.0);
     let cfg = ControllerConfig { compatibility_direction: u, ..ControllerConfig::thesis(7) };
-    let obj = Box::new(SingularityAvoidance::new(50.0).unwrap());
+    let obj = Box::new(Singularity::new(50.0).unwrap());
     let mut c = Controller::new(&robot, reference(&robot), Some(obj), cfg).unwrap();
     let mut rng = Rng::new(40);
     for _ in 0..20 {
@@ -198,7 +198,7 @@ fn closed_loop_error_obeys_eq_5_12() {
     let kp = Vec3::new(100.0, 64.0, 100.0);
     let kv = Vec3::new(100.0, 20.0, 12.0); // overdamped, critically-near, underdamped
     let kn = DVector::from_vec(vec![100.0, 50.0, 80.0, 120.0, 60.0, 90.0, 70.0]);
-    for obj in [None, Some(Box::new(SingularityAvoidance::new(50.0).unwrap()) as Box<dyn Objective>)] {
+    for obj in [None, Some(Box::new(Singularity::new(50.0).unwrap()) as Box<dyn Objective>)] {
         let cfg = ControllerConfig {
             gains: Gains { kp, kv, kn: kn.clone() },
             model: BiasModel::Full,
@@ -297,7 +297,7 @@ fn exact_policy_errors_at_the_straight_arm_and_damped_stays_bounded() {
 fn clearances_from_the_objective_or_a_monitor() {
     let robot = Robot::lwa4();
     let sph = vec![Sphere::fixed(Vec3::new(0.0, -0.05, 0.6), 0.0).unwrap()];
-    let obj = Box::new(ObstacleAvoidance::new(sph.clone(), 0.0, 50.0, EscapeLaw::Thesis).unwrap());
+    let obj = Box::new(Obstacles::new(sph.clone(), 0.0, 50.0, EscapeLaw::Thesis).unwrap());
     let mut c = Controller::new(&robot, reference(&robot), Some(obj), ControllerConfig::thesis(7)).unwrap();
     assert_eq!(c.clearance_pairs(), vec![(1, 0), (3, 0), (5, 0), (7, 0)]);
     let out = c.step(0.0, &LWA4_Q0, &[0.0; 7]).unwrap().clone();

@@ -5,8 +5,8 @@ mod common;
 
 use common::{H, Rng, assert_close_vec, axpy};
 use lwa4_ctrl::{
-    CtrlError, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObstacleAvoidance,
-    ObstacleMotion, PotentialEnergy, SingularityAvoidance, Sphere, Sum, evaluate_at,
+    CtrlError, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObstacleMotion, Obstacles,
+    PotentialEnergy, Singularity, Sphere, Sum, evaluate_at,
 };
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{Robot, Workspace};
@@ -45,7 +45,7 @@ fn gdot_fd(o: &mut dyn Objective, robot: &Robot, t: f64, q: &[f64], qd: &[f64]) 
 fn objectives_with_f() -> Vec<(Box<dyn Objective>, f64)> {
     // (objective, sign of g relative to ∇f)
     vec![
-        (Box::new(SingularityAvoidance::new(50.0).unwrap()), 1.0),
+        (Box::new(Singularity::new(50.0).unwrap()), 1.0),
         (Box::new(ImpactForce::new(30.0, Vec3::new(1.0, 0.0, 0.0), ImpactMode::Maximize).unwrap()), -1.0),
         (Box::new(ImpactForce::new(100.0, Vec3::new(0.3, -1.0, 0.5), ImpactMode::Minimize).unwrap()), 1.0),
         (Box::new(JointLimits::new(2.0).unwrap()), 1.0),
@@ -68,7 +68,7 @@ fn gradients_match_finite_differences_of_f() {
     }
     // The weighted sum: f and g are the weighted sums.
     let mut s = Sum::new(vec![
-        (2.0, Box::new(SingularityAvoidance::new(50.0).unwrap()) as Box<dyn Objective>),
+        (2.0, Box::new(Singularity::new(50.0).unwrap()) as Box<dyn Objective>),
         (-0.5, Box::new(PotentialEnergy::new(1.0).unwrap())),
         (1.5, Box::new(ImpactForce::new(10.0, Vec3::z(), ImpactMode::Minimize).unwrap())),
     ])
@@ -91,7 +91,7 @@ fn values_are_the_thesis_functions() {
     let c = lwa4_kin::compatibility(&robot, &mut ws, &q, &u).unwrap();
     let p = lwa4_kin::potential_energy(&robot, &mut ws, &q).unwrap();
     let z = [0.0; 7];
-    assert!((eval(&mut SingularityAvoidance::new(50.0).unwrap(), &robot, 0.0, &q, &z).f - 50.0 * det).abs() < 1e-15);
+    assert!((eval(&mut Singularity::new(50.0).unwrap(), &robot, 0.0, &q, &z).f - 50.0 * det).abs() < 1e-15);
     let mut imp = ImpactForce::new(30.0, u, ImpactMode::Maximize).unwrap();
     assert!((eval(&mut imp, &robot, 0.0, &q, &z).f - 30.0 * c).abs() < 1e-13);
     assert!((imp.direction().norm() - 1.0).abs() < 1e-15);
@@ -122,7 +122,7 @@ fn gradient_derivatives_match_finite_differences() {
     }
 }
 
-fn obstacle_cases() -> Vec<(String, ObstacleAvoidance)> {
+fn obstacle_cases() -> Vec<(String, Obstacles)> {
     let s = |c: [f64; 3], r: f64| Sphere::fixed(Vec3::from(c), r).unwrap();
     let moving = vec![
         Sphere::new(
@@ -158,13 +158,10 @@ fn obstacle_cases() -> Vec<(String, ObstacleAvoidance)> {
         .unwrap(),
     ];
     vec![
-        (
-            "thesis one".into(),
-            ObstacleAvoidance::new(vec![s([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis).unwrap(),
-        ),
+        ("thesis one".into(), Obstacles::new(vec![s([0.0, -0.05, 0.6], 0.0)], 0.0, 50.0, EscapeLaw::Thesis).unwrap()),
         (
             "thesis two".into(),
-            ObstacleAvoidance::new(
+            Obstacles::new(
                 vec![s([0.15, 0.15, 0.55], 0.0), s([-0.05, -0.15, 0.65], 0.0)],
                 0.0,
                 30.0,
@@ -174,7 +171,7 @@ fn obstacle_cases() -> Vec<(String, ObstacleAvoidance)> {
         ),
         (
             "soi radii".into(),
-            ObstacleAvoidance::new(
+            Obstacles::new(
                 vec![s([0.15, 0.15, 0.55], 0.05), s([-0.05, -0.15, 0.65], 0.03)],
                 0.04,
                 30.0,
@@ -182,10 +179,10 @@ fn obstacle_cases() -> Vec<(String, ObstacleAvoidance)> {
             )
             .unwrap(),
         ),
-        ("thesis moving".into(), ObstacleAvoidance::new(moving.clone(), 0.03, 20.0, EscapeLaw::Thesis).unwrap()),
+        ("thesis moving".into(), Obstacles::new(moving.clone(), 0.03, 20.0, EscapeLaw::Thesis).unwrap()),
         (
             "soi moving".into(),
-            ObstacleAvoidance::new(moving, 0.03, 20.0, EscapeLaw::Soi { influence: 0.8, safety: 0.0 }).unwrap(),
+            Obstacles::new(moving, 0.03, 20.0, EscapeLaw::Soi { influence: 0.8, safety: 0.0 }).unwrap(),
         ),
     ]
 }
@@ -253,8 +250,8 @@ fn soi_law_is_zero_outside_and_vm_inside_and_c2() {
 #[test]
 fn objective_parameter_errors() {
     let bad = |r: Result<(), CtrlError>| assert!(matches!(r, Err(CtrlError::InvalidParameter { .. })), "{r:?}");
-    bad(SingularityAvoidance::new(-1.0).map(|_| ()));
-    bad(SingularityAvoidance::new(f64::NAN).map(|_| ()));
+    bad(Singularity::new(-1.0).map(|_| ()));
+    bad(Singularity::new(f64::NAN).map(|_| ()));
     bad(JointMotion::new(f64::INFINITY).map(|_| ()));
     bad(JointLimits::new(-2.0).map(|_| ()));
     bad(PotentialEnergy::new(f64::NAN).map(|_| ()));
@@ -265,13 +262,13 @@ fn objective_parameter_errors() {
         Err(CtrlError::NonFinite { .. })
     ));
     let sp = || vec![Sphere::fixed(Vec3::new(0.0, 0.0, 0.5), 0.0).unwrap()];
-    bad(ObstacleAvoidance::new(sp(), -0.1, 1.0, EscapeLaw::Thesis).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, -1.0, EscapeLaw::Thesis).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, f64::NAN, EscapeLaw::Thesis).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.1, safety: 0.1 }).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.05, safety: 0.1 }).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.5, safety: -0.1 }).map(|_| ()));
-    bad(ObstacleAvoidance::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: f64::NAN, safety: 0.0 }).map(|_| ()));
+    bad(Obstacles::new(sp(), -0.1, 1.0, EscapeLaw::Thesis).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, -1.0, EscapeLaw::Thesis).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, f64::NAN, EscapeLaw::Thesis).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.1, safety: 0.1 }).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.05, safety: 0.1 }).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: 0.5, safety: -0.1 }).map(|_| ()));
+    bad(Obstacles::new(sp(), 0.0, 1.0, EscapeLaw::Soi { influence: f64::NAN, safety: 0.0 }).map(|_| ()));
     bad(Sphere::fixed(Vec3::zeros(), -0.01).map(|_| ()));
     bad(Sphere::fixed(Vec3::zeros(), f64::NAN).map(|_| ()));
     assert!(matches!(Sphere::fixed(Vec3::new(f64::NAN, 0.0, 0.0), 0.1), Err(CtrlError::NonFinite { .. })));
@@ -345,7 +342,7 @@ fn gradients_agree_with_lwa4_kin_measures_including_prismatic_joints() {
             let (j, jd) = (ws.jacobian.clone(), ws.jacobian_dot.clone());
             let (mut g_ref, mut gd_ref) = (DVector::zeros(7), DVector::zeros(7));
             let (det, _) = lwa4_kin::measures::det_jjt_terms(&robot, &j, Some(&jd), &mut g_ref, Some(&mut gd_ref));
-            let e = eval(&mut SingularityAvoidance::new(3.0).unwrap(), &robot, 0.0, &q, &qd);
+            let e = eval(&mut Singularity::new(3.0).unwrap(), &robot, 0.0, &q, &qd);
             assert!((e.f - 3.0 * det).abs() < 1e-14);
             assert_close_vec(&e.g, &(&g_ref * 3.0), 1e-12, "det gradient vs lwa4_kin");
             assert_close_vec(&e.gd, &(&gd_ref * 3.0), 1e-12, "det gradient dot vs lwa4_kin");

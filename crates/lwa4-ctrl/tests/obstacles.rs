@@ -6,7 +6,7 @@ mod common;
 
 use common::{Rng, assert_close_vec};
 use lwa4_ctrl::obstacle::{fallback_direction, pair_geometry};
-use lwa4_ctrl::{EscapeLaw, Objective, ObstacleAvoidance, ObstacleScene, Sphere, evaluate_at, link_segments};
+use lwa4_ctrl::{EscapeLaw, Objective, ObstacleScene, Obstacles, Sphere, evaluate_at, link_segments};
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
@@ -198,7 +198,7 @@ fn thesis_law_reproduces_eqs_5_41_to_5_48() {
         }
         let g_ref = thesis_gradient(&robot, &q, &obstacles, 50.0, false).expect("interior by construction");
         let spheres = obstacles.iter().map(|c| Sphere::fixed(*c, 0.0).unwrap()).collect();
-        let mut o = ObstacleAvoidance::new(spheres, 0.0, 50.0, EscapeLaw::Thesis).unwrap();
+        let mut o = Obstacles::new(spheres, 0.0, 50.0, EscapeLaw::Thesis).unwrap();
         let (mut g, mut gd) = (DVector::zeros(7), DVector::zeros(7));
         evaluate_at(&mut o, &robot, &mut ws, 0.0, &q, &[0.0; 7], &mut g, &mut gd).unwrap();
         assert_close_vec(&g, &g_ref, 1e-12, "eq. 5.48");
@@ -212,7 +212,7 @@ fn thesis_law_reproduces_eqs_5_41_to_5_48() {
     let q0 = lwa4_kin::LWA4_Q0;
     assert!(thesis_gradient(&robot, &q0, &xo, 50.0, false).is_none());
     let g_ref = thesis_gradient(&robot, &q0, &xo, 50.0, true).unwrap();
-    let mut o = ObstacleAvoidance::new(vec![Sphere::fixed(xo[0], 0.0).unwrap()], 0.0, 50.0, EscapeLaw::Thesis).unwrap();
+    let mut o = Obstacles::new(vec![Sphere::fixed(xo[0], 0.0).unwrap()], 0.0, 50.0, EscapeLaw::Thesis).unwrap();
     let (mut g, mut gd) = (DVector::zeros(7), DVector::zeros(7));
     evaluate_at(&mut o, &robot, &mut ws, 0.0, &q0, &[0.0; 7], &mut g, &mut gd).unwrap();
     assert_close_vec(&g, &g_ref, 1e-12, "thesis obstacle at q0, clamped");
@@ -239,7 +239,7 @@ fn intersecting_and_centred_obstacles_give_a_bounded_escape() {
         let sph =
             Sphere::new(r_obs, lwa4_ctrl::ObstacleMotion::Linear { start: centre, velocity: Vec3::new(0.1, 0.0, 0.0) })
                 .unwrap();
-        let mut o = ObstacleAvoidance::new(vec![sph], r_link, vm, law).unwrap();
+        let mut o = Obstacles::new(vec![sph], r_link, vm, law).unwrap();
         let (mut g, mut gd) = (DVector::zeros(7), DVector::zeros(7));
         let qd = [0.1, -0.2, 0.3, 0.1, 0.0, 0.2, -0.1];
         evaluate_at(&mut o, &robot, &mut ws, 0.0, &q, &qd, &mut g, &mut gd).unwrap();
@@ -310,7 +310,7 @@ fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
     )
     .unwrap();
     assert!(matches!(link_segments(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
-    let mut o = ObstacleAvoidance::new(vec![], 0.0, 1.0, EscapeLaw::Thesis).unwrap();
+    let mut o = Obstacles::new(vec![], 0.0, 1.0, EscapeLaw::Thesis).unwrap();
     assert!(matches!(o.prepare(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
 }
 
@@ -318,13 +318,9 @@ fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
 fn evaluate_checks_its_buffers() {
     let robot = Robot::lwa4();
     let other = Robot::from_dh(&lwa4_kin::LWA4_DH[..6], Vec3::zeros()).unwrap();
-    let mut o = ObstacleAvoidance::new(
-        vec![Sphere::fixed(Vec3::new(0.2, 0.0, 0.5), 0.0).unwrap()],
-        0.0,
-        1.0,
-        EscapeLaw::Thesis,
-    )
-    .unwrap();
+    let mut o =
+        Obstacles::new(vec![Sphere::fixed(Vec3::new(0.2, 0.0, 0.5), 0.0).unwrap()], 0.0, 1.0, EscapeLaw::Thesis)
+            .unwrap();
     o.prepare(&robot).unwrap();
     let st = lwa4_ctrl::ObjectiveState { t: 0.0, q: &lwa4_kin::LWA4_Q0, qd: &[0.0; 7] };
     let mut ws6 = Workspace::new(&other);

@@ -165,3 +165,101 @@ fn bad_specs_are_errors() {
     assert!(matches!(s.build(&robot, &LWA4_Q0), Err(CtrlError::InvalidParameter { .. })));
     assert!(matches!(ControllerSpec::default().build(&robot, &[0.0; 5]), Err(CtrlError::DimensionMismatch { .. })));
 }
+
+/// Every spec type rejects a field it does not know, naming it: the tagged enums that
+/// used not to (`PinvPolicy`, `PathSegment`, `EscapeLaw`) included.
+#[test]
+fn every_spec_type_rejects_unknown_fields() {
+    let unknown = |json: &str| {
+        let e = match serde_json::from_str::<ControllerSpec>(json) {
+            Ok(_) => panic!("accepted: {json}"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains("unknown field `bogus`"), "{json}: {e}");
+    };
+    unknown(r#"{ "bogus": 1 }"#);
+    unknown(r#"{ "gains": { "bogus": 1 } }"#);
+    unknown(r#"{ "pinv": { "type": "exact", "bogus": 1 } }"#);
+    unknown(r#"{ "pinv": { "type": "damped", "bogus": 1 } }"#);
+    unknown(r#"{ "pinv": { "type": "svd", "threshold": 0.1, "bogus": 1 } }"#);
+    unknown(r#"{ "trajectory": { "type": "path", "segments": [ { "type": "hold", "duration": 1, "bogus": 1 } ] } }"#);
+    unknown(
+        r#"{ "trajectory": { "type": "path", "segments": [ { "type": "line", "to": [0,0,0], "duration": 1, "bogus": 1 } ] } }"#,
+    );
+    unknown(r#"{ "objective": { "type": "obstacles", "spheres": [], "law": { "type": "thesis", "bogus": 1 } } }"#);
+    unknown(
+        r#"{ "objective": { "type": "obstacles", "spheres": [], "law": { "type": "soi", "influence": 1, "safety": 0, "bogus": 1 } } }"#,
+    );
+    unknown(
+        r#"{ "objective": { "type": "sum", "terms": [ { "objective": { "type": "joint_limits" }, "bogus": 1 } ] } }"#,
+    );
+    unknown(
+        r#"{ "clearance": { "spheres": [ { "motion": { "type": "static", "position": [0,0,0], "bogus": 1 } } ] } }"#,
+    );
+    unknown(r#"{ "clearance": { "spheres": [], "bogus": 1 } }"#);
+}
+
+/// The defaults of a policy's and an objective's fields are the named constants, and
+/// `{"type": "damped"}` is the same policy as `PinvPolicy::damped()`.
+#[test]
+fn omitted_fields_take_the_named_defaults() {
+    let pinv = |json: &str| serde_json::from_str::<PinvPolicy>(json).unwrap();
+    assert_eq!(pinv(r#"{ "type": "damped" }"#), PinvPolicy::damped());
+    assert_eq!(pinv(r#"{ "type": "svd" }"#), PinvPolicy::svd());
+    assert_eq!(
+        pinv(r#"{ "type": "damped", "threshold": 0.1 }"#),
+        PinvPolicy::Damped { threshold: 0.1, max_damping: lwa4_ctrl::pinv::DEFAULT_MAX_DAMPING }
+    );
+    let obj = |json: &str| serde_json::from_str::<ObjectiveSpec>(json).unwrap();
+    let k = lwa4_ctrl::spec::THESIS_OBJECTIVE_GAIN;
+    assert_eq!(obj(r#"{ "type": "singularity" }"#), ObjectiveSpec::Singularity { k });
+    assert_eq!(obj(r#"{ "type": "joint_motion" }"#), ObjectiveSpec::JointMotion { k });
+    assert!(matches!(
+        obj(r#"{ "type": "obstacles", "spheres": [] }"#),
+        ObjectiveSpec::Obstacles { vm, law: EscapeLaw::Thesis, .. } if vm == lwa4_ctrl::spec::THESIS_ESCAPE_SPEED
+    ));
+    let g = lwa4_ctrl::GainsSpec::default();
+    assert_eq!(g.kp, GainValue::Scalar(lwa4_ctrl::THESIS_GAIN));
+    assert_eq!(g.build(7).unwrap(), lwa4_ctrl::Gains::thesis(7));
+}
+
+/// `build_tracking` with the trajectory `build` would make gives the same controller:
+/// the same torque, bit for bit.
+#[test]
+fn build_tracking_is_build_with_a_given_trajectory() {
+    let robot = Robot::lwa4();
+    let spec: ControllerSpec = serde_json::from_str(
+        r#"{ "gains": { "kn": 20 }, "pinv": { "type": "damped" }, "objective": { "type": "singularity" } }"#,
+    )
+    .unwrap();
+    let mut a = spec.build(&robot, &LWA4_Q0).unwrap();
+    let traj = spec.trajectory.build(&robot, &LWA4_Q0).unwrap();
+    let mut b = spec.build_tracking(&robot, traj).unwrap();
+    let qd = [0.1, -0.2, 0.3, 0.0, 0.1, 0.2, -0.1];
+    let ta = a.step(1.3, &LWA4_Q0, &qd).unwrap().tau.clone();
+    let tb = b.step(1.3, &LWA4_Q0, &qd).unwrap().tau.clone();
+    assert_eq!(ta, tb);
+}
+
+#[test]
+fn gain_values_are_checked_without_the_robot() {
+    let mut g = lwa4_ctrl::GainsSpec::default();
+    g.check_values().unwrap();
+    g.kv = GainValue::Vector(vec![1.0, -2.0, 3.0]);
+    assert!(matches!(g.check_values(), Err(CtrlError::InvalidParameter { what: "kv", .. })));
+    g.kv = GainValue::Scalar(f64::NAN);
+    assert!(matches!(g.check_values(), Err(CtrlError::InvalidParameter { what: "kv", .. })));
+}
+
+#[test]
+fn field_less_variants_are_strict_too() {
+    for json in
+        [r#"{ "trajectory": { "type": "reference", "bogus": 1 } }"#, r#"{ "pinv": { "type": "exact", "x": 0 } }"#]
+    {
+        let e = serde_json::from_str::<ControllerSpec>(json).unwrap_err().to_string();
+        assert!(e.contains("unknown field"), "{json}: {e}");
+    }
+    let spec: ControllerSpec =
+        serde_json::from_str(r#"{ "trajectory": { "type": "reference" }, "pinv": { "type": "exact" } }"#).unwrap();
+    assert_eq!(spec, ControllerSpec::default());
+}

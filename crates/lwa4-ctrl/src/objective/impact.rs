@@ -63,10 +63,7 @@ impl ImpactForce {
 
 impl Objective for ImpactForce {
     fn name(&self) -> &'static str {
-        match self.mode {
-            ImpactMode::Maximize => "impact_max",
-            ImpactMode::Minimize => "impact_min",
-        }
+        "impact_force"
     }
     fn evaluate(
         &mut self,

@@ -8,10 +8,10 @@
 //! | objective | file | `f(q)` | `g` |
 //! |---|---|---|---|
 //! | [`JointMotion`] (§5.5.1) | `joint_motion.rs` | 0 | 0 |
-//! | [`SingularityAvoidance`] (§5.5.2) | `singularity.rs` | `k det(J Jᵀ)` (eq. 5.29) | `+∇f` |
+//! | [`Singularity`] (§5.5.2) | `singularity.rs` | `k det(J Jᵀ)` (eq. 5.29) | `+∇f` |
 //! | [`ImpactForce`] maximise (§5.5.3.1) | `impact.rs` | `k uᵀ J Jᵀ u` (eq. 5.34) | `−∇f` |
 //! | [`ImpactForce`] minimise (§5.5.3.2) | `impact.rs` | `k uᵀ J Jᵀ u` | `+∇f` |
-//! | [`ObstacleAvoidance`] (§5.5.4) | `obstacle.rs` | — (NaN) | `Σ J_cᵀ v_c` (eq. 5.41–5.48) |
+//! | [`Obstacles`] (§5.5.4) | `obstacle.rs` | — (NaN) | `Σ J_cᵀ v_c` (eq. 5.41–5.48) |
 //! | [`JointLimits`] (ch. 7) | `joint_limits.rs` | `−k Σ((q_i − q̄_i)/(q_max,i − q_min,i))²` | `+∇f` |
 //! | [`PotentialEnergy`] (ch. 7) | `potential_energy.rs` | `−k P(q)` | `−k G(q)` |
 //! | [`Sum`] | `mod.rs` | `Σ w_i f_i` | `Σ w_i g_i` |
@@ -78,9 +78,17 @@ mod singularity;
 pub use impact::{ImpactForce, ImpactMode};
 pub use joint_limits::JointLimits;
 pub use joint_motion::JointMotion;
-pub use obstacle::{EscapeLaw, ObstacleAvoidance};
+pub use obstacle::{EscapeLaw, Obstacles};
 pub use potential_energy::PotentialEnergy;
-pub use singularity::SingularityAvoidance;
+pub use singularity::Singularity;
+
+/// The old name of [`Singularity`] (it maximises `k det(J Jᵀ)`, eq. 5.29).
+#[deprecated(since = "0.2.0", note = "renamed `Singularity`, as its scenario name \"singularity\"")]
+pub type SingularityAvoidance = Singularity;
+
+/// The old name of [`Obstacles`].
+#[deprecated(since = "0.2.0", note = "renamed `Obstacles`, as its scenario name \"obstacles\"")]
+pub type ObstacleAvoidance = Obstacles;
 
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
@@ -101,7 +109,8 @@ pub struct ObjectiveState<'a> {
 
 /// A subtask objective (thesis §5.5). See the [module docs](self) for the contract.
 pub trait Objective: ObjectiveClone + Send + std::fmt::Debug {
-    /// A short snake_case name (`"singularity"`, `"obstacles"`, ...).
+    /// A short snake_case name for messages: for the built-in objectives the `"type"` of
+    /// their [`crate::ObjectiveSpec`] (`"singularity"`, `"impact_force"`, `"obstacles"`, ...).
     fn name(&self) -> &'static str;
 
     /// Binds the objective to a robot: validates it against the robot and allocates any

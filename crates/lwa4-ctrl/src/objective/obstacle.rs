@@ -52,10 +52,11 @@ use crate::obstacle::{ObstacleScene, PairGeometry, Sphere};
 
 /// The escape-speed law `s(d)` of the obstacle objective. See the module docs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(tag = "type", rename_all = "snake_case")]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EscapeLaw {
     /// Thesis eq. 5.41: `s = v_m e^(−max(d, 0))`.
     #[default]
+    #[serde(deserialize_with = "crate::spec::no_fields")]
     Thesis,
     /// Surface of influence: 0 for `d ≥ influence`, `v_m` for `d ≤ safety`, C² between.
     Soi {
@@ -113,7 +114,7 @@ impl EscapeLaw {
 
 /// Obstacle avoidance: `g = Σ J_cᵀ v_c` (thesis eqs. 5.41–5.48).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ObstacleAvoidance {
+pub struct Obstacles {
     spheres: Vec<Sphere>,
     link_radius: f64,
     vm: f64,
@@ -123,14 +124,14 @@ pub struct ObstacleAvoidance {
     sdot: Vec<Motion>,
 }
 
-impl ObstacleAvoidance {
+impl Obstacles {
     /// Obstacles `spheres`, link capsule radius (m, ≥ 0), maximum escape speed `vm`
     /// (finite, ≥ 0; the thesis uses 50 and 30, §6.3.5) and the escape law.
-    pub fn new(spheres: Vec<Sphere>, link_radius: f64, vm: f64, law: EscapeLaw) -> Result<ObstacleAvoidance> {
+    pub fn new(spheres: Vec<Sphere>, link_radius: f64, vm: f64, law: EscapeLaw) -> Result<Obstacles> {
         check_nonneg("link radius", link_radius)?;
         check_nonneg("obstacle vm", vm)?;
         law.validate()?;
-        Ok(ObstacleAvoidance { spheres, link_radius, vm, law, scene: None, sdot: Vec::new() })
+        Ok(Obstacles { spheres, link_radius, vm, law, scene: None, sdot: Vec::new() })
     }
 
     /// The obstacles.
@@ -161,7 +162,7 @@ impl ObstacleAvoidance {
     }
 }
 
-impl Objective for ObstacleAvoidance {
+impl Objective for Obstacles {
     fn name(&self) -> &'static str {
         "obstacles"
     }

@@ -13,17 +13,20 @@ use nalgebra::DVector;
 use super::{Objective, ObjectiveState};
 use crate::error::{Result, check_nonneg};
 
-/// `f = k det(J Jᵀ)`, `g = +∇f` (thesis eq. 5.29).
+/// Singularity avoidance: `f = k det(J Jᵀ)`, `g = +∇f` (thesis eq. 5.29). `f` is `k` times
+/// the *square* of the manipulability `w = √det(J Jᵀ)` (eq. 5.27), not `w` itself; the
+/// scenario name is `"singularity"` ([`crate::ObjectiveSpec::Singularity`]), the Python
+/// class `lwa4.objectives.Singularity`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SingularityAvoidance {
+pub struct Singularity {
     k: f64,
 }
 
-impl SingularityAvoidance {
+impl Singularity {
     /// With gain `k` (finite, ≥ 0; the thesis uses 50, §6.3.3).
-    pub fn new(k: f64) -> Result<SingularityAvoidance> {
+    pub fn new(k: f64) -> Result<Singularity> {
         check_nonneg("singularity k", k)?;
-        Ok(SingularityAvoidance { k })
+        Ok(Singularity { k })
     }
 
     /// The gain `k`.
@@ -32,7 +35,7 @@ impl SingularityAvoidance {
     }
 }
 
-impl Objective for SingularityAvoidance {
+impl Objective for Singularity {
     fn name(&self) -> &'static str {
         "singularity"
     }

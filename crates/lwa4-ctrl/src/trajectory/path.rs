@@ -21,7 +21,7 @@ use crate::error::{CtrlError, Result, check_finite, unit};
 
 /// One segment of a [`Path`]. Points are world coordinates (m), durations seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PathSegment {
     /// Straight line from the current point to `to`.
     Line {
