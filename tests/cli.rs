@@ -247,3 +247,45 @@ fn reproduce_puts_the_embedded_figures_beside_the_report() {
     // The full plots of every run still go to --out.
     assert!(out.join("free_motion").join("joint_positions.png").exists());
 }
+
+/// A file with the old disturbance tag `"kind"` still runs and shows, with one `warning:`
+/// line on stderr per old spelling; what `show` prints uses the new `"type"`.
+#[test]
+fn an_old_spelling_is_read_with_one_warning_line() {
+    let dir = tmp("deprecated");
+    let json = dir.join("old.json");
+    std::fs::write(
+        &json,
+        r#"{ "name": "old", "plant": { "disturbance": { "kind": "constant", "torque": [0, 0, 0, 0, 0, 0, 0] } } }"#,
+    )
+    .unwrap();
+    let toml = dir.join("old.toml");
+    std::fs::write(&toml, "name = \"old\"\n[plant.disturbance]\nkind = \"constant\"\ntorque = [0, 0, 0, 0, 0, 0, 0]\n")
+        .unwrap();
+    for file in [&json, &toml] {
+        let o = lwa4(&["show", file.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert!(o.status.success(), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("warning: plant.disturbance: the key \"kind\" is deprecated"), "{err}");
+        let shown = stdout(&o);
+        assert!(shown.contains(r#""type": "constant""#) && !shown.contains("kind"), "{shown}");
+        assert!(Scenario::from_json(&shown).unwrap().deprecations().is_empty());
+    }
+    let out = dir.join("run");
+    let o = lwa4(&[
+        "run",
+        json.to_str().unwrap(),
+        "--duration",
+        "0.02",
+        "--no-mcap",
+        "--no-plots",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).starts_with("warning: plant.disturbance"), "{}", stderr(&o));
+    let written = std::fs::read_to_string(out.join("scenario.json")).unwrap();
+    assert!(written.contains(r#""type": "constant""#) && !written.contains("kind"), "{written}");
+}

@@ -209,6 +209,16 @@ macro_rules! say {
     ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
 }
 
+/// A built-in scenario or a file, with one `warning:` line on stderr per old spelling the
+/// file used ([`Scenario::deprecations`]).
+fn resolve(name_or_path: &str) -> Result<Scenario, SimError> {
+    let s = Scenario::resolve(name_or_path)?;
+    for note in s.deprecations() {
+        eprintln!("warning: {note}");
+    }
+    Ok(s)
+}
+
 fn run(command: Command) -> Result<(), SimError> {
     match command {
         Command::List => {
@@ -233,7 +243,7 @@ fn run(command: Command) -> Result<(), SimError> {
             #[cfg(feature = "live")]
             port,
         } => {
-            let mut s = Scenario::resolve(&scenario)?;
+            let mut s = resolve(&scenario)?;
             if let Some(dt) = dt {
                 s.sim.dt = dt;
                 if dt.is_finite() && dt > 0.0 {
@@ -278,7 +288,7 @@ fn run(command: Command) -> Result<(), SimError> {
             }
         }
         Command::Show { scenario, toml } => {
-            let s = Scenario::resolve(&scenario)?;
+            let s = resolve(&scenario)?;
             say!("{}", if toml { s.to_toml()? } else { s.to_json()? });
         }
         Command::Reproduce { out, report, dt, no_mcap, no_plots } => {

@@ -119,7 +119,11 @@ pub trait OdeSystem {
 
 /// Error tolerances of the adaptive method: a component `i` of the local error estimate
 /// `ε_i` is acceptable when `|ε_i| ≤ atol + rtol · max(|y_i|, |y_new,i|)`.
+///
+/// As scenario data both fields are optional (default `atol = 1e-8`, `rtol = 1e-6`) and an
+/// unknown field is an error.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Tolerance {
     /// Absolute tolerance.
     pub atol: f64,

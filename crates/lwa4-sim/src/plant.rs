@@ -89,7 +89,11 @@ impl Friction {
 
 /// The additive disturbance `ξ_d(t)` of thesis eq. 5.8, N·m per joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+///
+/// As scenario data a tagged value, `{"type": "sinusoid", "amplitude": [...], ...}`. The tag
+/// key was `"kind"` before this release; that spelling is still read, with a deprecation
+/// note ([`crate::Scenario::deprecations`]).
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Disturbance {
     /// `ξ_d = torque`.
     Constant {

@@ -55,6 +55,7 @@ pub const BUILTIN: [&str; 8] = [
 pub enum RobotSpec {
     /// The built-in SCHUNK LWA4 (DESIGN §3).
     #[default]
+    #[serde(deserialize_with = "lwa4_ctrl::spec::no_fields")]
     Lwa4,
     /// A serial chain read from a URDF file.
     Urdf {
@@ -86,7 +87,9 @@ impl RobotSpec {
     }
 }
 
-/// Which Runge–Kutta method integrates the closed loop (see [`crate::integrator`]).
+/// Which Runge–Kutta method integrates the closed loop (see [`crate::integrator`]). Its
+/// names (`"rk3"`, `"rk4"`, `"bs23"`) are its serde names, read and written by
+/// [`lwa4_ctrl::names`] in files, on the command line and in Python alike.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum IntegratorKind {
@@ -99,17 +102,6 @@ pub enum IntegratorKind {
     Bs23,
 }
 
-impl IntegratorKind {
-    /// The CLI/file name.
-    pub fn name(self) -> &'static str {
-        match self {
-            IntegratorKind::Rk3 => "rk3",
-            IntegratorKind::Rk4 => "rk4",
-            IntegratorKind::Bs23 => "bs23",
-        }
-    }
-}
-
 /// When the controller is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
@@ -117,6 +109,7 @@ pub enum ControlMode {
     /// At every integrator stage: the torque is a continuous function of the state, as
     /// with Simulink's continuous-time blocks (the thesis's set-up).
     #[default]
+    #[serde(deserialize_with = "lwa4_ctrl::spec::no_fields")]
     Continuous,
     /// Computed at the start of every control period and held (zero-order hold), as a
     /// digital controller running at `1/period` Hz. The period must be a whole number of
@@ -266,6 +259,58 @@ pub struct Scenario {
     /// Integration and recording.
     #[serde(default)]
     pub sim: SimSpec,
+    /// Old spellings found in the text this scenario was read from (not part of its value).
+    #[serde(skip)]
+    deprecations: Deprecations,
+}
+
+/// The deprecation notes of a scenario read from text: one line per old spelling that is
+/// still read for one release (see [`Scenario::deprecations`]). They describe the text,
+/// not the scenario, so two scenarios compare equal whatever their notes.
+#[derive(Debug, Clone, Default)]
+struct Deprecations(Vec<String>);
+
+impl PartialEq for Deprecations {
+    fn eq(&self, _: &Deprecations) -> bool {
+        true
+    }
+}
+
+/// A file-format name renamed in this release, still read (with a note) until the next:
+/// in the object at `path` (keys from the scenario's root; `*` for every element of an
+/// array), the key `old` is read as `new`.
+struct RenamedKey {
+    path: &'static [&'static str],
+    old: &'static str,
+    new: &'static str,
+}
+
+/// Every old spelling still read. `Disturbance` used `"kind"` as its tag key; every other
+/// tagged enum uses `"type"`.
+const RENAMED_KEYS: [RenamedKey; 1] = [RenamedKey { path: &["plant", "disturbance"], old: "kind", new: "type" }];
+
+/// Rewrites the old spellings of [`RENAMED_KEYS`] in `v` and returns one note per rewrite.
+fn migrate(v: &mut serde_json::Value) -> Vec<String> {
+    let mut notes = Vec::new();
+    for r in &RENAMED_KEYS {
+        let mut node = Some(&mut *v);
+        for key in r.path {
+            node = node.and_then(|n| n.get_mut(*key));
+        }
+        if let Some(serde_json::Value::Object(map)) = node
+            && !map.contains_key(r.new)
+            && let Some(x) = map.remove(r.old)
+        {
+            map.insert(r.new.to_string(), x);
+            notes.push(format!(
+                "{}: the key \"{}\" is deprecated and will not be read after this release; write \"{}\" (`lwa4 show FILE` prints the file with the new spelling)",
+                r.path.join("."),
+                r.old,
+                r.new
+            ));
+        }
+    }
+    notes
 }
 
 impl Scenario {
@@ -280,7 +325,19 @@ impl Scenario {
             controller: ControllerSpec::default(),
             plant: PlantSpec::default(),
             sim: SimSpec::default(),
+            deprecations: Deprecations::default(),
         }
+    }
+
+    /// The deprecation notes of the text this scenario was read from
+    /// ([`Scenario::from_json`], [`Scenario::from_toml`], [`Scenario::from_value`],
+    /// [`Scenario::load`], [`Scenario::resolve`]): one line per old spelling, e.g. a
+    /// disturbance tagged `"kind"` instead of `"type"`. Empty for a scenario written with
+    /// today's names or built in code. A program shows each to its user (the CLI prints
+    /// `warning: NOTE` on stderr, Python raises a `DeprecationWarning`); writing the
+    /// scenario out (`to_json`, `to_toml`, `lwa4 show`) uses the new spellings.
+    pub fn deprecations(&self) -> &[String] {
+        &self.deprecations.0
     }
 
     /// The built-in scenario `name` (one of [`BUILTIN`]).
@@ -417,17 +474,62 @@ impl Scenario {
         Ok(())
     }
 
-    /// Reads a scenario from JSON text.
+    /// Reads a scenario from JSON text (old spellings are read, with
+    /// [`Scenario::deprecations`] notes).
     pub fn from_json(text: &str) -> Result<Scenario> {
-        serde_json::from_str(text).map_err(|e| SimError::Parse { what: "scenario JSON".into(), reason: e.to_string() })
+        let parse_err = |e: serde_json::Error| SimError::Parse { what: "scenario JSON".into(), reason: e.to_string() };
+        match serde_json::from_str(text) {
+            Ok(s) => Ok(s),
+            // Only a text that fails as written is searched for old spellings, so that the
+            // errors of every other text keep their line and column.
+            Err(e) => Scenario::migrated(serde_json::from_str(text).map_err(parse_err)?, "scenario JSON")
+                .unwrap_or(Err(parse_err(e))),
+        }
     }
 
-    /// Reads a scenario from TOML text.
+    /// Reads a scenario from TOML text (old spellings are read, with
+    /// [`Scenario::deprecations`] notes).
     pub fn from_toml(text: &str) -> Result<Scenario> {
-        toml::from_str(text).map_err(|e| SimError::Parse {
+        let parse_err = |e: toml::de::Error| SimError::Parse {
             what: "scenario TOML".into(),
             reason: e.to_string().lines().collect::<Vec<_>>().join(" "),
-        })
+        };
+        match toml::from_str(text) {
+            Ok(s) => Ok(s),
+            Err(e) => {
+                let table: toml::Table = toml::from_str(text).map_err(parse_err)?;
+                let value = serde_json::to_value(&table)
+                    .map_err(|e| SimError::Parse { what: "scenario TOML".into(), reason: e.to_string() })?;
+                Scenario::migrated(value, "scenario TOML").unwrap_or(Err(parse_err(e)))
+            }
+        }
+    }
+
+    /// Reads a scenario from JSON data (what Python's dicts become; old spellings are read,
+    /// with [`Scenario::deprecations`] notes).
+    pub fn from_value(value: serde_json::Value) -> Result<Scenario> {
+        let parse_err = |e: serde_json::Error| SimError::Parse { what: "scenario".into(), reason: e.to_string() };
+        match serde_json::from_value(value.clone()) {
+            Ok(s) => Ok(s),
+            Err(e) => Scenario::migrated(value, "scenario").unwrap_or(Err(parse_err(e))),
+        }
+    }
+
+    /// `value` with its old spellings rewritten, as a scenario carrying the notes; `None`
+    /// when it has no old spelling (the caller's error stands).
+    fn migrated(mut value: serde_json::Value, what: &str) -> Option<Result<Scenario>> {
+        let notes = migrate(&mut value);
+        if notes.is_empty() {
+            return None;
+        }
+        Some(
+            serde_json::from_value::<Scenario>(value)
+                .map(|mut s| {
+                    s.deprecations = Deprecations(notes);
+                    s
+                })
+                .map_err(|e| SimError::Parse { what: what.into(), reason: e.to_string() }),
+        )
     }
 
     /// Pretty JSON.
@@ -560,6 +662,86 @@ mod tests {
         s.q0 = None;
         s.name = "../x".into();
         assert!(s.validate().is_err());
+    }
+
+    const OLD_JSON: &str = r#"{ "name": "x", "plant": { "disturbance": { "kind": "sinusoid", "amplitude": [1, 0, 0, 0, 0, 0, 0], "frequency_hz": 2 } } }"#;
+    const OLD_TOML: &str =
+        "name = \"x\"\n[plant.disturbance]\nkind = \"sinusoid\"\namplitude = [1, 0, 0, 0, 0, 0, 0]\nfrequency_hz = 2\n";
+
+    fn sinusoid() -> Scenario {
+        let mut s = Scenario::new("x");
+        s.plant.disturbance = Some(Disturbance::Sinusoid {
+            amplitude: vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            frequency_hz: 2.0,
+            phase: 0.0,
+        });
+        s
+    }
+
+    #[test]
+    fn the_old_disturbance_tag_is_read_with_a_note() {
+        let from_value = Scenario::from_value(serde_json::from_str(OLD_JSON).unwrap()).unwrap();
+        for s in [Scenario::from_json(OLD_JSON).unwrap(), Scenario::from_toml(OLD_TOML).unwrap(), from_value] {
+            assert_eq!(s, sinusoid());
+            assert_eq!(s.deprecations().len(), 1, "{:?}", s.deprecations());
+            let note = &s.deprecations()[0];
+            assert!(note.starts_with("plant.disturbance: the key \"kind\" is deprecated"), "{note}");
+            assert!(note.contains("write \"type\""), "{note}");
+            // Written out: the new spelling, and no note when read back.
+            let j = s.to_json().unwrap();
+            assert!(j.contains(r#""type": "sinusoid""#) && !j.contains("kind"), "{j}");
+            assert!(Scenario::from_json(&j).unwrap().deprecations().is_empty());
+            let t = s.to_toml().unwrap();
+            assert!(!t.contains("kind"), "{t}");
+            assert!(Scenario::from_toml(&t).unwrap().deprecations().is_empty());
+        }
+        assert!(sinusoid().deprecations().is_empty());
+    }
+
+    #[test]
+    fn an_old_spelling_with_another_error_reports_that_error() {
+        let bad = OLD_JSON.replace("frequency_hz", "frequency");
+        let e = Scenario::from_json(&bad).unwrap_err().to_string();
+        assert!(e.contains("unknown field `frequency`"), "{e}");
+        // Both keys: the new one wins and the old one is an unknown field.
+        let both = OLD_JSON.replace(r#""kind": "sinusoid","#, r#""kind": "sinusoid", "type": "sinusoid","#);
+        let e = Scenario::from_json(&both).unwrap_err().to_string();
+        assert!(e.contains("unknown field `kind`"), "{e}");
+        // A plain error keeps its line and column.
+        let e = Scenario::from_json("{\n \"name\": \"x\",\n \"bogus\": 1 }").unwrap_err().to_string();
+        assert!(e.contains("line 3"), "{e}");
+    }
+
+    #[test]
+    fn every_scenario_type_rejects_unknown_fields() {
+        for json in [
+            r#"{ "name": "x", "robot": { "type": "lwa4", "bogus": 1 } }"#,
+            r#"{ "name": "x", "sim": { "control": { "type": "continuous", "bogus": 1 } } }"#,
+            r#"{ "name": "x", "sim": { "control": { "type": "zoh", "period": 0.001, "bogus": 1 } } }"#,
+            r#"{ "name": "x", "sim": { "tolerance": { "atol": 1e-9, "bogus": 1 } } }"#,
+            r#"{ "name": "x", "sim": { "bogus": 1 } }"#,
+            r#"{ "name": "x", "plant": { "bogus": 1 } }"#,
+            r#"{ "name": "x", "plant": { "friction": { "bogus": 1 } } }"#,
+            r#"{ "name": "x", "plant": { "disturbance": { "type": "constant", "torque": [], "bogus": 1 } } }"#,
+            r#"{ "name": "x", "controller": { "pinv": { "type": "svd", "bogus": 1 } } }"#,
+        ] {
+            let e = Scenario::from_json(json).unwrap_err().to_string();
+            assert!(e.contains("unknown field `bogus`"), "{json}: {e}");
+        }
+        let s = Scenario::from_json(r#"{ "name": "x", "sim": { "tolerance": { "atol": 1e-9 } } }"#).unwrap();
+        assert_eq!((s.sim.tolerance.atol, s.sim.tolerance.rtol), (1e-9, Tolerance::default().rtol));
+    }
+
+    #[test]
+    fn integrator_names_are_the_serde_names() {
+        for (name, kind) in [("rk3", IntegratorKind::Rk3), ("rk4", IntegratorKind::Rk4), ("bs23", IntegratorKind::Bs23)]
+        {
+            assert_eq!(lwa4_ctrl::names::name(&kind), name);
+            assert_eq!(lwa4_ctrl::names::parse::<IntegratorKind>("integrator", name).unwrap(), kind);
+        }
+        let e = lwa4_ctrl::names::parse::<IntegratorKind>("integrator", "euler").unwrap_err().to_string();
+        assert_eq!(e, "integrator: unknown name 'euler'; expected one of 'rk3', 'rk4', 'bs23'");
+        assert_eq!(lwa4_ctrl::names::variants::<ForwardDynamics>(), ["aba", "crba"]);
     }
 
     #[test]
