@@ -43,7 +43,7 @@ def main() -> None:
     cases = {
         "free motion": None,
         "joint motion": ob.JointMotion(),
-        "singularity": ob.Manipulability(50),
+        "singularity": ob.Singularity(50),
         "impact max": ob.ImpactForce(30),
         "obstacles (2)": ob.Obstacles(spheres, vm=30),
     }

@@ -22,8 +22,8 @@
 use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 use lwa4_ctrl::{
-    BiasModel, ConstantTarget, Controller, ControllerConfig, GainValue, GainsSpec, Path, PathSegment, PinvPolicy,
-    ReferenceTrajectory, SampledTrajectory, Setpoint, StepOutput, Trajectory,
+    ConstantTarget, Controller, ControllerSpec, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, SceneSpec,
+    Setpoint, StepOutput, Trajectory,
 };
 use lwa4_kin::math::Vec3;
 use numpy::{PyArray1, PyArrayDyn};
@@ -32,7 +32,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::batch;
-use crate::conversion::{any_vector, array_out, gain, points, rows, vec_out, vec3, vector};
+use crate::conversion::{
+    any_vector, array_out, enum_arg, enum_name, gain, gain_out, pinv_policy, points, rows, tagged_field, vec_out, vec3,
+    vector,
+};
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
 use crate::robot::PyRobot;
@@ -183,12 +186,8 @@ impl PyPathSegment {
 
     /// ``"line"``, ``"arc"`` or ``"hold"``.
     #[getter]
-    fn kind(&self) -> &'static str {
-        match self.seg {
-            PathSegment::Line { .. } => "line",
-            PathSegment::Arc { .. } => "arc",
-            PathSegment::Hold { .. } => "hold",
-        }
+    fn kind(&self) -> String {
+        enum_name(&self.seg)
     }
 
     /// Duration, s.
@@ -300,87 +299,37 @@ impl PySampledTrajectory {
 
 // ------------------------------------------------------------------------ controller
 
-/// Reads `model=`: "gravity" or "full".
-pub fn bias_model(s: &str) -> PyResult<BiasModel> {
-    match s {
-        "gravity" => Ok(BiasModel::Gravity),
-        "full" => Ok(BiasModel::Full),
-        other => Err(error::parameter(format!("model: expected 'gravity' or 'full', got '{other}'"))),
-    }
-}
-
-/// The name of a bias model.
-pub fn bias_model_name(m: BiasModel) -> &'static str {
-    match m {
-        BiasModel::Gravity => "gravity",
-        BiasModel::Full => "full",
-    }
-}
-
-/// Reads `pinv=` with its `threshold=`/`damping=` (None: the policy's default).
-pub fn pinv_policy(name: &str, threshold: Option<f64>, damping: Option<f64>) -> PyResult<PinvPolicy> {
-    let p = match name {
-        "exact" => {
-            if threshold.is_some() || damping.is_some() {
-                return Err(error::parameter(
-                    "pinv='exact' takes no threshold or damping (they belong to 'damped' and 'svd')".into(),
-                ));
-            }
-            PinvPolicy::Exact
-        }
-        "damped" => {
-            let PinvPolicy::Damped { threshold: t0, max_damping: d0 } = PinvPolicy::damped() else {
-                return Err(error::parameter("internal: damped default".into()));
-            };
-            PinvPolicy::Damped { threshold: threshold.unwrap_or(t0), max_damping: damping.unwrap_or(d0) }
-        }
-        "svd" => {
-            if damping.is_some() {
-                return Err(error::parameter("pinv='svd' takes no damping (only threshold)".into()));
-            }
-            let PinvPolicy::Svd { threshold: t0 } = PinvPolicy::svd() else {
-                return Err(error::parameter("internal: svd default".into()));
-            };
-            PinvPolicy::Svd { threshold: threshold.unwrap_or(t0) }
-        }
-        other => return Err(error::parameter(format!("pinv: expected 'exact', 'damped' or 'svd', got '{other}'"))),
-    };
-    p.validate().map_err(ctrl_err)?;
-    Ok(p)
-}
-
-/// `(name, threshold, damping)` of a policy.
-pub fn pinv_parts(p: &PinvPolicy) -> (&'static str, Option<f64>, Option<f64>) {
-    match *p {
-        PinvPolicy::Exact => ("exact", None, None),
-        PinvPolicy::Damped { threshold, max_damping } => ("damped", Some(threshold), Some(max_damping)),
-        PinvPolicy::Svd { threshold } => ("svd", Some(threshold), None),
-    }
-}
-
 /// The thesis's controller (eq. 5.9 with the subtask of eq. 5.14) for one robot.
 ///
-/// ``Controller(robot, trajectory, kp=100, kv=100, kn=100, objective=None,
-/// model="gravity", pinv="exact", threshold=None, damping=None,
-/// compatibility_direction=(1, 0, 0), clearance=None, clearance_link_radius=0.0)``
+/// ``Controller(robot, trajectory, kp=None, kv=None, kn=None, objective=None,
+/// model=None, pinv=None, threshold=None, max_damping=None,
+/// compatibility_direction=None, clearance=None, clearance_link_radius=0.0)``
+///
+/// The arguments are the fields of a scenario's ``controller`` (``lwa4 show``): the
+/// controller built here is the one a scenario with the same fields builds, with the same
+/// defaults (None: the scenario default) and the same checks and messages.
 ///
 /// - ``kp``, ``kv``: diagonal task gains (a number, or 3 values); ``kn``: the subtask gain
-///   ``K_N`` (a number, or n values); finite and ≥ 0;
-/// - ``objective``: an ``lwa4.objectives`` object (None: free self-motion, θ̈_N = 0);
-/// - ``model``: ``N_c`` = ``"gravity"`` (the thesis) or ``"full"`` (C q̇ + G);
-/// - ``pinv``: ``"exact"`` (J⁺ = Jᵀ(JJᵀ)⁻¹, eq. 5.7; ``lwa4.SingularError`` at a singular
-///   configuration), ``"damped"`` (damped least squares below ``threshold`` = ε on σ_min,
-///   with ``damping`` = λ_max; defaults 0.04, 0.04) or ``"svd"`` (singular values ≤
-///   ``threshold`` dropped; default 0.01);
-/// - ``compatibility_direction``: ``u`` of the ``uᵀ J Jᵀ u`` diagnostic;
+///   ``K_N`` (a number, or n values); finite and ≥ 0; default 100 (the thesis's);
+/// - ``objective``: an ``lwa4.objectives`` object or its dict (None: free self-motion,
+///   θ̈_N = 0);
+/// - ``model``: ``N_c`` = ``"gravity"`` (the default, the thesis's) or ``"full"`` (C q̇ + G);
+/// - ``pinv``: ``"exact"`` (the default; J⁺ = Jᵀ(JJᵀ)⁻¹, eq. 5.7; ``lwa4.SingularError``
+///   at a singular configuration), ``"damped"`` (damped least squares below ``threshold``
+///   = ε on σ_min, with ``max_damping`` = λ_max; defaults 0.04, 0.04) or ``"svd"``
+///   (singular values ≤ ``threshold`` dropped; default 0.01);
+/// - ``compatibility_direction``: ``u`` of the ``uᵀ J Jᵀ u`` diagnostic (default (1, 0, 0));
 /// - ``clearance``: a list of ``lwa4.Sphere`` to report clearances against instead of the
-///   objective's obstacles (does not change the control law).
+///   objective's obstacles, with link capsules of ``clearance_link_radius`` (does not change
+///   the control law).
+///
+/// ``damping=`` is the old name of ``max_damping=`` (deprecated: a ``DeprecationWarning``).
 ///
 /// ``step(t, q, qd)`` returns ``(tau, diag)``; ``torque(t, q, qd)`` only ``tau``.
 ///
 /// >>> import lwa4, numpy as np
 /// >>> r = lwa4.Robot.lwa4()
-/// >>> c = lwa4.Controller(r, lwa4.ReferenceTrajectory(r), objective=lwa4.objectives.Manipulability(50))
+/// >>> c = lwa4.Controller(r, lwa4.ReferenceTrajectory(r), objective=lwa4.objectives.Singularity(50))
 /// >>> tau, diag = c.step(0.0, lwa4.LWA4_Q0, np.zeros(7))
 /// >>> round(float(tau.item(1)), 1), float(np.abs(diag.get("e")).max())
 /// (14.3, 0.0)
@@ -389,8 +338,8 @@ pub struct PyController {
     dof: usize,
     template: Mutex<Controller>,
     state: Mutex<Controller>,
-    gains: GainsSpec,
-    objective: Option<lwa4_ctrl::ObjectiveSpec>,
+    /// The spec the controller was built from (its trajectory field unused).
+    spec: ControllerSpec,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -449,44 +398,60 @@ fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDi
 impl PyController {
     #[new]
     #[pyo3(signature = (
-        robot, trajectory, kp=None, kv=None, kn=None, objective=None, model="gravity", pinv="exact",
-        threshold=None, damping=None, compatibility_direction=None, clearance=None, clearance_link_radius=0.0
+        robot, trajectory, kp=None, kv=None, kn=None, objective=None, model=None, pinv=None,
+        threshold=None, max_damping=None, compatibility_direction=None, clearance=None, clearance_link_radius=0.0,
+        *, damping=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         robot: &PyRobot,
         trajectory: &PyTrajectory,
         kp: Option<&Bound<'_, PyAny>>,
         kv: Option<&Bound<'_, PyAny>>,
         kn: Option<&Bound<'_, PyAny>>,
         objective: Option<&Bound<'_, PyAny>>,
-        model: &str,
-        pinv: &str,
+        model: Option<&str>,
+        pinv: Option<&str>,
         threshold: Option<f64>,
-        damping: Option<f64>,
+        max_damping: Option<f64>,
         compatibility_direction: Option<&Bound<'_, PyAny>>,
         clearance: Option<&Bound<'_, PyAny>>,
         clearance_link_radius: f64,
+        damping: Option<f64>,
     ) -> PyResult<Self> {
-        let r = robot.model();
-        let n = r.dof();
-        let g = |ob: Option<&Bound<'_, PyAny>>, what: &str| match ob {
-            Some(o) => gain(o, what),
-            None => Ok(GainValue::Scalar(100.0)),
+        let mut spec = ControllerSpec::default();
+        for (field, ob, what) in
+            [(&mut spec.gains.kp, kp, "kp"), (&mut spec.gains.kv, kv, "kv"), (&mut spec.gains.kn, kn, "kn")]
+        {
+            if let Some(o) = ob {
+                *field = gain(o, what)?;
+            }
+        }
+        spec.objective = objective_arg(objective)?;
+        if let Some(m) = model {
+            spec.model = enum_arg("model", m)?;
+        }
+        let max_damping = match (max_damping, damping) {
+            (Some(_), Some(_)) => {
+                return Err(error::parameter("damping is the old name of max_damping: give only max_damping".into()));
+            }
+            (None, Some(d)) => {
+                error::deprecated(
+                    py,
+                    "Controller(damping=...) is deprecated: write max_damping=... (its scenario name)",
+                )?;
+                Some(d)
+            }
+            (m, None) => m,
         };
-        let gains = GainsSpec { kp: g(kp, "kp")?, kv: g(kv, "kv")?, kn: g(kn, "kn")? };
-        let config = ControllerConfig {
-            gains: gains.build(n).map_err(ctrl_err)?,
-            pinv: pinv_policy(pinv, threshold, damping)?,
-            model: bias_model(model)?,
-            compatibility_direction: match compatibility_direction {
-                Some(u) => vec3(u, "compatibility_direction")?,
-                None => Vec3::x(),
-            },
-        };
-        let spec = objective_arg(objective)?;
-        let built = spec.as_ref().map(|s| s.build()).transpose().map_err(ctrl_err)?;
-        let mut c = Controller::new(&r, Arc::clone(&trajectory.inner), built, config).map_err(ctrl_err)?;
+        if pinv.is_some() || threshold.is_some() || max_damping.is_some() {
+            let name = pinv.map_or_else(|| enum_name(&spec.pinv), str::to_string);
+            spec.pinv = pinv_policy(&name, threshold, max_damping)?;
+        }
+        if let Some(u) = compatibility_direction {
+            spec.compatibility_direction = vec3(u, "compatibility_direction")?;
+        }
         if let Some(list) = clearance
             && !list.is_none()
         {
@@ -500,11 +465,13 @@ impl PyController {
                 let s = s
                     .cast::<PySphere>()
                     .map_err(|_| error::input(format!("clearance[{i}]: expected an lwa4.Sphere")))?;
-                spheres.push(s.get().spec.build().map_err(ctrl_err)?);
+                spheres.push(s.get().spec.clone());
             }
-            c.set_clearance_monitor(spheres, clearance_link_radius).map_err(ctrl_err)?;
+            spec.clearance = Some(SceneSpec { spheres, link_radius: clearance_link_radius });
         }
-        Ok(PyController { dof: n, template: Mutex::new(c.clone()), state: Mutex::new(c), gains, objective: spec })
+        let r = robot.model();
+        let c = spec.build_tracking(&r, Arc::clone(&trajectory.inner)).map_err(ctrl_err)?;
+        Ok(PyController { dof: r.dof(), template: Mutex::new(c.clone()), state: Mutex::new(c), spec })
     }
 
     /// One control step at time ``t`` (s), positions ``q`` and velocities ``qd`` (n,):
@@ -596,43 +563,50 @@ impl PyController {
     /// ``K_p`` as given (a float or an array).
     #[getter]
     fn kp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::conversion::gain_out(py, &self.gains.kp)
+        gain_out(py, &self.spec.gains.kp)
     }
 
     /// ``K_v`` as given (a float or an array).
     #[getter]
     fn kv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::conversion::gain_out(py, &self.gains.kv)
+        gain_out(py, &self.spec.gains.kv)
     }
 
     /// ``K_N`` as given (a float or an array).
     #[getter]
     fn kn<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::conversion::gain_out(py, &self.gains.kn)
+        gain_out(py, &self.spec.gains.kn)
     }
 
     /// ``"gravity"`` or ``"full"``.
     #[getter]
-    fn model(&self) -> &'static str {
-        bias_model_name(lock(&self.template).config().model)
+    fn model(&self) -> String {
+        enum_name(&self.spec.model)
     }
 
     /// ``"exact"``, ``"damped"`` or ``"svd"``.
     #[getter]
-    fn pinv(&self) -> &'static str {
-        pinv_parts(&lock(&self.template).config().pinv).0
+    fn pinv(&self) -> String {
+        enum_name(&self.spec.pinv)
     }
 
     /// The policy's threshold (ε or σ_c), None for ``"exact"``.
     #[getter]
     fn threshold(&self) -> Option<f64> {
-        pinv_parts(&lock(&self.template).config().pinv).1
+        tagged_field(&self.spec.pinv, "threshold")
     }
 
     /// ``λ_max`` of ``"damped"``, else None.
     #[getter]
-    fn damping(&self) -> Option<f64> {
-        pinv_parts(&lock(&self.template).config().pinv).2
+    fn max_damping(&self) -> Option<f64> {
+        tagged_field(&self.spec.pinv, "max_damping")
+    }
+
+    /// The old name of ``max_damping`` (deprecated: a ``DeprecationWarning``).
+    #[getter]
+    fn damping(&self, py: Python<'_>) -> PyResult<Option<f64>> {
+        error::deprecated(py, "Controller.damping is deprecated: read Controller.max_damping (its scenario name)")?;
+        Ok(self.max_damping())
     }
 
     /// Bound on ‖J⁺‖₂ of the policy (``inf`` for ``"exact"``).
@@ -644,7 +618,7 @@ impl PyController {
     /// The objective (None: free self-motion).
     #[getter]
     fn objective(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
-        self.objective.clone().map(|s| objective_object(py, s)).transpose()
+        self.spec.objective.clone().map(|s| objective_object(py, s)).transpose()
     }
 
     /// ``(link, obstacle)`` of every entry of ``diag["clearance"]``.
@@ -654,13 +628,12 @@ impl PyController {
     }
 
     fn __repr__(&self) -> String {
-        let c = lock(&self.template);
-        let obj = c.objective().map_or("None", |o| o.name());
+        let obj = self.spec.objective.as_ref().map_or_else(|| "None".to_string(), enum_name);
         format!(
             "Controller(dof={}, objective={obj}, model='{}', pinv='{}')",
             self.dof,
-            bias_model_name(c.config().model),
-            pinv_parts(&c.config().pinv).0
+            enum_name(&self.spec.model),
+            enum_name(&self.spec.pinv)
         )
     }
 }

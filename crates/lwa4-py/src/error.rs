@@ -14,7 +14,7 @@
 //! | `UnknownLinkError` | a link name (base, tip, query) that does not exist | `UnknownLink` |
 //! | `ModelError` | a chain without joints, a joint or link index out of range | `InvalidModel` |
 //! | `InertiaError` | non-positive mass, inertia not positive definite | `InvalidInertia` |
-//! | `ParameterError` | a parameter out of its domain (zero direction, bad limits, ...) | `InvalidParameter` |
+//! | `ParameterError` | a parameter out of its domain (zero direction, bad limits, an unknown name, ...) | `InvalidParameter` |
 //! | `SingularError` | a quantity undefined at this configuration | `Singular` |
 //! | `ScenarioError` | a scenario that cannot run: bad field, unknown name or override, unparsable text | — |
 //! | `SimulationError` | a run that failed on its way: divergence, adaptive step too small | — |
@@ -146,6 +146,7 @@ fn ctrl_class(e: &CtrlError, msg: String) -> PyErr {
         CtrlError::NonFinite { .. } => NonFiniteError::new_err(msg),
         CtrlError::Singular { .. } => SingularError::new_err(msg),
         CtrlError::Geometry(_) => ModelError::new_err(msg),
+        CtrlError::UnknownName { .. } => ParameterError::new_err(msg),
         // NotPrepared cannot reach Python (the binding always builds through a controller);
         // a variant added later is still an lwa4.Error.
         _ => Error::new_err(msg),
@@ -176,6 +177,14 @@ fn sim_class(e: &SimError, msg: String) -> PyErr {
         SimError::Diverged { .. } | SimError::StepTooSmall { .. } => SimulationError::new_err(msg),
         _ => Error::new_err(msg),
     }
+}
+
+/// Raises a `DeprecationWarning` with `message` (attributed to the caller's line): an old
+/// name or spelling that is still accepted for one release.
+pub fn deprecated(py: Python<'_>, message: &str) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    let text = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
+    PyErr::warn(py, &category, &text, 1)
 }
 
 /// A scenario field or override that is out of range or unknown.

@@ -11,7 +11,7 @@
 //! |---|---|
 //! | `lib.rs` | the module and its one export list |
 //! | `error.rs` | the exception hierarchy under `lwa4.Error`, the only place mapping Rust errors |
-//! | `conversion.rs` | numpy ↔ Rust: dtype conversion, shape and NaN checks, output arrays |
+//! | `conversion/` | Python ↔ Rust: arrays (dtype, shape and NaN checks, outputs), scalars and gains, enums by their serde names, scenario data |
 //! | `batch.rs` | `(N, n)` batch calls: GIL released, rows spread over cores by rayon |
 //! | `robot.rs` | `lwa4.Robot` (kinematics, dynamics, measures) |
 //! | `controller.rs` | `lwa4.Controller` and the trajectories (`ReferenceTrajectory`, ...) |
@@ -52,7 +52,7 @@ pub mod lwa4_module {
 
     #[pymodule_export]
     use crate::objectives::{
-        ImpactForce, JointLimits, JointMotion, Manipulability, Obstacles, PotentialEnergy, PyObjective, PySphere, Sum,
+        ImpactForce, JointLimits, JointMotion, Obstacles, PotentialEnergy, PyObjective, PySphere, Singularity, Sum,
     };
 
     #[pymodule_export]

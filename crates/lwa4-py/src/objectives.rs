@@ -8,23 +8,28 @@
 //! `lwa4.ParameterError` / `lwa4.NonFiniteError`); a controller builds its own from the
 //! spec. No maths here.
 //!
+//! Each class has its scenario type's name (`Singularity` ↔ `"singularity"`), and its
+//! defaults are the spec's constants (`lwa4_ctrl::spec::THESIS_OBJECTIVE_GAIN`, ...); the
+//! literal in a `text_signature` only shows them in `help()`, and the tests check that it
+//! equals the scenario default.
+//!
 //! | Python | Rust | thesis |
 //! |---|---|---|
 //! | `JointMotion(k=50)` | `ObjectiveSpec::JointMotion` | §5.5.1 |
-//! | `Manipulability(k=50)` (alias `Singularity`) | `ObjectiveSpec::Singularity`, `f = k det(J Jᵀ)` | §5.5.2, eq. 5.29 |
+//! | `Singularity(k=50)` (deprecated alias `Manipulability`) | `ObjectiveSpec::Singularity`, `f = k det(J Jᵀ)` | §5.5.2, eq. 5.29 |
 //! | `ImpactForce(k, u=(1,0,0), maximize=True)` | `ObjectiveSpec::ImpactForce`, `f = k uᵀ J Jᵀ u` | §5.5.3, eq. 5.34 |
 //! | `Obstacles(spheres, vm=50, law="thesis", link_radius=0, influence, safety)` | `ObjectiveSpec::Obstacles` | §5.5.4, eqs. 5.41–5.48 |
 //! | `JointLimits(k=1)` | `ObjectiveSpec::JointLimits` | ch. 7 |
 //! | `PotentialEnergy(k=1)` | `ObjectiveSpec::PotentialEnergy` | ch. 7 |
 //! | `Sum([(w, objective), ...])` | `ObjectiveSpec::Sum` | DESIGN §4 |
 
+use lwa4_ctrl::spec::{DEFAULT_OBJECTIVE_GAIN, THESIS_ESCAPE_SPEED, THESIS_OBJECTIVE_GAIN, default_direction};
 use lwa4_ctrl::{EscapeLaw, MotionSpec, ObjectiveSpec, SphereSpec, WeightedObjectiveSpec};
-use lwa4_kin::math::Vec3;
 use nalgebra::DVector;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::conversion::{any_vector, from_py, scalar, to_py, vec_out, vec3, vector};
+use crate::conversion::{any_vector, enum_name, escape_law, from_py, scalar, to_py, vec_out, vec3, vector};
 use crate::error::{self, ctrl_err};
 use crate::robot::PyRobot;
 
@@ -121,13 +126,8 @@ impl PySphere {
 
     /// ``"static"``, ``"linear"``, ``"circular"`` or ``"samples"``.
     #[getter]
-    fn motion(&self) -> &'static str {
-        match self.spec.motion {
-            MotionSpec::Static { .. } => "static",
-            MotionSpec::Linear { .. } => "linear",
-            MotionSpec::Circular { .. } => "circular",
-            MotionSpec::Samples { .. } => "samples",
-        }
+    fn motion(&self) -> String {
+        enum_name(&self.spec.motion)
     }
 
     /// Centre at time ``t`` (3,), m.
@@ -166,13 +166,13 @@ impl PyObjective {
     }
 }
 
-/// Wraps `spec` in the Python class of its kind (`Manipulability`, `Obstacles`, ...).
+/// Wraps `spec` in the Python class of its kind (`Singularity`, `Obstacles`, ...).
 pub fn objective_object(py: Python<'_>, spec: ObjectiveSpec) -> PyResult<Py<PyAny>> {
     let base = PyObjective::checked(spec)?;
     let init = PyClassInitializer::from(base.clone());
     Ok(match &base.spec {
         ObjectiveSpec::JointMotion { .. } => Py::new(py, init.add_subclass(JointMotion))?.into_any(),
-        ObjectiveSpec::Singularity { .. } => Py::new(py, init.add_subclass(Manipulability))?.into_any(),
+        ObjectiveSpec::Singularity { .. } => Py::new(py, init.add_subclass(Singularity))?.into_any(),
         ObjectiveSpec::ImpactForce { .. } => Py::new(py, init.add_subclass(ImpactForce))?.into_any(),
         ObjectiveSpec::Obstacles { .. } => Py::new(py, init.add_subclass(Obstacles))?.into_any(),
         ObjectiveSpec::JointLimits { .. } => Py::new(py, init.add_subclass(JointLimits))?.into_any(),
@@ -203,19 +203,12 @@ pub fn objective_arg(ob: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Objective
 
 #[pymethods]
 impl PyObjective {
-    /// A snake_case name: ``"joint_motion"``, ``"singularity"``, ``"impact_force"``,
-    /// ``"obstacles"``, ``"joint_limits"``, ``"potential_energy"``, ``"sum"``.
+    /// Its scenario name (the ``"type"`` of ``to_dict()``): ``"joint_motion"``,
+    /// ``"singularity"``, ``"impact_force"``, ``"obstacles"``, ``"joint_limits"``,
+    /// ``"potential_energy"``, ``"sum"``.
     #[getter]
-    fn kind(&self) -> &'static str {
-        match self.spec {
-            ObjectiveSpec::JointMotion { .. } => "joint_motion",
-            ObjectiveSpec::Singularity { .. } => "singularity",
-            ObjectiveSpec::ImpactForce { .. } => "impact_force",
-            ObjectiveSpec::Obstacles { .. } => "obstacles",
-            ObjectiveSpec::JointLimits { .. } => "joint_limits",
-            ObjectiveSpec::PotentialEnergy { .. } => "potential_energy",
-            ObjectiveSpec::Sum { .. } => "sum",
-        }
+    fn kind(&self) -> String {
+        enum_name(&self.spec)
     }
 
     /// The objective as scenario data (``{"type": "singularity", "k": 50.0}``, ...).
@@ -263,16 +256,16 @@ impl PyObjective {
     fn __repr__(&self) -> String {
         match &self.spec {
             ObjectiveSpec::JointMotion { k } => format!("JointMotion(k={k})"),
-            ObjectiveSpec::Singularity { k } => format!("Manipulability(k={k})"),
+            ObjectiveSpec::Singularity { k } => format!("Singularity(k={k})"),
             ObjectiveSpec::ImpactForce { k, u, maximize } => {
                 format!("ImpactForce(k={k}, u=[{}, {}, {}], maximize={})", u.x, u.y, u.z, py_bool(*maximize))
             }
             ObjectiveSpec::Obstacles { spheres, vm, law, link_radius } => {
                 let law = match law {
-                    EscapeLaw::Thesis => "law='thesis'".to_string(),
                     EscapeLaw::Soi { influence, safety } => {
                         format!("law='soi', influence={influence}, safety={safety}")
                     }
+                    other => format!("law='{}'", enum_name(other)),
                 };
                 format!("Obstacles({} spheres, vm={vm}, {law}, link_radius={link_radius})", spheres.len())
             }
@@ -299,7 +292,7 @@ pub struct JointMotion;
 #[pymethods]
 impl JointMotion {
     #[new]
-    #[pyo3(signature = (k=50.0))]
+    #[pyo3(signature = (k=THESIS_OBJECTIVE_GAIN), text_signature = "(k=50.0)")]
     fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
         Ok(PyClassInitializer::from(base(ObjectiveSpec::JointMotion { k })?).add_subclass(JointMotion))
     }
@@ -315,16 +308,17 @@ impl JointMotion {
 }
 
 /// Singularity avoidance (thesis §5.5.2, eq. 5.29): ``f = k det(J Jᵀ)``, ``g = +∇f``
-/// keeps the manipulability up.
-#[pyclass(module = "lwa4.objectives", name = "Manipulability", extends = PyObjective, frozen)]
-pub struct Manipulability;
+/// keeps the manipulability ``w = √det(J Jᵀ)`` up (``f`` is ``k w²``, not ``w``). Scenario
+/// name ``"singularity"``; ``Manipulability`` is its deprecated old name.
+#[pyclass(module = "lwa4.objectives", name = "Singularity", extends = PyObjective, frozen)]
+pub struct Singularity;
 
 #[pymethods]
-impl Manipulability {
+impl Singularity {
     #[new]
-    #[pyo3(signature = (k=50.0))]
+    #[pyo3(signature = (k=THESIS_OBJECTIVE_GAIN), text_signature = "(k=50.0)")]
     fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
-        Ok(PyClassInitializer::from(base(ObjectiveSpec::Singularity { k })?).add_subclass(Manipulability))
+        Ok(PyClassInitializer::from(base(ObjectiveSpec::Singularity { k })?).add_subclass(Singularity))
     }
 
     /// The gain ``k``.
@@ -350,7 +344,7 @@ impl ImpactForce {
     fn new(k: f64, u: Option<&Bound<'_, PyAny>>, maximize: bool) -> PyResult<PyClassInitializer<Self>> {
         let u = match u {
             Some(u) => vec3(u, "u")?,
-            None => Vec3::x(),
+            None => default_direction(),
         };
         Ok(PyClassInitializer::from(base(ObjectiveSpec::ImpactForce { k, u, maximize })?).add_subclass(ImpactForce))
     }
@@ -394,11 +388,14 @@ pub struct Obstacles;
 #[pymethods]
 impl Obstacles {
     #[new]
-    #[pyo3(signature = (spheres, vm=50.0, law="thesis", link_radius=0.0, influence=None, safety=None))]
+    #[pyo3(
+        signature = (spheres, vm=THESIS_ESCAPE_SPEED, law=None, link_radius=0.0, influence=None, safety=None),
+        text_signature = "(spheres, vm=50.0, law=None, link_radius=0.0, influence=None, safety=None)"
+    )]
     fn new(
         spheres: &Bound<'_, PyAny>,
         vm: f64,
-        law: &str,
+        law: Option<&str>,
         link_radius: f64,
         influence: Option<f64>,
         safety: Option<f64>,
@@ -417,18 +414,9 @@ impl Obstacles {
             list.push(sphere.get().spec.clone());
         }
         let law = match (law, influence, safety) {
-            ("thesis", None, None) => EscapeLaw::Thesis,
-            ("thesis", _, _) => {
-                return Err(error::parameter(
-                    "law='thesis' has no influence or safety distance (they belong to law='soi')".into(),
-                ));
-            }
-            ("soi", Some(influence), Some(safety)) => EscapeLaw::Soi { influence, safety },
-            ("soi", _, _) => {
-                return Err(error::parameter("law='soi' needs both influence= and safety= (m)".into()));
-            }
-            (other, _, _) => {
-                return Err(error::parameter(format!("law: expected 'thesis' or 'soi', got '{other}'")));
+            (None, None, None) => EscapeLaw::default(),
+            (name, influence, safety) => {
+                escape_law(&name.map_or_else(|| enum_name(&EscapeLaw::default()), str::to_string), influence, safety)?
             }
         };
         Ok(PyClassInitializer::from(base(ObjectiveSpec::Obstacles { spheres: list, vm, law, link_radius })?)
@@ -455,10 +443,10 @@ impl Obstacles {
 
     /// ``"thesis"`` or ``"soi"``.
     #[getter]
-    fn law(slf: PyRef<'_, Self>) -> &'static str {
-        match slf.as_super().spec {
-            ObjectiveSpec::Obstacles { law: EscapeLaw::Soi { .. }, .. } => "soi",
-            _ => "thesis",
+    fn law(slf: PyRef<'_, Self>) -> String {
+        match &slf.as_super().spec {
+            ObjectiveSpec::Obstacles { law, .. } => enum_name(law),
+            _ => String::new(),
         }
     }
 
@@ -499,7 +487,7 @@ pub struct JointLimits;
 #[pymethods]
 impl JointLimits {
     #[new]
-    #[pyo3(signature = (k=1.0))]
+    #[pyo3(signature = (k=DEFAULT_OBJECTIVE_GAIN), text_signature = "(k=1.0)")]
     fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
         Ok(PyClassInitializer::from(base(ObjectiveSpec::JointLimits { k })?).add_subclass(JointLimits))
     }
@@ -521,7 +509,7 @@ pub struct PotentialEnergy;
 #[pymethods]
 impl PotentialEnergy {
     #[new]
-    #[pyo3(signature = (k=1.0))]
+    #[pyo3(signature = (k=DEFAULT_OBJECTIVE_GAIN), text_signature = "(k=1.0)")]
     fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
         Ok(PyClassInitializer::from(base(ObjectiveSpec::PotentialEnergy { k })?).add_subclass(PotentialEnergy))
     }

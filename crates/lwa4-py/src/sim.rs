@@ -15,7 +15,6 @@
 
 use std::path::PathBuf;
 
-use lwa4_ctrl::{GainValue, PinvPolicy};
 use lwa4_sim::record::{write_mcap, write_plots};
 use lwa4_sim::series::Trace;
 use lwa4_sim::{ControlMode, IntegratorKind, RunResult, SaveOptions, Scenario};
@@ -23,9 +22,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
 
-use crate::controller::{bias_model, bias_model_name, pinv_parts, pinv_policy};
-use crate::conversion::{any_vector, array_out, from_py, gain, gain_out, scalar, to_py, vec_out};
-use crate::error::{self, sim_err, sim_err_at};
+use crate::conversion::{
+    any_vector, array_out, enum_from_py, enum_name, gain, gain_out, json_value, pinv_policy, scalar, tagged_field,
+    to_py, vec_out,
+};
+use crate::error::{self, ctrl_err, sim_err, sim_err_at};
 use crate::objectives::{objective_arg, objective_object};
 use crate::robot::PyRobot;
 
@@ -42,7 +43,7 @@ use crate::robot::PyRobot;
 /// >>> import lwa4
 /// >>> s = lwa4.scenario("singularity")
 /// >>> s.objective
-/// Manipulability(k=50)
+/// Singularity(k=50)
 /// >>> s.duration = 1.0
 /// >>> lwa4.Scenario.from_json(s.to_json()) == s
 /// True
@@ -78,15 +79,6 @@ pub const OVERRIDES: [&str; 21] = [
     "share_kinematics",
 ];
 
-fn integrator(s: &str) -> PyResult<IntegratorKind> {
-    match s {
-        "rk3" => Ok(IntegratorKind::Rk3),
-        "rk4" => Ok(IntegratorKind::Rk4),
-        "bs23" => Ok(IntegratorKind::Bs23),
-        other => Err(error::scenario(format!("integrator: expected 'rk3', 'rk4' or 'bs23', got '{other}'"))),
-    }
-}
-
 fn opt_vector(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<Vec<f64>>> {
     if ob.is_none() { Ok(None) } else { any_vector(ob, what).map(Some) }
 }
@@ -116,17 +108,17 @@ fn apply(s: &mut Scenario, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> 
         "dt" => s.sim.dt = scalar(value, key)?,
         "duration" => s.sim.duration = scalar(value, key)?,
         "record_interval" => s.sim.record_interval = scalar(value, key)?,
-        "integrator" => s.sim.integrator = integrator(&string(value, key)?)?,
+        "integrator" => s.sim.integrator = enum_from_py::<IntegratorKind>(value, key)?,
         "control_period" => {
             s.sim.control =
                 if value.is_none() { ControlMode::Continuous } else { ControlMode::Zoh { period: scalar(value, key)? } }
         }
-        "model" => c.model = bias_model(&string(value, key)?)?,
+        "model" => c.model = enum_from_py(value, key)?,
         "pinv" => c.pinv = pinv_policy(&string(value, key)?, None, None)?,
         "pinv_threshold" | "pinv_damping" => {
             let x = if value.is_none() { None } else { Some(scalar(value, key)?) };
             let (name, t, d) = pinv_parts(&c.pinv);
-            c.pinv = if key == "pinv_threshold" { pinv_policy(name, x, d)? } else { pinv_policy(name, t, x)? };
+            c.pinv = if key == "pinv_threshold" { pinv_policy(&name, x, d)? } else { pinv_policy(&name, t, x)? };
         }
         "kp" => c.gains.kp = gain(value, key)?,
         "kv" => c.gains.kv = gain(value, key)?,
@@ -145,21 +137,26 @@ fn apply(s: &mut Scenario, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> 
     Ok(())
 }
 
+/// `(name, threshold, max_damping)` of a policy, by its serde names.
+fn pinv_parts(p: &lwa4_ctrl::PinvPolicy) -> (String, Option<f64>, Option<f64>) {
+    (enum_name(p), tagged_field(p, "threshold"), tagged_field(p, "max_damping"))
+}
+
 /// Checks what can be checked without building the robot: the simulator's fields and the
-/// gains' signs (their lengths need the robot and are checked when the run starts).
+/// gains' values (`lwa4_ctrl::GainsSpec::check_values`; their lengths need the robot and
+/// are checked when the run starts).
 fn check(s: &Scenario) -> PyResult<()> {
     s.validate().map_err(sim_err)?;
-    let g = &s.controller.gains;
-    for (what, v) in [("kp", &g.kp), ("kv", &g.kv), ("kn", &g.kn)] {
-        let values: &[f64] = match v {
-            GainValue::Scalar(x) => std::slice::from_ref(x),
-            GainValue::Vector(v) => v,
-        };
-        if let Some(x) = values.iter().find(|x| !x.is_finite() || **x < 0.0) {
-            return Err(error::parameter(format!("{what}: gains must be finite and ≥ 0, got {x}")));
-        }
+    s.controller.gains.check_values().map_err(ctrl_err)
+}
+
+/// `s`, after a `DeprecationWarning` for each old spelling of the text it was read from
+/// (`Scenario::deprecations`).
+fn warned(py: Python<'_>, s: Scenario) -> PyResult<Scenario> {
+    for note in s.deprecations() {
+        error::deprecated(py, note)?;
     }
-    Ok(())
+    Ok(s)
 }
 
 /// `s` with `overrides` applied and checked; `s` itself is unchanged.
@@ -194,20 +191,27 @@ impl PyScenario {
     }
 }
 
+/// A scenario from its dict form (old spellings warned about).
+fn scenario_from_dict(d: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    let value = json_value(d, "scenario", 0)?;
+    warned(d.py(), Scenario::from_value(value).map_err(sim_err)?)
+}
+
 /// Reads a scenario argument: a name (built-in, or a `.json`/`.toml` path), a path, a
 /// `Scenario` or its dict.
 fn scenario_arg(ob: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    let py = ob.py();
     if let Ok(s) = ob.cast::<PyScenario>() {
         return Ok(s.borrow().inner.clone());
     }
     if let Ok(name) = ob.cast::<PyString>() {
-        return Scenario::resolve(name.to_str()?).map_err(sim_err);
+        return warned(py, Scenario::resolve(name.to_str()?).map_err(sim_err)?);
     }
     if ob.cast::<PyDict>().is_ok() {
-        return from_py(ob, "scenario");
+        return scenario_from_dict(ob);
     }
     if let Ok(p) = ob.extract::<PathBuf>() {
-        return Scenario::load(p).map_err(sim_err);
+        return warned(py, Scenario::load(p).map_err(sim_err)?);
     }
     Err(error::input(format!("scenario: expected a name, a path, an lwa4.Scenario or its dict, got {}", type_name(ob))))
 }
@@ -239,8 +243,8 @@ impl PyScenario {
     /// Reads a ``.json`` or ``.toml`` scenario file (a relative URDF path in it is taken
     /// relative to the file).
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<Self> {
-        Ok(PyScenario { inner: Scenario::load(&path).map_err(sim_err)? })
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(PyScenario { inner: warned(py, Scenario::load(&path).map_err(sim_err)?)? })
     }
 
     /// Writes the scenario to ``path``: TOML for a ``.toml`` name, JSON otherwise.
@@ -255,8 +259,8 @@ impl PyScenario {
 
     /// The scenario from JSON text.
     #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(PyScenario { inner: Scenario::from_json(text).map_err(sim_err)? })
+    fn from_json(py: Python<'_>, text: &str) -> PyResult<Self> {
+        Ok(PyScenario { inner: warned(py, Scenario::from_json(text).map_err(sim_err)?)? })
     }
 
     /// Pretty JSON text (what ``lwa4 show`` prints).
@@ -266,8 +270,8 @@ impl PyScenario {
 
     /// The scenario from TOML text.
     #[staticmethod]
-    fn from_toml(text: &str) -> PyResult<Self> {
-        Ok(PyScenario { inner: Scenario::from_toml(text).map_err(sim_err)? })
+    fn from_toml(py: Python<'_>, text: &str) -> PyResult<Self> {
+        Ok(PyScenario { inner: warned(py, Scenario::from_toml(text).map_err(sim_err)?)? })
     }
 
     /// TOML text.
@@ -283,7 +287,7 @@ impl PyScenario {
     /// The scenario of a ``to_dict()`` form (unknown keys raise ``lwa4.ScenarioError``).
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Ok(PyScenario { inner: from_py(d, "scenario")? })
+        Ok(PyScenario { inner: scenario_from_dict(d)? })
     }
 
     /// A copy with keyword overrides applied (names: ``Scenario.OVERRIDES``).
@@ -323,16 +327,14 @@ impl PyScenario {
 
     fn __repr__(&self) -> String {
         let s = &self.inner;
-        let obj = s.controller.objective.as_ref().map_or("None".to_string(), |o| {
-            serde_json::to_value(o).ok().and_then(|v| v["type"].as_str().map(str::to_string)).unwrap_or_default()
-        });
+        let obj = s.controller.objective.as_ref().map_or("None".to_string(), enum_name);
         format!(
             "Scenario(name={:?}, objective={obj}, dt={}, duration={}, model='{}', pinv='{}')",
             s.name,
             s.sim.dt,
             s.sim.duration,
-            bias_model_name(s.controller.model),
-            pinv_parts(&s.controller.pinv).0
+            enum_name(&s.controller.model),
+            enum_name(&s.controller.pinv)
         )
     }
 
@@ -390,8 +392,8 @@ impl PyScenario {
 
     /// ``"rk3"`` (Bogacki–Shampine, the thesis's), ``"rk4"`` or ``"bs23"`` (adaptive).
     #[getter]
-    fn get_integrator(&self) -> &'static str {
-        self.inner.sim.integrator.name()
+    fn get_integrator(&self) -> String {
+        enum_name(&self.inner.sim.integrator)
     }
     #[setter]
     fn set_integrator(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -414,8 +416,8 @@ impl PyScenario {
 
     /// ``N_c`` of eq. 5.9: ``"gravity"`` (the thesis's) or ``"full"``.
     #[getter]
-    fn get_model(&self) -> &'static str {
-        bias_model_name(self.inner.controller.model)
+    fn get_model(&self) -> String {
+        enum_name(&self.inner.controller.model)
     }
     #[setter]
     fn set_model(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -425,8 +427,8 @@ impl PyScenario {
     /// ``"exact"``, ``"damped"`` or ``"svd"`` (setting one uses its default threshold and
     /// damping; then set ``pinv_threshold``, ``pinv_damping``).
     #[getter]
-    fn get_pinv(&self) -> &'static str {
-        pinv_parts(&self.inner.controller.pinv).0
+    fn get_pinv(&self) -> String {
+        enum_name(&self.inner.controller.pinv)
     }
     #[setter]
     fn set_pinv(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -446,10 +448,7 @@ impl PyScenario {
     /// ``λ_max`` of ``"damped"``, else None.
     #[getter]
     fn get_pinv_damping(&self) -> Option<f64> {
-        match self.inner.controller.pinv {
-            PinvPolicy::Damped { max_damping, .. } => Some(max_damping),
-            _ => None,
-        }
+        pinv_parts(&self.inner.controller.pinv).2
     }
     #[setter]
     fn set_pinv_damping(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {

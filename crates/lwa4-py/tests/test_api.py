@@ -40,7 +40,7 @@ PUBLIC_CLASSES = [
     lwa4.Run,
     lwa4.objectives.Objective,
     lwa4.objectives.JointMotion,
-    lwa4.objectives.Manipulability,
+    lwa4.objectives.Singularity,
     lwa4.objectives.ImpactForce,
     lwa4.objectives.Obstacles,
     lwa4.objectives.JointLimits,
@@ -60,7 +60,7 @@ def test_every_public_method_is_documented(cls):
 def test_every_public_function_is_documented():
     for fn in (lwa4.run, lwa4.run_many, lwa4.scenario, lwa4.scenarios):
         assert fn.__doc__, fn.__name__
-    assert lwa4.objectives.Manipulability.__module__ == "lwa4.objectives"
+    assert lwa4.objectives.Singularity.__module__ == "lwa4.objectives"
     assert lwa4.Controller.__module__ == "lwa4"
 
 

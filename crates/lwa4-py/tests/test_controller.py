@@ -61,7 +61,7 @@ def traj(r) -> lwa4.ReferenceTrajectory:
 def objectives_under_test():
     return [
         ob.JointMotion(),
-        ob.Manipulability(50),
+        ob.Singularity(50),
         ob.ImpactForce(30, [1, 0, 0], maximize=True),
         ob.ImpactForce(100, [0, 1, 1], maximize=False),
         ob.JointLimits(2.0),
@@ -75,7 +75,7 @@ def objectives_under_test():
             influence=0.2,
             safety=0.02,
         ),
-        ob.Sum([(1.0, ob.Manipulability(50)), (0.5, ob.JointLimits(1.0))]),
+        ob.Sum([(1.0, ob.Singularity(50)), (0.5, ob.JointLimits(1.0))]),
     ]
 
 
@@ -114,7 +114,7 @@ def test_subtask_stays_in_the_null_space(r, traj, objective):
 def test_torque_is_computed_torque(r, traj):
     """τ = M q̈_ref + G (gravity model) and = rnea(q, q̇, q̈_ref) (full model)."""
     for model in ("gravity", "full"):
-        c = lwa4.Controller(r, traj, objective=ob.Manipulability(50), model=model)
+        c = lwa4.Controller(r, traj, objective=ob.Singularity(50), model=model)
         for t, q, qd in random_states(5, seed=4):
             tau, d = c.step(t, q, qd)
             want = r.rnea(q, qd if model == "full" else Z7, d["qdd_ref"])
@@ -152,7 +152,7 @@ def test_diagnostics_dict_has_every_step_field(r, traj):
 
 
 def test_torque_batch_equals_per_call(r, traj):
-    c = lwa4.Controller(r, traj, objective=ob.Manipulability(50))
+    c = lwa4.Controller(r, traj, objective=ob.Singularity(50))
     rng = np.random.default_rng(5)
     n = 200
     ts = rng.uniform(0, 20, n)
@@ -179,9 +179,9 @@ def test_exact_policy_is_singular_at_the_straight_arm(r, traj):
     assert np.all(np.isfinite(c.torque(1.0, Q0, Z7)))
 
 
-@pytest.mark.parametrize("pinv,kw", [("damped", {}), ("damped", {"threshold": 0.1, "damping": 0.05}), ("svd", {})])
+@pytest.mark.parametrize("pinv,kw", [("damped", {}), ("damped", {"threshold": 0.1, "max_damping": 0.05}), ("svd", {})])
 def test_bounded_policies_at_the_straight_arm(r, traj, pinv, kw):
-    c = lwa4.Controller(r, traj, objective=ob.Manipulability(50), pinv=pinv, **kw)
+    c = lwa4.Controller(r, traj, objective=ob.Singularity(50), pinv=pinv, **kw)
     assert math.isfinite(c.pinv_norm_bound)
     for qd in (Z7, np.full(7, 0.3)):
         for q in (Z7, np.full(7, 1e-9), np.full(7, 1e-4)):
@@ -192,7 +192,7 @@ def test_bounded_policies_at_the_straight_arm(r, traj, pinv, kw):
             if pinv == "damped":
                 assert d["damping"] > 0.0
     if pinv == "damped":
-        assert c.threshold == kw.get("threshold", 0.04) and c.damping == kw.get("damping", 0.04)
+        assert c.threshold == kw.get("threshold", 0.04) and c.max_damping == kw.get("max_damping", 0.04)
 
 
 # --------------------------------------------------------------------- objectives
@@ -203,7 +203,7 @@ def test_objective_values_against_the_robot(r):
     for _ in range(5):
         q = Q0 + rng.uniform(-1, 1, 7)
         qd = rng.uniform(-1, 1, 7)
-        f, g, gd = ob.Manipulability(50).evaluate(r, q, qd)
+        f, g, gd = ob.Singularity(50).evaluate(r, q, qd)
         assert abs(f - 50 * r.det_jjt(q)) <= 1e-14
         np.testing.assert_allclose(g, 50 * r.det_jjt_gradient(q), rtol=0, atol=1e-13)
         np.testing.assert_allclose(gd, 50 * r.det_jjt_gradient_dot(q, qd), rtol=0, atol=1e-12)
@@ -221,7 +221,7 @@ def test_objective_values_against_the_robot(r):
 
 
 def test_sum_is_the_weighted_sum(r):
-    a, b = ob.Manipulability(50), ob.JointLimits(2.0)
+    a, b = ob.Singularity(50), ob.JointLimits(2.0)
     q, qd = Q0 + 0.3, np.full(7, 0.2)
     fa, ga, gda = a.evaluate(r, q, qd)
     fb, gb, gdb = b.evaluate(r, q, qd)
@@ -236,7 +236,7 @@ def test_gradients_against_finite_differences_of_f(r):
     q = Q0 + np.array([0.1, -0.2, 0.3, 0.1, -0.1, 0.2, 0.05])
     h = 1e-6
     for objective, sign in [
-        (ob.Manipulability(50), 1),
+        (ob.Singularity(50), 1),
         (ob.ImpactForce(30, [1, 0, 0]), -1),
         (ob.ImpactForce(30, [0, 0, 1], maximize=False), 1),
         (ob.JointLimits(2.0), 1),
@@ -251,13 +251,12 @@ def test_objective_round_trips_and_equality():
     for o in objectives_under_test():
         back = ob.Objective.from_dict(o.to_dict())
         assert type(back) is type(o) and back == o and back.to_dict() == o.to_dict()
-    assert ob.Singularity is ob.Manipulability
-    assert ob.Manipulability(50).to_dict() == {"type": "singularity", "k": 50.0}
+    assert ob.Singularity(50).to_dict() == {"type": "singularity", "k": 50.0}
     o = ob.Obstacles([lwa4.Sphere([0, 0, 1], 0.1)], vm=3, law="soi", influence=0.3, safety=0.05, link_radius=0.02)
     assert (o.vm, o.law, o.influence, o.safety, o.link_radius) == (3.0, "soi", 0.3, 0.05, 0.02)
     assert o.spheres[0].radius == 0.1 and o.spheres[0].motion == "static"
     s = ob.Sum([(1.0, ob.JointMotion()), (2.0, {"type": "singularity", "k": 5})])
-    assert [w for w, _ in s.terms] == [1.0, 2.0] and s.terms[1][1] == ob.Manipulability(5)
+    assert [w for w, _ in s.terms] == [1.0, 2.0] and s.terms[1][1] == ob.Singularity(5)
 
 
 def test_sphere_motions():
@@ -346,13 +345,15 @@ def test_constant_target_regulation(r):
         ({"kp": [[1, 2, 3]]}, lwa4.DimensionError, "kp"),
         ({"kp": "x"}, lwa4.InputError, "kp"),
         ({"kp": True}, lwa4.InputError, "kp"),
-        ({"model": "fast"}, lwa4.ParameterError, "model: expected 'gravity' or 'full'"),
-        ({"pinv": "magic"}, lwa4.ParameterError, "pinv: expected"),
-        ({"pinv": "exact", "threshold": 0.1}, lwa4.ParameterError, "exact"),
-        ({"pinv": "svd", "damping": 0.1}, lwa4.ParameterError, "svd"),
+        ({"model": "fast"}, lwa4.ParameterError, "model: unknown name 'fast'; expected one of 'gravity', 'full'"),
+        ({"pinv": "magic"}, lwa4.ParameterError, "pinv='magic': unknown variant `magic`, expected one of `exact`, `damped`, `svd`"),
+        ({"pinv": "exact", "threshold": 0.1}, lwa4.ParameterError, "pinv='exact': unknown field `threshold`"),
+        ({"threshold": 0.1}, lwa4.ParameterError, "pinv='exact': unknown field `threshold`"),
+        ({"pinv": "svd", "max_damping": 0.1}, lwa4.ParameterError, "pinv='svd': unknown field `max_damping`"),
         ({"pinv": "damped", "threshold": -0.1}, lwa4.ParameterError, "damping threshold"),
-        ({"pinv": "damped", "damping": 0.0}, lwa4.ParameterError, "max damping"),
-        ({"pinv": "svd", "threshold": math.nan}, lwa4.ParameterError, "svd threshold"),
+        ({"pinv": "damped", "max_damping": 0.0}, lwa4.ParameterError, "max damping"),
+        ({"pinv": "svd", "threshold": math.nan}, lwa4.NonFiniteError, "pinv: threshold is not finite"),
+        ({"max_damping": 0.1, "damping": 0.1}, lwa4.ParameterError, "old name of max_damping"),
         ({"compatibility_direction": [0, 0, 0]}, lwa4.ParameterError, "non-zero"),
         ({"compatibility_direction": [0, math.nan, 1]}, lwa4.NonFiniteError, "compatibility direction"),
         ({"objective": "singularity"}, lwa4.InputError, "objective"),
@@ -369,8 +370,8 @@ def test_bad_controller_parameters(r, traj, kwargs, cls, match):
 @pytest.mark.parametrize(
     "make,cls,match",
     [
-        (lambda: ob.Manipulability(-1), lwa4.ParameterError, "singularity k"),
-        (lambda: ob.Manipulability(math.nan), lwa4.ParameterError, "singularity k"),
+        (lambda: ob.Singularity(-1), lwa4.ParameterError, "singularity k"),
+        (lambda: ob.Singularity(math.nan), lwa4.ParameterError, "singularity k"),
         (lambda: ob.JointMotion(-1), lwa4.ParameterError, "joint motion k"),
         (lambda: ob.ImpactForce(30, [0, 0, 0]), lwa4.ParameterError, "non-zero"),
         (lambda: ob.ImpactForce(30, [math.nan, 0, 0]), lwa4.NonFiniteError, "impact direction"),
@@ -379,12 +380,13 @@ def test_bad_controller_parameters(r, traj, kwargs, cls, match):
         (lambda: ob.JointLimits(math.inf), lwa4.ParameterError, "joint limits k"),
         (lambda: ob.PotentialEnergy(-2), lwa4.ParameterError, "potential energy k"),
         (lambda: ob.Obstacles([], vm=-1), lwa4.ParameterError, "vm"),
-        (lambda: ob.Obstacles([], law="magnet"), lwa4.ParameterError, "law: expected 'thesis' or 'soi'"),
-        (lambda: ob.Obstacles([], law="soi", influence=0.1), lwa4.ParameterError, "needs both"),
+        (lambda: ob.Obstacles([], law="magnet"), lwa4.ParameterError, "law='magnet': unknown variant `magnet`, expected `thesis` or `soi`"),
+        (lambda: ob.Obstacles([], law="soi", influence=0.1), lwa4.ParameterError, "law='soi': missing field `safety`"),
         (lambda: ob.Obstacles([], law="soi", influence=0.1, safety=0.1), lwa4.ParameterError, "influence"),
         (lambda: ob.Obstacles([], law="soi", influence=0.05, safety=0.1), lwa4.ParameterError, "influence"),
         (lambda: ob.Obstacles([], law="soi", influence=0.2, safety=-0.1), lwa4.ParameterError, "safety"),
-        (lambda: ob.Obstacles([], law="thesis", influence=0.2), lwa4.ParameterError, "soi"),
+        (lambda: ob.Obstacles([], law="thesis", influence=0.2), lwa4.ParameterError, "law='thesis': unknown field `influence`"),
+        (lambda: ob.Obstacles([], influence=0.2), lwa4.ParameterError, "law='thesis': unknown field `influence`"),
         (lambda: ob.Obstacles([], link_radius=-0.1), lwa4.ParameterError, "link radius"),
         (lambda: ob.Obstacles([[0, 0, 1]]), lwa4.InputError, r"spheres\[0\]"),
         (lambda: ob.Obstacles(5), lwa4.InputError, "spheres"),
@@ -423,7 +425,7 @@ def test_joint_limits_need_limits():
 
 
 def test_step_input_errors(r, traj):
-    c = lwa4.Controller(r, traj, objective=ob.Manipulability(50))
+    c = lwa4.Controller(r, traj, objective=ob.Singularity(50))
     with pytest.raises(lwa4.DimensionError, match=r"q: expected shape \(7,\), got \(6,\)"):
         c.step(0.0, np.zeros(6), Z7)
     with pytest.raises(lwa4.NonFiniteError, match=r"qd\[2\]"):
@@ -460,7 +462,7 @@ def _call_all(fn, good: list) -> None:
 def test_no_panic_on_garbage(r, traj):
     sphere = lwa4.Sphere([0, 0, 0.5])
     constructors = [
-        (lwa4.Controller, [r, traj, 100, 100, 100, ob.Manipulability(50), "gravity", "damped", 0.04, 0.04, [1, 0, 0], [sphere], 0.0]),
+        (lwa4.Controller, [r, traj, 100, 100, 100, ob.Singularity(50), "gravity", "damped", 0.04, 0.04, [1, 0, 0], [sphere], 0.0]),
         (lwa4.ReferenceTrajectory, [r, Q0]),
         (lwa4.ReferenceTrajectory.at, [[0, 0, 1]]),
         (lwa4.PathTrajectory, [[0, 0, 0], [lwa4.PathSegment.hold(1.0)], 0.0]),
@@ -473,7 +475,7 @@ def test_no_panic_on_garbage(r, traj):
         (lwa4.Sphere.samples, [[0.0, 1.0], [[0, 0, 0], [1, 0, 0]], 0.0]),
         (lwa4.Sphere.from_dict, [sphere.to_dict()]),
         (ob.JointMotion, [1.0]),
-        (ob.Manipulability, [1.0]),
+        (ob.Singularity, [1.0]),
         (ob.ImpactForce, [1.0, [1, 0, 0], True]),
         (ob.Obstacles, [[sphere], 50.0, "soi", 0.0, 0.2, 0.02]),
         (ob.JointLimits, [1.0]),
@@ -483,16 +485,17 @@ def test_no_panic_on_garbage(r, traj):
     ]
     for fn, good in constructors:
         _call_all(fn, good)
-    c = lwa4.Controller(r, traj, objective=ob.Manipulability(50), pinv="damped")
+    c = lwa4.Controller(r, traj, objective=ob.Singularity(50), pinv="damped")
     _call_all(c.step, [1.0, Q0, Z7])
     _call_all(c.torque, [1.0, Q0, Z7])
     _call_all(c.torque_batch, [np.ones(2), np.tile(Q0, (2, 1)), np.zeros((2, 7))])
     _call_all(traj.sample, [1.0])
     _call_all(traj.sample_many, [np.ones(3)])
-    _call_all(ob.Manipulability(50).evaluate, [r, Q0, Z7, 0.0])
+    _call_all(ob.Singularity(50).evaluate, [r, Q0, Z7, 0.0])
     _call_all(sphere.position, [1.0])
     # Every public method was exercised.
-    names = {n for n, _ in inspect.getmembers(lwa4.Controller) if not n.startswith("_") and callable(getattr(c, n))}
+    public = [n for n, _ in inspect.getmembers(lwa4.Controller) if not n.startswith("_") and n != "damping"]
+    names = {n for n in public if callable(getattr(c, n))}
     assert names == {"step", "torque", "torque_batch"}
 
 
@@ -501,8 +504,8 @@ def test_no_panic_on_garbage(r, traj):
 
 def test_concurrent_steps_on_one_controller(r, traj):
     """Eight threads step one controller; every result equals the single-threaded one."""
-    c = lwa4.Controller(r, traj, objective=ob.Manipulability(50))
-    ref = lwa4.Controller(r, traj, objective=ob.Manipulability(50))
+    c = lwa4.Controller(r, traj, objective=ob.Singularity(50))
+    ref = lwa4.Controller(r, traj, objective=ob.Singularity(50))
     states = list(random_states(32, seed=9))
     want = [ref.step(t, q, qd)[0] for t, q, qd in states]
     errors: list[BaseException] = []
@@ -524,3 +527,83 @@ def test_concurrent_steps_on_one_controller(r, traj):
     for t in threads:
         t.join()
     assert not errors, errors[0]
+
+
+# ------------------------------------------------------- one vocabulary, one controller
+
+
+def test_the_same_controller_from_a_scenario_and_from_lwa4_controller(r):
+    """``lwa4.Controller(...)`` builds the ``ControllerSpec`` a scenario's ``controller``
+    holds and calls its ``build``: the torque a run records at a state is the one
+    ``Controller.step`` gives there, bit for bit."""
+    s = lwa4.scenario("singularity").replace(
+        duration=0.05, kn=[20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0], pinv="damped", pinv_threshold=0.05, model="full"
+    )
+    d = s.to_dict()["controller"]
+    assert d["pinv"] == {"type": "damped", "threshold": 0.05, "max_damping": 0.04}
+    c = lwa4.Controller(
+        r,
+        lwa4.ReferenceTrajectory(r, Q0),
+        kn=d["gains"]["kn"],
+        objective=ob.Objective.from_dict(d["objective"]),
+        model=d["model"],
+        pinv=d["pinv"]["type"],
+        threshold=d["pinv"]["threshold"],
+    )
+    assert (c.kp, c.kv, c.model, c.pinv, c.threshold, c.max_damping) == (100.0, 100.0, "full", "damped", 0.05, 0.04)
+    run = lwa4.run(s)
+    for k in range(run.t.shape[0]):
+        tau, _ = c.step(float(run.t[k]), run.q[k], run.qd[k])
+        assert np.array_equal(tau, run.tau[k]), k
+
+
+def test_defaults_are_the_scenario_defaults(r, traj):
+    """Every default of the Python constructors is the scenario default: the signature's
+    value equals what an empty spec gets."""
+    import inspect
+
+    for cls, data, key in [
+        (ob.JointMotion, {"type": "joint_motion"}, "k"),
+        (ob.Singularity, {"type": "singularity"}, "k"),
+        (ob.JointLimits, {"type": "joint_limits"}, "k"),
+        (ob.PotentialEnergy, {"type": "potential_energy"}, "k"),
+        (ob.Obstacles, {"type": "obstacles", "spheres": []}, "vm"),
+    ]:
+        default = inspect.signature(cls).parameters[key].default
+        assert getattr(ob.Objective.from_dict(data), key) == default, cls.__name__
+        assert cls([]) == ob.Objective.from_dict(data) if cls is ob.Obstacles else cls() == ob.Objective.from_dict(data)
+    assert ob.ImpactForce(1.0) == ob.Objective.from_dict({"type": "impact_force", "k": 1.0})
+    assert ob.Obstacles([]).law == "thesis"
+    c = lwa4.Controller(r, traj)
+    s = lwa4.Scenario("x")
+    assert (c.kp, c.kv, c.kn, c.model, c.pinv) == (s.kp, s.kv, s.kn, s.model, s.pinv) == (100.0, 100.0, 100.0, "gravity", "exact")
+    damped = lwa4.Controller(r, traj, pinv="damped")
+    assert (damped.threshold, damped.max_damping) == (0.04, 0.04)
+    assert lwa4.Controller(r, traj, pinv="svd").threshold == 0.01
+
+
+def test_names_are_the_scenario_names(r, traj):
+    assert lwa4.PathSegment.hold(1.0).kind == "hold"
+    assert lwa4.Sphere([0, 0, 1], velocity=[0, 1, 0]).motion == "linear"
+    for o in objectives_under_test():
+        assert o.kind == o.to_dict()["type"]
+    assert repr(ob.Singularity(5)) == "Singularity(k=5)"
+    assert "objective=singularity" in repr(lwa4.Controller(r, traj, objective=ob.Singularity()))
+
+
+def test_manipulability_is_a_deprecated_alias_of_singularity():
+    with pytest.warns(DeprecationWarning, match=r"lwa4.objectives.Manipulability is deprecated.*lwa4.objectives.Singularity"):
+        old = ob.Manipulability
+    assert old is ob.Singularity
+    with pytest.warns(DeprecationWarning, match="Singularity"):
+        from lwa4.objectives import Manipulability  # noqa: F401
+    with pytest.raises(AttributeError, match="Nope"):
+        ob.Nope  # noqa: B018
+
+
+def test_damping_is_a_deprecated_name_of_max_damping(r, traj):
+    with pytest.warns(DeprecationWarning, match=r"damping=.*max_damping="):
+        c = lwa4.Controller(r, traj, pinv="damped", damping=0.05)
+    assert c.max_damping == 0.05
+    with pytest.warns(DeprecationWarning, match="Controller.max_damping"):
+        assert c.damping == 0.05

@@ -52,7 +52,7 @@ def lwa4_controller(name: str) -> lwa4.Controller:
     r = lwa4.Robot.lwa4()
     obj = {
         None: None,
-        "singularity": lambda: lwa4.objectives.Manipulability(k),
+        "singularity": lambda: lwa4.objectives.Singularity(k),
         "impact_max": lambda: lwa4.objectives.ImpactForce(k, [1, 0, 0], maximize=True),
     }[objective]
     return lwa4.Controller(r, lwa4.ReferenceTrajectory(r, Q0), kp=100, kv=100, kn=100, objective=obj and obj())

@@ -195,7 +195,7 @@ def test_scenario_attributes():
     s.integrator = "rk4"
     s.model = "full"
     s.objective = {"type": "singularity", "k": 10}
-    assert s.objective == ob.Manipulability(10)
+    assert s.objective == ob.Singularity(10)
     s.objective = None
     assert s.objective is None and s.to_dict()["controller"]["objective"] is None
     s.q0 = lwa4.LWA4_Q0
@@ -214,7 +214,7 @@ def test_editing_a_field_changes_the_result():
     base.duration = 1.0
     r0 = lwa4.run(base)
     edits = {
-        "objective": ob.Manipulability(50),
+        "objective": ob.Singularity(50),
         "kp": 50.0,
         "model": "full",
         "dt": 2e-3,
@@ -258,7 +258,9 @@ def test_thesis_claims_in_brief():
         ({"duration": 0}, lwa4.ScenarioError, "sim.duration"),
         ({"record_interval": 1e-4}, lwa4.ScenarioError, "record_interval"),
         ({"control_period": 1.5e-3}, lwa4.ScenarioError, "control.period"),
-        ({"integrator": "euler"}, lwa4.ScenarioError, "integrator: expected 'rk3', 'rk4' or 'bs23'"),
+        ({"integrator": "euler"}, lwa4.ParameterError, "integrator: unknown name 'euler'; expected one of 'rk3', 'rk4', 'bs23'"),
+        ({"model": "fast"}, lwa4.ParameterError, "model: unknown name 'fast'; expected one of 'gravity', 'full'"),
+        ({"pinv": "magic"}, lwa4.ParameterError, "pinv='magic': unknown variant `magic`"),
         ({"model": "magic"}, lwa4.ParameterError, "model"),
         ({"pinv": "inverse"}, lwa4.ParameterError, "pinv"),
         ({"pinv_threshold": 0.1}, lwa4.ParameterError, "exact"),
@@ -366,3 +368,62 @@ def test_no_panic_on_garbage(tmp_path, monkeypatch):
                 pytest.fail(f"{fn}({junk!r}) raised {type(e).__name__}: {e}")
     public = {n for n, _ in inspect.getmembers(lwa4.Run) if not n.startswith("_") and callable(getattr(run, n))}
     assert public == {"metrics_table", "plot", "save", "save_mcap"}
+
+
+# -------------------------------------------------------------- deprecated spellings
+
+_OLD = {"name": "old", "sim": {"duration": 0.02}, "plant": {"disturbance": {"kind": "constant", "torque": [0.5] + [0.0] * 6}}}
+_OLD_TOML = 'name = "old"\n[sim]\nduration = 0.02\n[plant.disturbance]\nkind = "constant"\ntorque = [0.5, 0, 0, 0, 0, 0, 0]\n'
+_NOTE = r'plant.disturbance: the key "kind" is deprecated .* write "type"'
+
+
+def _check_new_spelling(s):
+    d = s.to_dict()["plant"]["disturbance"]
+    assert d == {"type": "constant", "torque": [0.5] + [0.0] * 6}
+    assert "kind" not in s.to_json() and "kind" not in s.to_toml()
+
+
+def test_the_old_disturbance_tag_warns_on_every_path(tmp_path):
+    """``"kind"`` (the old tag key of a disturbance) is read for one release: a
+    ``DeprecationWarning`` from every way a scenario is read, and the new ``"type"`` when
+    written."""
+    (tmp_path / "old.json").write_text(json.dumps(_OLD))
+    (tmp_path / "old.toml").write_text(_OLD_TOML)
+    readers = [
+        lambda: lwa4.Scenario.from_dict(_OLD),
+        lambda: lwa4.Scenario.from_json(json.dumps(_OLD)),
+        lambda: lwa4.Scenario.from_toml(_OLD_TOML),
+        lambda: lwa4.Scenario.load(tmp_path / "old.json"),
+        lambda: lwa4.Scenario.load(tmp_path / "old.toml"),
+        lambda: lwa4.scenario(str(tmp_path / "old.json")),
+        lambda: lwa4.scenario(tmp_path / "old.toml"),
+    ]
+    for read in readers:
+        with pytest.warns(DeprecationWarning, match=_NOTE):
+            s = read()
+        _check_new_spelling(s)
+    with pytest.warns(DeprecationWarning, match=_NOTE):
+        run = lwa4.run(_OLD)
+    _check_new_spelling(run.scenario)
+    s.save(tmp_path / "new.json")
+    assert '"type": "constant"' in (tmp_path / "new.json").read_text()
+
+
+def test_the_new_spelling_does_not_warn(recwarn):
+    new = {**_OLD, "plant": {"disturbance": {"type": "constant", "torque": [0.5] + [0.0] * 6}}}
+    lwa4.Scenario.from_dict(new)
+    lwa4.Scenario.from_toml(_OLD_TOML.replace("kind", "type"))
+    assert not [w for w in recwarn if issubclass(w.category, DeprecationWarning)]
+
+
+def test_every_scenario_field_is_strict():
+    for bad in [
+        {"controller": {"pinv": {"type": "exact", "bogus": 1}}},
+        {"controller": {"trajectory": {"type": "reference", "bogus": 1}}},
+        {"controller": {"objective": {"type": "obstacles", "spheres": [], "law": {"type": "thesis", "bogus": 1}}}},
+        {"controller": {"trajectory": {"type": "path", "segments": [{"type": "hold", "duration": 1, "bogus": 1}]}}},
+        {"sim": {"tolerance": {"bogus": 1}}},
+        {"robot": {"type": "lwa4", "bogus": 1}},
+    ]:
+        with pytest.raises(lwa4.ScenarioError, match="unknown field `bogus`"):
+            lwa4.Scenario.from_dict({"name": "x", **bad})

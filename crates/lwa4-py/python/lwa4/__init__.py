@@ -15,7 +15,7 @@ objectives (``lwa4.objectives``, thesis §5.5):
 
 >>> traj = lwa4.ReferenceTrajectory(r, lwa4.LWA4_Q0)
 >>> ctrl = lwa4.Controller(r, traj, kp=100, kv=100, kn=100,
-...                        objective=lwa4.objectives.Manipulability(k=50))
+...                        objective=lwa4.objectives.Singularity(k=50))
 >>> tau, diag = ctrl.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
 >>> tau.shape, sorted(diag)[:3]
 ((7,), ['clearance', 'compatibility', 'damping'])

@@ -10,7 +10,7 @@ import pathlib
 from collections.abc import Sequence
 from typing import Any, ClassVar, final
 
-from typing_extensions import disjoint_base
+from typing_extensions import deprecated, disjoint_base
 
 import numpy as np
 import numpy.typing as npt
@@ -33,7 +33,6 @@ __all__ = [
     "JointMotion",
     "LWA4_Q0",
     "LWA4_TOOL",
-    "Manipulability",
     "ModelError",
     "NonFiniteError",
     "Objective",
@@ -50,6 +49,7 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "SingularError",
+    "Singularity",
     "Sphere",
     "Sum",
     "Trajectory",
@@ -340,10 +340,10 @@ class JointMotion(Objective):
     def k(self) -> float: ...
 
 @final
-class Manipulability(Objective):
+class Singularity(Objective):
     """Singularity avoidance (§5.5.2): f = k det(J Jᵀ), g = +∇f."""
 
-    def __new__(cls, k: float = 50.0) -> Manipulability: ...
+    def __new__(cls, k: float = 50.0) -> Singularity: ...
     @property
     def k(self) -> float: ...
 
@@ -367,7 +367,7 @@ class Obstacles(Objective):
         cls,
         spheres: Sequence[Sphere],
         vm: float = 50.0,
-        law: str = "thesis",
+        law: str | None = None,
         link_radius: float = 0.0,
         influence: float | None = None,
         safety: float | None = None,
@@ -423,13 +423,15 @@ class Controller:
         kv: _Gain | None = None,
         kn: _Gain | None = None,
         objective: Objective | dict[str, Any] | None = None,
-        model: str = "gravity",
-        pinv: str = "exact",
+        model: str | None = None,
+        pinv: str | None = None,
         threshold: float | None = None,
-        damping: float | None = None,
+        max_damping: float | None = None,
         compatibility_direction: npt.ArrayLike | None = None,
         clearance: Sequence[Sphere] | None = None,
         clearance_link_radius: float = 0.0,
+        *,
+        damping: float | None = None,
     ) -> Controller: ...
     def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> tuple[_F64, dict[str, Any]]: ...
     def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _F64: ...
@@ -451,6 +453,9 @@ class Controller:
     @property
     def threshold(self) -> float | None: ...
     @property
+    def max_damping(self) -> float | None: ...
+    @property
+    @deprecated("use max_damping")
     def damping(self) -> float | None: ...
     @property
     def pinv_norm_bound(self) -> float: ...

@@ -1,4 +1,4 @@
-//! numpy ↔ Rust: reading inputs, writing outputs. No maths here.
+//! Arrays: numpy ↔ nalgebra and slices, reading inputs and writing outputs.
 //!
 //! # Inputs
 //!
@@ -29,6 +29,7 @@ use numpy::{PyArray, PyArrayDescrMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
 
+use super::type_name;
 use crate::error;
 
 /// Formats a shape the way numpy prints it: `(7,)`, `(3, 2)`, `()`.
@@ -72,10 +73,6 @@ pub fn float_array<'py>(ob: &Bound<'py, PyAny>, what: &str) -> PyResult<PyReadon
     let converted = arr.call_method1("astype", ("float64",))?;
     let a = converted.cast_into::<PyArrayDyn<f64>>().map_err(|e| error::input(format!("{what}: {e}")))?;
     a.try_readonly().map_err(|e| error::input(format!("{what}: {e}")))
-}
-
-fn type_name(ob: &Bound<'_, PyAny>) -> String {
-    ob.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into())
 }
 
 /// A 1-D input of fixed length, borrowed from numpy when it is contiguous.
@@ -216,39 +213,6 @@ pub fn array_with<'py>(
     Ok(arr)
 }
 
-/// Reads a scalar `float` (an int is accepted; a bool is not).
-pub fn scalar(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
-    if ob.is_instance_of::<PyBool>() {
-        return Err(error::input(format!("{what}: expected a number, got a bool")));
-    }
-    ob.extract::<f64>().map_err(|_| error::input(format!("{what}: expected a number, got {}", type_name(ob))))
-}
-
-/// Reads a gain: a number (the same on every axis/joint) or a 1-D array (one per axis or
-/// joint; its length is checked when the gains are built).
-pub fn gain(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<lwa4_ctrl::GainValue> {
-    if !ob.is_instance_of::<PyBool>()
-        && let Ok(x) = ob.extract::<f64>()
-    {
-        return Ok(lwa4_ctrl::GainValue::Scalar(x));
-    }
-    let a = float_array(ob, what)?;
-    let shape = a.shape();
-    match shape {
-        [] => Ok(lwa4_ctrl::GainValue::Scalar(a.as_array().iter().copied().next().unwrap_or(f64::NAN))),
-        [_] => Ok(lwa4_ctrl::GainValue::Vector(a.as_array().iter().copied().collect())),
-        _ => Err(error::dimension(format!("{what}: expected a number or shape (k,), got {}", shape_str(shape)))),
-    }
-}
-
-/// The Python value of a gain: a float or a list.
-pub fn gain_out<'py>(py: Python<'py>, g: &lwa4_ctrl::GainValue) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match g {
-        lwa4_ctrl::GainValue::Scalar(x) => x.into_pyobject(py)?.into_any(),
-        lwa4_ctrl::GainValue::Vector(v) => vec_out(py, v).into_any(),
-    })
-}
-
 /// Reads an `(N, 3)` array of points (N ≥ 0).
 pub fn points(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<Vec3>> {
     let a = float_array(ob, what)?;
@@ -277,77 +241,4 @@ pub fn points_out<'py>(py: Python<'py>, p: &[Vec3]) -> PyResult<Bound<'py, PyArr
             o.copy_from_slice(x.as_slice());
         }
     })
-}
-
-/// A serde value as a Python object (through JSON: dicts, lists, floats, strings, None).
-pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, value: &T, what: &str) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| error::input(format!("{what}: cannot convert ({e})")))?;
-    py.import("json")?.call_method1("loads", (text,))
-}
-
-/// A serde value from a Python object through [`json_value`]; a field the schema does not
-/// know, a missing or mistyped one raises `lwa4.ScenarioError` naming it.
-pub fn from_py<T: serde::de::DeserializeOwned>(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
-    let v = json_value(ob, what, 0)?;
-    serde_json::from_value(v).map_err(|e| error::scenario(format!("{what}: {e}")))
-}
-
-/// A Python object as JSON data: `None`, bools, ints, finite floats, strings, dicts with
-/// string keys, lists and tuples; numpy arrays and scalars (by `tolist()`), and any object
-/// with a `to_dict()` method (lwa4's objectives, spheres, scenarios).
-pub fn json_value(ob: &Bound<'_, PyAny>, what: &str, depth: usize) -> PyResult<serde_json::Value> {
-    use pyo3::types::{PyDict, PyFloat, PyInt, PyList, PyTuple};
-    use serde_json::Value;
-    if depth > 64 {
-        return Err(error::input(format!("{what}: nested too deeply")));
-    }
-    if ob.is_none() {
-        return Ok(Value::Null);
-    }
-    if let Ok(b) = ob.cast::<PyBool>() {
-        return Ok(Value::Bool(b.is_true()));
-    }
-    if ob.is_instance_of::<PyInt>() {
-        if let Ok(i) = ob.extract::<i64>() {
-            return Ok(Value::from(i));
-        }
-        return Err(error::input(format!("{what}: integer {ob} out of range")));
-    }
-    if ob.is_instance_of::<PyFloat>() {
-        let x: f64 = ob.extract()?;
-        return serde_json::Number::from_f64(x)
-            .map(Value::Number)
-            .ok_or_else(|| error::non_finite(format!("{what}: {x} is not finite")));
-    }
-    if let Ok(s) = ob.cast::<pyo3::types::PyString>() {
-        return Ok(Value::String(s.to_str()?.to_string()));
-    }
-    if let Ok(d) = ob.cast::<PyDict>() {
-        let mut map = serde_json::Map::new();
-        for (k, v) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| error::input(format!("{what}: dict keys must be strings, got {}", type_name(&k))))?;
-            let inner = format!("{what}.{key}");
-            map.insert(key, json_value(&v, &inner, depth + 1)?);
-        }
-        return Ok(Value::Object(map));
-    }
-    if ob.is_instance_of::<PyList>() || ob.is_instance_of::<PyTuple>() {
-        let mut out = Vec::new();
-        for (i, v) in ob.try_iter()?.enumerate() {
-            out.push(json_value(&v?, &format!("{what}[{i}]"), depth + 1)?);
-        }
-        return Ok(Value::Array(out));
-    }
-    if ob.cast::<PyUntypedArray>().is_ok() || ob.hasattr("dtype")? {
-        if let Ok(list) = ob.call_method0("tolist") {
-            return json_value(&list, what, depth + 1);
-        }
-    }
-    if ob.hasattr("to_dict")? {
-        let d = ob.call_method0("to_dict")?;
-        return json_value(&d, what, depth + 1);
-    }
-    Err(error::input(format!("{what}: cannot use {} as scenario data", type_name(ob))))
 }
