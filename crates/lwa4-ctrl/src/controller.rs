@@ -130,7 +130,7 @@ impl ControllerConfig {
             gains: Gains::thesis(n),
             pinv: PinvPolicy::Exact,
             model: BiasModel::Gravity,
-            compatibility_direction: Vec3::x(),
+            compatibility_direction: crate::spec::default_direction(),
         }
     }
 }

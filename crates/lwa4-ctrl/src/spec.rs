@@ -231,6 +231,16 @@ pub const THESIS_OBJECTIVE_GAIN: f64 = 50.0;
 /// thesis's one-obstacle run, §6.3.5; its two-obstacle run uses 30).
 pub const THESIS_ESCAPE_SPEED: f64 = 50.0;
 
+/// The default gain `k` = 1 of [`ObjectiveSpec::JointLimits`] and
+/// [`ObjectiveSpec::PotentialEnergy`] (objectives the thesis names in ch. 7 without values).
+pub const DEFAULT_OBJECTIVE_GAIN: f64 = 1.0;
+
+/// The default direction `u` = (1, 0, 0) of [`ObjectiveSpec::ImpactForce`] (the thesis's
+/// impact direction, §6.3.4) and of [`ControllerSpec::compatibility_direction`].
+pub fn default_direction() -> Vec3 {
+    Vec3::x()
+}
+
 fn fifty() -> f64 {
     THESIS_OBJECTIVE_GAIN
 }
@@ -238,15 +248,13 @@ fn escape_speed() -> f64 {
     THESIS_ESCAPE_SPEED
 }
 fn one() -> f64 {
+    DEFAULT_OBJECTIVE_GAIN
+}
+fn unit_weight() -> f64 {
     1.0
 }
 fn yes() -> bool {
     true
-}
-/// The default direction `u` = (1, 0, 0) of the impact objective (§6.3.4) and of the
-/// compatibility diagnostic.
-fn x_axis() -> Vec3 {
-    Vec3::x()
 }
 
 /// A subtask objective (see [`crate::objective`]); defaults are the thesis's values.
@@ -270,7 +278,7 @@ pub enum ObjectiveSpec {
         /// Gain (the thesis: 30 to maximise, 100 to minimise).
         k: f64,
         /// Direction (default (1, 0, 0), §6.3.4).
-        #[serde(default = "x_axis")]
+        #[serde(default = "default_direction")]
         u: Vec3,
         /// True: maximise the impact force (§5.5.3.1); false: minimise (§5.5.3.2).
         #[serde(default = "yes")]
@@ -314,7 +322,7 @@ pub enum ObjectiveSpec {
 #[serde(deny_unknown_fields)]
 pub struct WeightedObjectiveSpec {
     /// Weight (default 1).
-    #[serde(default = "one")]
+    #[serde(default = "unit_weight")]
     pub weight: f64,
     /// The objective.
     pub objective: ObjectiveSpec,
@@ -441,7 +449,7 @@ pub struct ControllerSpec {
     #[serde(default)]
     pub trajectory: TrajectorySpec,
     /// Direction of the `uᵀ J Jᵀ u` diagnostic (default (1, 0, 0)).
-    #[serde(default = "x_axis")]
+    #[serde(default = "default_direction")]
     pub compatibility_direction: Vec3,
     /// Obstacles to report clearances against when the objective has none of its own (or
     /// others than its own); default: the objective's.
@@ -457,7 +465,7 @@ impl Default for ControllerSpec {
             model: BiasModel::Gravity,
             objective: None,
             trajectory: TrajectorySpec::Reference,
-            compatibility_direction: x_axis(),
+            compatibility_direction: default_direction(),
             clearance: None,
         }
     }

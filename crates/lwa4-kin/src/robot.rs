@@ -362,7 +362,9 @@ impl Robot {
         self.tool_point_body
     }
 
-    pub(crate) fn check_joint(&self, c: usize) -> Result<()> {
+    /// Checks a joint index: `0..n`, else [`KinError::InvalidModel`] ("joint index 7 out
+    /// of range (0..7)"). Every call taking a joint index checks it with this.
+    pub fn check_joint(&self, c: usize) -> Result<()> {
         if c >= self.dof() {
             return Err(KinError::InvalidModel(format!("joint index {c} out of range (0..{})", self.dof())));
         }
@@ -374,6 +376,14 @@ impl Robot {
             return Err(KinError::InvalidModel(format!("link index {k} out of range (1..={})", self.dof())));
         }
         Ok(())
+    }
+
+    /// Index (`0..n`) of the joint called `name`, else [`KinError::InvalidModel`] listing
+    /// the known joints.
+    pub fn joint_index(&self, name: &str) -> Result<usize> {
+        self.joints.iter().position(|j| j.name == name).ok_or_else(|| {
+            KinError::InvalidModel(format!("unknown joint '{name}'; known joints: {}", self.joint_names().join(", ")))
+        })
     }
 
     /// Index (0 = base, k = link k) of the link called `name`.

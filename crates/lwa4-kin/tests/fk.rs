@@ -123,3 +123,14 @@ fn dh_link_frames_are_offset_from_body_frames() {
     // The tool (offset 0) is at the last DH origin.
     assert!((ws.tool - poses[2].translation.vector).norm() < 1e-14);
 }
+
+#[test]
+fn joints_are_found_by_name_and_checked_by_index() {
+    let r = Robot::lwa4();
+    let names = r.joint_names();
+    assert_eq!(r.joint_index(&names[3]).unwrap(), 3);
+    let e = r.joint_index("nope").unwrap_err().to_string();
+    assert!(e.contains("unknown joint 'nope'") && e.contains(&names[0]), "{e}");
+    r.check_joint(6).unwrap();
+    assert!(r.check_joint(7).unwrap_err().to_string().contains("joint index 7 out of range (0..7)"));
+}

@@ -97,30 +97,23 @@ impl PyRobot {
         Ok(())
     }
 
-    /// Reads a link argument: an index `0..=n` (0 = base) or a link name.
+    /// Reads a link argument: an index (0 = base; its range is checked by the `lwa4_kin`
+    /// call it goes to) or a link name.
     fn link_arg(&self, model: &Robot, link: &Bound<'_, PyAny>) -> PyResult<usize> {
         if let Ok(name) = link.cast::<PyString>() {
             return model.link_index(name.to_str()?).map_err(kin_err);
         }
-        let k = index_arg(link, "link")?;
-        if k > self.dof {
-            return Err(error::model(format!("link index {k} out of range (0..={})", self.dof)));
-        }
-        Ok(k)
+        index_arg(link, "link")
     }
 
-    /// Reads a joint argument: an index `0..n` or a joint name.
+    /// Reads a joint argument: an index `0..n` or a joint name (`Robot::check_joint`,
+    /// `Robot::joint_index`).
     fn joint_arg(&self, model: &Robot, joint: &Bound<'_, PyAny>) -> PyResult<usize> {
         if let Ok(name) = joint.cast::<PyString>() {
-            let name = name.to_str()?;
-            return model.joints().iter().position(|j| j.name == name).ok_or_else(|| {
-                error::model(format!("unknown joint '{name}'; known joints: {}", model.joint_names().join(", ")))
-            });
+            return model.joint_index(name.to_str()?).map_err(kin_err);
         }
         let c = index_arg(joint, "joint")?;
-        if c >= self.dof {
-            return Err(error::model(format!("joint index {c} out of range (0..{})", self.dof)));
-        }
+        model.check_joint(c).map_err(kin_err)?;
         Ok(c)
     }
 }

@@ -246,7 +246,7 @@ def test_unknown_links(r):
 
 
 def test_indices_out_of_range(r):
-    with pytest.raises(lwa4.ModelError, match=r"link index 8 out of range \(0..=7\)"):
+    with pytest.raises(lwa4.ModelError, match=r"link index 8 out of range"):
         r.point_jacobian(Z7, 8, [0, 0, 0])
     with pytest.raises(lwa4.ModelError, match="negative"):
         r.point_jacobian(Z7, -1, [0, 0, 0])
