@@ -22,6 +22,13 @@
 //!
 //! Vectors are JSON arrays `[x, y, z]`; a gain is a number (all axes/joints alike) or an
 //! array (one per axis/joint).
+//!
+//! Every tagged enum is tagged by `"type"`, whose values are the variants' snake_case names
+//! — the names the CLI and Python use too ([`crate::names`]). Every type rejects a field it
+//! does not know (field-less variants too, through [`no_fields`]), so a misspelt key is an
+//! error, never silently ignored. Defaults are named constants: [`crate::THESIS_GAIN`],
+//! [`THESIS_OBJECTIVE_GAIN`], [`THESIS_ESCAPE_SPEED`], [`DEFAULT_OBJECTIVE_GAIN`],
+//! [`default_direction`], and the policy defaults of [`crate::pinv`].
 
 use std::sync::Arc;
 

@@ -144,13 +144,6 @@ fn urdf_options(
     Ok(UrdfOptions { base, tip, tool_offset })
 }
 
-fn kind_name(kind: JointKind) -> &'static str {
-    match kind {
-        JointKind::Revolute => "revolute",
-        JointKind::Prismatic => "prismatic",
-    }
-}
-
 #[pymethods]
 impl PyRobot {
     // ----------------------------------------------------------------- construction
@@ -320,8 +313,8 @@ impl PyRobot {
 
     /// ``"revolute"`` or ``"prismatic"`` for each joint.
     #[getter]
-    fn joint_types(&self) -> Vec<&'static str> {
-        self.model().joints().iter().map(|j| kind_name(j.kind)).collect()
+    fn joint_types(&self) -> Vec<String> {
+        self.model().joints().iter().map(|j| crate::conversion::enum_name(&j.kind)).collect()
     }
 
     /// Gravity vector (3,) in the base frame, m/s² (default (0, 0, −9.81)). Settable.
