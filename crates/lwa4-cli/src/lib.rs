@@ -93,9 +93,13 @@ macro_rules! say {
     ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
 }
 
-/// `name_or_path` with `overrides` applied.
+/// `name_or_path` with `overrides` applied, and one `warning:` line on stderr per old
+/// spelling the file used ([`Scenario::deprecations`]).
 fn resolve(name_or_path: &str, overrides: &Overrides) -> Result<Scenario, SimError> {
     let mut s = Scenario::resolve(name_or_path)?;
+    for note in s.deprecations() {
+        eprintln!("warning: {note}");
+    }
     overrides.apply(&mut s)?;
     Ok(s)
 }

@@ -35,8 +35,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use lwa4_kin::math::jjt;
 use lwa4_ctrl::{Controller, ObstacleScene, Trajectory};
+use lwa4_kin::math::jjt;
 use lwa4_kin::math::{Mat3, Vec3, iso_rot};
 use lwa4_kin::{Robot, tool_jacobian_from_state};
 use nalgebra::{Rotation3, UnitQuaternion};
