@@ -7,7 +7,7 @@
 //! ```
 //!
 //! The scenario is the thesis's joint-motion minimisation run (§6.3.2: the reference
-//! trajectory of DESIGN §5 starting at the tool point of q0, k_p = k_v = 100, K_N = 100 I,
+//! trajectory of docs/design.md §5 starting at the tool point of q0, k_p = k_v = 100, K_N = 100 I,
 //! N_c = G) with two changes for an arbitrary arm: the damped pseudo-inverse, which stays
 //! bounded if the trajectory takes the arm near a singularity, and q0 from the command line
 //! (default: the thesis's start). For the public SCHUNK LWA4D description, whose joints 2,

@@ -229,7 +229,7 @@ impl StepOutput {
 /// let mut ctrl = Controller::new(&robot, traj, Some(obj), ControllerConfig::thesis(7))?;
 /// let out = ctrl.step(0.0, &LWA4_Q0, &[0.0; 7])?;
 /// assert!(out.e.norm() < 1e-12); // starts on the path
-/// assert!((out.tau[1] - 14.2).abs() < 0.1); // at rest: gravity (DESIGN §3)
+/// assert!((out.tau[1] - 14.2).abs() < 0.1); // at rest: gravity (docs/design.md §3)
 /// # Ok::<(), lwa4_ctrl::CtrlError>(())
 /// ```
 #[derive(Debug, Clone)]

@@ -6,7 +6,7 @@
 //!
 //! | concern | module | thesis |
 //! |---|---|---|
-//! | desired trajectories `x_d, ẋ_d, ẍ_d` | [`trajectory`] | Fig. 6.3, DESIGN §5 |
+//! | desired trajectories `x_d, ẋ_d, ẍ_d` | [`trajectory`] | Fig. 6.3, docs/design.md §5 |
 //! | pseudo-inverse policies (exact, damped, SVD) | [`pinv`] | eq. 5.7 |
 //! | task acceleration `J⁺(ẍ_d + K_v ė + K_p e − J̇q̇)` | [`main_task`] | eq. 5.9–5.12 |
 //! | `ė_N`, `θ̇_N`, `θ̈_N`, `J̇⁺` | [`subtask`] | eq. 5.13–5.25 |

@@ -373,7 +373,7 @@ impl ObjectiveSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TrajectorySpec {
-    /// DESIGN §5, from the tool point at `q0`.
+    /// docs/design.md §5, from the tool point at `q0`.
     #[default]
     #[serde(deserialize_with = "no_fields")]
     Reference,

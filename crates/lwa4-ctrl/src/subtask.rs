@@ -9,7 +9,7 @@
 //!   `θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + P K_N ė_N` (see the deviation below),
 //!
 //! with `J̇⁺ = J̇ᵀ W − J⁺ (J̇ Jᵀ + J J̇ᵀ) W` ([`crate::pinv`]; for the exact policy
-//! `W = (J Jᵀ)⁻¹`, DESIGN §4) and `ġ = (∂g/∂q) q̇ + ∂g/∂t`. `J̇` is the classical time
+//! `W = (J Jᵀ)⁻¹`, docs/design.md §4) and `ġ = (∂g/∂q) q̇ + ∂g/∂t`. `J̇` is the classical time
 //! derivative of the world-aligned position Jacobian (rows 0..3 of
 //! `lwa4_kin::Workspace::jacobian_dot`).
 //!

@@ -122,7 +122,7 @@ fn diagnostics_are_the_kinematic_quantities() {
     let comp = lwa4_kin::compatibility(&robot, &mut ws, &LWA4_Q0, &Vec3::x()).unwrap();
     assert!((out.compatibility - comp).abs() < 1e-15);
     assert!(out.objective.is_nan(), "free motion has no f");
-    assert!((out.manipulability - 0.039849).abs() < 1e-6, "DESIGN §3 check value");
+    assert!((out.manipulability - 0.039849).abs() < 1e-6, "docs/design.md §3 check value");
 }
 
 #[test]

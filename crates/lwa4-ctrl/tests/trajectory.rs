@@ -1,4 +1,4 @@
-//! Trajectories: the DESIGN §5 waypoints, and every derivative against central differences.
+//! Trajectories: the docs/design.md §5 waypoints, and every derivative against central differences.
 
 mod common;
 
@@ -37,7 +37,7 @@ fn quintic_scaling_ends_and_derivatives() {
 fn reference_starts_at_the_tool_point_of_q0() {
     let robot = Robot::lwa4();
     let r = ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap();
-    // DESIGN §3 check value of the tool point at q0.
+    // docs/design.md §3 check value of the tool point at q0.
     assert!((r.start_point() - Vec3::new(0.478922, 0.0, 0.793743)).norm() < 1e-6);
     assert_eq!(r.sample(0.0).x, r.start_point());
 }

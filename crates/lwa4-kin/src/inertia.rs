@@ -3,7 +3,7 @@
 //! An [`Inertia`] is expressed in some frame `F` (a link frame): `com` is the centre of
 //! mass in `F` coordinates and `inertia` the rotational inertia about the centre of mass,
 //! with axes parallel to `F`. The constructors build the uniform solids the built-in LWA4
-//! uses (DESIGN §3).
+//! uses (docs/design.md §3).
 
 use crate::error::{KinError, Result};
 use crate::math::{Iso3, Mat3, Real, Vec3, iso_rot};

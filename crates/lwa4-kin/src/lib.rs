@@ -22,7 +22,7 @@
 //! let robot = Robot::lwa4();
 //! let mut ws = Workspace::new(&robot);
 //! let g = lwa4_kin::gravity(&robot, &mut ws, &LWA4_Q0)?;
-//! assert!((g[1] - 14.2).abs() < 0.1); // N·m on joint 2 (DESIGN §3)
+//! assert!((g[1] - 14.2).abs() < 0.1); // N·m on joint 2 (docs/design.md §3)
 //! let w = lwa4_kin::manipulability(&robot, &mut ws, &LWA4_Q0)?;
 //! assert!((w - 0.039849).abs() < 1e-6);
 //! # Ok::<(), lwa4_kin::KinError>(())

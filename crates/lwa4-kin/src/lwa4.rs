@@ -1,4 +1,4 @@
-//! The built-in SCHUNK LWA4 (DESIGN §3).
+//! The built-in SCHUNK LWA4 (docs/design.md §3).
 //!
 //! Kinematics: thesis Table 4.1 (standard DH, all revolute) and the tool point
 //! `P_e = 0.0757 m` along `z₇` (eq. 4.7). The thesis gives no inertial parameters; the
@@ -31,7 +31,7 @@ pub const LWA4_TOOL: Real = 0.0757;
 pub const LWA4_Q0: [Real; 7] =
     [0.0, -25.0 * std::f64::consts::PI / 180.0, 0.0, -35.0 * std::f64::consts::PI / 180.0, 0.0, 0.0, 0.0];
 
-/// Link masses, kg (DESIGN §3).
+/// Link masses, kg (docs/design.md §3).
 pub const LWA4_MASSES: [Real; 7] = [3.6, 2.0, 2.0, 1.2, 1.2, 1.9, 0.05];
 /// Radius of the cylinder links 1, 3, 5, 7, m.
 pub const LWA4_CYLINDER_RADIUS: Real = 0.06;
@@ -47,7 +47,7 @@ pub const LWA4_EFFORT_LIMITS: [Real; 7] = [216.0, 216.0, 81.5, 81.5, 20.7, 15.0,
 
 impl Robot {
     /// The built-in SCHUNK LWA4: thesis Table 4.1 kinematics, tool point `P_e`, lwa4's
-    /// documented inertias and the LWA4D limits (DESIGN §3).
+    /// documented inertias and the LWA4D limits (docs/design.md §3).
     ///
     /// ```
     /// use lwa4_kin::{Robot, Workspace, tool_position};

@@ -1,4 +1,4 @@
-//! DESIGN §3 check values of the built-in LWA4.
+//! docs/design.md §3 check values of the built-in LWA4.
 
 use lwa4_kin::*;
 use nalgebra::Vector3;

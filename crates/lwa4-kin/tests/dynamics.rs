@@ -208,7 +208,7 @@ proptest! {
     }
 }
 
-/// The built-in inertias are DESIGN §3's table: masses, and uniform solids (cylinders along
+/// The built-in inertias are docs/design.md §3's table: masses, and uniform solids (cylinders along
 /// O_{k−1}→O_k or O7→tool, spheres at O2, O4, O6) at q = 0, where the arm is straight up.
 #[test]
 fn lwa4_inertias_are_the_documented_solids() {
@@ -239,7 +239,7 @@ fn lwa4_inertias_are_the_documented_solids() {
     assert_eq!(r.gravity(), Vec3::new(0.0, 0.0, -9.81));
 }
 
-/// Gravity at the thesis start q0 (DESIGN §3: ≈ 14.2 N·m on joint 2, 6.9 N·m on joint 4),
+/// Gravity at the thesis start q0 (docs/design.md §3: ≈ 14.2 N·m on joint 2, 6.9 N·m on joint 4),
 /// zero on the joints with vertical axes, and with the sign of the potential energy's
 /// change, `G · δq = δP`.
 #[test]

@@ -91,7 +91,7 @@ proptest! {
 }
 
 /// The DH frames of the built-in arm at q = 0: every origin on the vertical axis, at the
-/// heights of DESIGN §3 (0.3, 0.628, 0.945248, tool 1.020948).
+/// heights of docs/design.md §3 (0.3, 0.628, 0.945248, tool 1.020948).
 #[test]
 fn lwa4_frames_at_zero() {
     let r = Robot::lwa4();

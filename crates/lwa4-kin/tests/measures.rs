@@ -155,7 +155,7 @@ proptest! {
     }
 }
 
-/// Thesis check value (DESIGN §3): w(q0) = 0.039849, and its gradient is finite there.
+/// Thesis check value (docs/design.md §3): w(q0) = 0.039849, and its gradient is finite there.
 #[test]
 fn manipulability_at_q0() {
     let r = Robot::lwa4();

@@ -1,7 +1,7 @@
 //! `lwa4.Controller` and the trajectories it tracks.
 //!
 //! - The trajectory classes wrap an `Arc<dyn lwa4_ctrl::Trajectory>`:
-//!   `ReferenceTrajectory` (DESIGN §5, from the tool point at `q0`), `PathTrajectory`
+//!   `ReferenceTrajectory` (docs/design.md §5, from the tool point at `q0`), `PathTrajectory`
 //!   (lines, arcs and holds with quintic timing, built from `PathSegment`s),
 //!   `ConstantTarget` and `SampledTrajectory` (a clamped cubic spline through samples).
 //!   All derive from `lwa4.Trajectory`, whose `sample(t)` returns `(x_d, ẋ_d, ẍ_d)`.
@@ -106,7 +106,7 @@ fn trajectory(t: impl Trajectory + 'static) -> PyTrajectory {
     PyTrajectory { inner: Arc::new(t) }
 }
 
-/// The reference path of the thesis experiments (DESIGN §5; thesis Fig. 6.3), starting at
+/// The reference path of the thesis experiments (docs/design.md §5; thesis Fig. 6.3), starting at
 /// the tool point of ``robot`` at ``q0`` (default: ``lwa4.LWA4_Q0``): 20 s of lines and a
 /// half circle, quintic timing, at rest at every corner. ``ReferenceTrajectory.at(p0)``
 /// starts it at a given point.

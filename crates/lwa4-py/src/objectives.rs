@@ -21,7 +21,7 @@
 //! | `Obstacles(spheres, vm=50, law="thesis", link_radius=0, influence, safety)` | `ObjectiveSpec::Obstacles` | §5.5.4, eqs. 5.41–5.48 |
 //! | `JointLimits(k=1)` | `ObjectiveSpec::JointLimits` | ch. 7 |
 //! | `PotentialEnergy(k=1)` | `ObjectiveSpec::PotentialEnergy` | ch. 7 |
-//! | `Sum([(w, objective), ...])` | `ObjectiveSpec::Sum` | DESIGN §4 |
+//! | `Sum([(w, objective), ...])` | `ObjectiveSpec::Sum` | docs/design.md §4 |
 
 use lwa4_ctrl::spec::{DEFAULT_OBJECTIVE_GAIN, THESIS_ESCAPE_SPEED, THESIS_OBJECTIVE_GAIN, default_direction};
 use lwa4_ctrl::{EscapeLaw, MotionSpec, ObjectiveSpec, SphereSpec, WeightedObjectiveSpec};

@@ -781,7 +781,7 @@ impl PyRun {
 
 // --------------------------------------------------------------------------- functions
 
-/// Names of the built-in scenarios (DESIGN §6), in the thesis's order.
+/// Names of the built-in scenarios (docs/design.md §6), in the thesis's order.
 #[pyfunction]
 pub fn scenarios() -> Vec<&'static str> {
     lwa4_sim::BUILTIN.to_vec()

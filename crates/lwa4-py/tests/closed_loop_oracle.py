@@ -1,7 +1,7 @@
 """An independent implementation of the thesis's closed loop, for the oracle tests.
 
 Nothing here calls lwa4: the arm is the Pinocchio model that ``pin_models`` builds from the
-thesis's DH table and DESIGN §3's solids; kinematics (J, J̇, tool point), dynamics (M, G)
+thesis's DH table and docs/design.md §3's solids; kinematics (J, J̇, tool point), dynamics (M, G)
 and the plant's forward dynamics (``pinocchio.aba``) are Pinocchio's; the controller, the
 reference trajectory, the singularity objective and the integrator are written out below in
 numpy from the thesis's equations:
@@ -10,13 +10,13 @@ numpy from the thesis's equations:
   ``J⁺ = Jᵀ(JJᵀ)⁻¹`` (eq. 5.7) and ``N_c = G`` (the thesis's gravity-only model, §6.1);
 - subtask, eqs. 5.13/5.22 and 5.14: ``ė_N = P g − P q̇`` with ``P = I − J⁺J``, and
   ``θ̈_N = P ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N ė_N`` with
-  ``J̇⁺ = J̇ᵀ(JJᵀ)⁻¹ − J⁺(J̇Jᵀ + JJ̇ᵀ)(JJᵀ)⁻¹`` (DESIGN §4); free self-motion: ``θ̈_N = 0``;
+  ``J̇⁺ = J̇ᵀ(JJᵀ)⁻¹ − J⁺(J̇Jᵀ + JJ̇ᵀ)(JJᵀ)⁻¹`` (docs/design.md §4); free self-motion: ``θ̈_N = 0``;
 - singularity avoidance, eq. 5.29: ``g = k ∇det(JJᵀ)``, or impact-force maximisation,
   eq. 5.34 and §5.5.3.1: ``g = −k ∇(uᵀJJᵀu)``; the gradient by a fourth-order central
   difference of the function in each joint and ``ġ`` by a sixth-order one of
   ``g(q + ε q̇)`` at ε = 0 (nested differences: slow, but they share nothing with lwa4's
   analytic Hessian contraction);
-- reference trajectory, DESIGN §5 (lines and a half circle with quintic timing);
+- reference trajectory, docs/design.md §5 (lines and a half circle with quintic timing);
 - Bogacki–Shampine RK3 at a fixed step, controller evaluated at every stage (continuous
   time), as Simulink's ode3 and lwa4-sim do.
 
@@ -54,7 +54,7 @@ def quintic(tau: float) -> tuple[float, float, float]:
 
 
 def reference(t: float, p0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """DESIGN §5's reference path: (x_d, ẋ_d, ẍ_d) at time t, offsets from p0 in metres."""
+    """docs/design.md §5's reference path: (x_d, ẋ_d, ẍ_d) at time t, offsets from p0 in metres."""
     lines = [
         (0.0, 4.0, (0.0, 0.0, 0.0), (0.0, 0.15, 0.0)),
         (4.0, 8.0, (0.0, 0.15, 0.0), (0.0, 0.15, -0.15)),

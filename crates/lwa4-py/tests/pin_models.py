@@ -3,7 +3,7 @@
 Three (lwa4 robot, Pinocchio model) pairs are compared:
 
 - ``lwa4-dh``: ``lwa4.Robot.lwa4()`` against a Pinocchio model built here, joint by joint,
-  from the thesis's DH table (Table 4.1) and DESIGN §3's documented solids. It shares
+  from the thesis's DH table (Table 4.1) and docs/design.md §3's documented solids. It shares
   nothing with lwa4's code (not the DH mapping, not the inertia formulas, not the URDF
   writer), which makes it the strongest oracle.
 - ``lwa4-urdf``: ``models/lwa4.urdf`` loaded by both libraries.
@@ -50,7 +50,7 @@ DH_TABLE = [
 ]
 # Tool point P_e along z of DH frame 7 (thesis eq. 4.7), m.
 TOOL = 0.0757
-# DESIGN §3: masses (kg) and bodies; radii of the cylinders and spheres (m).
+# docs/design.md §3: masses (kg) and bodies; radii of the cylinders and spheres (m).
 MASSES = [3.6, 2.0, 2.0, 1.2, 1.2, 1.9, 0.05]
 R_CYL = 0.06
 R_SPH = 0.07
@@ -85,7 +85,7 @@ def sphere(mass: float, radius: float, centre: np.ndarray) -> tuple[np.ndarray, 
 
 
 def build_lwa4_dh_model() -> pin.Model:
-    """The LWA4 as a Pinocchio model, straight from Table 4.1 and DESIGN §3.
+    """The LWA4 as a Pinocchio model, straight from Table 4.1 and docs/design.md §3.
 
     Joint k rotates about z of DH frame k−1, so its Pinocchio joint frame is DH frame k−1
     (rotated by q_k) and its placement in joint k−1's frame is the static part of row k−1,

@@ -1,4 +1,4 @@
-"""DESIGN §3's check values of the built-in LWA4, from Python."""
+"""docs/design.md §3's check values of the built-in LWA4, from Python."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """The whole closed loop against an independent implementation (``closed_loop_oracle``).
 
 The oracle shares nothing with lwa4: Pinocchio's model of the arm (built from the thesis's
-DH table and DESIGN §3's solids), Pinocchio's J, J̇, M, G and ABA, the thesis's equations
+DH table and docs/design.md §3's solids), Pinocchio's J, J̇, M, G and ABA, the thesis's equations
 5.9, 5.13/5.22, 5.14 and J̇⁺ written out in numpy, ``g = k∇det(JJᵀ)`` (singularity) or
-``g = −k∇(uᵀJJᵀu)`` (impact maximisation) and ``ġ`` by finite differences, DESIGN §5's reference path, and a Bogacki–Shampine RK3 loop. Three loops run
+``g = −k∇(uᵀJJᵀu)`` (impact maximisation) and ``ġ`` by finite differences, docs/design.md §5's reference path, and a Bogacki–Shampine RK3 loop. Three loops run
 the thesis's ``free_motion``, ``singularity`` and ``impact_max`` experiments for 1 s at
 dt = 1 ms:
 
@@ -147,7 +147,7 @@ def test_one_step_matches_the_oracle(name):
 
 
 def test_reference_trajectory_matches_design():
-    """lwa4.ReferenceTrajectory against DESIGN §5's table written out in numpy."""
+    """lwa4.ReferenceTrajectory against docs/design.md §5's table written out in numpy."""
     r = lwa4.Robot.lwa4()
     traj = lwa4.ReferenceTrajectory(r, Q0)
     p0 = r.tool_position(Q0)

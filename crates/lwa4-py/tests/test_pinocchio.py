@@ -1,7 +1,7 @@
 """lwa4 against Pinocchio at 64 random (q, q̇, q̈) per model, to 1e-10 relative.
 
 Models (see ``pin_models``): ``lwa4-dh`` (Robot.lwa4() vs a Pinocchio model built from
-the DH table and DESIGN §3's solids, sharing nothing with lwa4's code), ``lwa4-urdf``
+the DH table and docs/design.md §3's solids, sharing nothing with lwa4's code), ``lwa4-urdf``
 (models/lwa4.urdf in both) and ``lwa4d-urdf`` (models/lwa4d/lwa4d.urdf in both).
 
 Frames: lwa4's Jacobians are world-aligned with linear rows first, which is Pinocchio's
@@ -173,7 +173,7 @@ def test_energies(case: Case):
 
 
 def test_dh_model_shares_the_documented_numbers():
-    """The hand-built oracle itself: DESIGN §3 check values and total mass."""
+    """The hand-built oracle itself: docs/design.md §3 check values and total mass."""
     model = make_case("lwa4-dh").model
     data = model.createData()
     tool = model.getFrameId("tool")

@@ -4,6 +4,7 @@ use lwa4_sim::SimError;
 
 /// What can go wrong writing the reproduction report.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReportError {
     /// A run failed, or its output could not be written.
     #[error(transparent)]

@@ -20,10 +20,10 @@
 //! |---|---|---|
 //! | the arm: `M q̈ + C q̇ + G + F + ξ_d = τ`, friction, disturbance, scaled masses | [`plant`] (forward dynamics: `lwa4_kin::aba`) | eq. 5.8 |
 //! | Bogacki–Shampine RK3 (fixed, FSAL), RK4, adaptive BS 3(2) as tableaux | [`integrator`] | §6.1 |
-//! | the experiments as data, by name | [`scenario`] | §6.3, DESIGN §6 |
+//! | the experiments as data, by name | [`scenario`] | §6.3, docs/design.md §6 |
 //! | changing a few settings, one rule for every caller (`--dt`, Python's `dt=`) | [`overrides`] | — |
 //! | the run loop: control, kinematics, dynamics, record, integrate | [`mod@run`] | eq. 5.9–5.14 |
-//! | metrics at every step (`metrics.json`) | [`metrics`] | DESIGN §6 |
+//! | metrics at every step (`metrics.json`) | [`metrics`] | docs/design.md §6 |
 //! | recorded time series | [`series`] | — |
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |

@@ -1,4 +1,4 @@
-//! Metrics of a run (DESIGN §6), written as `metrics.json`.
+//! Metrics of a run (docs/design.md §6), written as `metrics.json`.
 //!
 //! The run loop feeds a [`MetricsAccumulator`] at **every integration step** (the state at
 //! the step's start, after the first stage: the same point the recorder samples), not
@@ -8,7 +8,7 @@
 //! for extrema only).
 //!
 //! Joint-limit violations are counted against the robot's limits (for the built-in arm,
-//! the real LWA4D's, DESIGN §3); the thesis's simulations ignore limits, so these are
+//! the real LWA4D's, docs/design.md §3); the thesis's simulations ignore limits, so these are
 //! reported, never enforced.
 
 use lwa4_kin::JointLimits;

@@ -7,10 +7,10 @@
 //! (`lwa4 show impact_max`), edit it and run the file (`lwa4 run my.json`). Every field has
 //! a default, the thesis's where it has one; JSON and TOML read and write the same value.
 //!
-//! The eight experiments of DESIGN §6 (thesis §6.3, plus a moving obstacle) are built in
+//! The eight experiments of docs/design.md §6 (thesis §6.3, plus a moving obstacle) are built in
 //! by name ([`Scenario::builtin`], [`BUILTIN`]). All use the thesis's set-up (§6.1, §6.3):
 //! the built-in LWA4, `q0 = (0, −25, 0, −35, 0, 0, 0)°` at rest, the reference trajectory
-//! of DESIGN §5, `k_p = k_v = 100`, `K_N = 100 I`, `N_c = G(q)`, the exact pseudo-inverse
+//! of docs/design.md §5, `k_p = k_v = 100`, `K_N = 100 I`, `N_c = G(q)`, the exact pseudo-inverse
 //! (eq. 5.7), 20 s. The integrator is the thesis's Bogacki–Shampine RK3 with a 1 ms step
 //! (the thesis used 10 ms; [`SimSpec::thesis_step`] switches to it) and the controller is
 //! evaluated at every stage, as Simulink's continuous-time blocks are.
@@ -36,7 +36,7 @@ use crate::error::{Result, SimError};
 use crate::integrator::Tolerance;
 use crate::plant::{Disturbance, ForwardDynamics, Friction};
 
-/// Names of the built-in scenarios (DESIGN §6), in the thesis's order.
+/// Names of the built-in scenarios (docs/design.md §6), in the thesis's order.
 pub const BUILTIN: [&str; 8] = [
     "free_motion",
     "joint_motion_min",
@@ -52,7 +52,7 @@ pub const BUILTIN: [&str; 8] = [
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RobotSpec {
-    /// The built-in SCHUNK LWA4 (DESIGN §3).
+    /// The built-in SCHUNK LWA4 (docs/design.md §3).
     #[default]
     #[serde(deserialize_with = "lwa4_ctrl::spec::no_fields")]
     Lwa4,
@@ -593,7 +593,7 @@ impl Scenario {
     }
 }
 
-/// `obstacle_moving` (ours; DESIGN §6: the thesis's title promises moving obstacles, its
+/// `obstacle_moving` (ours; docs/design.md §6: the thesis's title promises moving obstacles, its
 /// runs are static).
 ///
 /// A sphere of radius 5 cm moves at 4 cm/s along −y on the line `x = 0.14 m, z = 0.62 m`,

@@ -1,4 +1,4 @@
-//! Joint-limit avoidance (thesis ch. 7, future work; DESIGN §4).
+//! Joint-limit avoidance (thesis ch. 7, future work; docs/design.md §4).
 //!
 //! `f(q) = −k Σ_i ((q_i − q̄_i)/(q_max,i − q_min,i))²`, `q̄_i = (q_max,i + q_min,i)/2`,
 //! maximised (`g = +∇f`):

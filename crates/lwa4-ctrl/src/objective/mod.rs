@@ -215,7 +215,7 @@ pub(crate) fn check_buffers(
 }
 
 /// A weighted sum of objectives: `f = Σ w_i f_i`, `g = Σ w_i g_i`, `ġ = Σ w_i ġ_i`
-/// (DESIGN §4: "objectives combine as a weighted sum"). `f` is NaN when any term's is.
+/// (docs/design.md §4, the `sum` objective). `f` is NaN when any term's is.
 #[derive(Debug, Clone)]
 pub struct Sum {
     terms: Vec<(f64, Box<dyn Objective>)>,

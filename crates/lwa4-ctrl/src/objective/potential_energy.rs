@@ -1,4 +1,4 @@
-//! Potential-energy minimisation (thesis ch. 7, future work; DESIGN §4).
+//! Potential-energy minimisation (thesis ch. 7, future work; docs/design.md §4).
 //!
 //! `f(q) = −k P(q)` maximised, so `g = ∇f = −k G(q)` (since `∂P/∂q = G`, thesis eq. 4.32;
 //! see `lwa4_kin::dynamics` for the sign of `P`), and `ġ = −k Ġ` with

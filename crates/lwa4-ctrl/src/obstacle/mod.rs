@@ -2,7 +2,7 @@
 //!
 //! - `sphere.rs`: [`Sphere`] obstacles and their [`ObstacleMotion`] (static, linear,
 //!   circular, samples);
-//! - `segments.rs`: the links as [`LinkSegment`]s (DESIGN §4: O0→O1, O2→O3, O4→O5,
+//! - `segments.rs`: the links as [`LinkSegment`]s (docs/design.md §4: O0→O1, O2→O3, O4→O5,
 //!   O6→tool for the LWA4), capsules of a radius;
 //! - `distance.rs`: the critical point, distance, escape direction and their time
 //!   derivatives for one pair ([`PairGeometry`]), via parry3d-f64.

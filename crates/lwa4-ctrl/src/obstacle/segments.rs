@@ -1,6 +1,6 @@
 //! The links as line segments (capsules of a radius for distances).
 //!
-//! DESIGN §4 models the LWA4's links as the segments O0→O1, O2→O3, O4→O5, O6→tool between
+//! docs/design.md §4 models the LWA4's links as the segments O0→O1, O2→O3, O4→O5, O6→tool between
 //! DH frame origins (thesis §5.5.4: "links are modeled by straight lines"). For any robot
 //! the rule is: walk the link-frame origins `O_0 … O_n` and the tool point at `q = 0`,
 //! merge consecutive coincident points (keeping the later frame), and make a segment of

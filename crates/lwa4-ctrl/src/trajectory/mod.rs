@@ -7,7 +7,7 @@
 //!
 //! | type | what | file |
 //! |---|---|---|
-//! | [`ReferenceTrajectory`] | the DESIGN §5 path of the thesis experiments (Fig. 6.3) | `reference.rs` |
+//! | [`ReferenceTrajectory`] | the docs/design.md §5 path of the thesis experiments (Fig. 6.3) | `reference.rs` |
 //! | [`Path`] | lines, circular arcs and holds, each with quintic time scaling | `path.rs` |
 //! | [`ConstantTarget`] | a fixed point (regulation) | `constant.rs` |
 //! | [`SampledTrajectory`] | user samples through a clamped cubic spline | `samples.rs` |
@@ -20,7 +20,7 @@
 //! Each path segment runs its geometric parameter `s` from 0 to 1 with
 //! `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`, `τ = (t − t_start)/T` (Lynch & Park, *Modern Robotics*, 2017,
 //! §9.2.2.1): `s`, `ṡ` and `s̈` are 0/1, 0, 0 at both ends, so velocity and acceleration
-//! vanish at every corner (DESIGN §5).
+//! vanish at every corner (docs/design.md §5).
 
 mod constant;
 mod path;

@@ -1,5 +1,5 @@
 //! The reference trajectory of the thesis experiments (thesis Fig. 6.3; the numbers are
-//! DESIGN §5's, since the thesis gives none).
+//! docs/design.md §5's, since the thesis gives none).
 //!
 //! `p0` is the tool point at the start configuration `q0`; offsets from `p0`, in metres,
 //! each segment with quintic time scaling (zero velocity and acceleration at every corner):
@@ -24,7 +24,7 @@ use crate::error::Result;
 /// Times of the corners of the reference path, s: start, the four corners, end.
 pub const REFERENCE_CORNERS: [f64; 6] = [0.0, 4.0, 8.0, 14.0, 17.0, 20.0];
 
-/// The DESIGN §5 reference path, starting at `p0`.
+/// The docs/design.md §5 reference path, starting at `p0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceTrajectory {
     p0: Vec3,
@@ -50,7 +50,7 @@ impl ReferenceTrajectory {
         Ok(ReferenceTrajectory { p0, path: Path::new(p0, 0.0, &segments)? })
     }
 
-    /// The reference path starting at the tool point of `robot` at `q0` (DESIGN §5).
+    /// The reference path starting at the tool point of `robot` at `q0` (docs/design.md §5).
     pub fn from_robot(robot: &Robot, q0: &[f64]) -> Result<ReferenceTrajectory> {
         let mut ws = Workspace::new(robot);
         let p0 = lwa4_kin::tool_position(robot, &mut ws, q0)?;

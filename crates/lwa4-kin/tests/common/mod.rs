@@ -384,7 +384,7 @@ pub fn random_dh(rng: &mut Gen, n: usize, p_prismatic: f64, random_gravity: bool
 }
 
 /// The built-in arm and its reference model (thesis Table 4.1, P_e, the crate's inertias,
-/// which `measures`/`dynamics` tests check separately against DESIGN §3).
+/// which `measures`/`dynamics` tests check separately against docs/design.md §3).
 pub fn lwa4_reference() -> (Robot, RefModel) {
     let robot = Robot::lwa4();
     let inertias: Vec<Inertia> = (1..=7).map(|k| robot.inertia(k).unwrap()).collect();

@@ -247,7 +247,7 @@ class Trajectory:
 
 @final
 class ReferenceTrajectory(Trajectory):
-    """DESIGN §5's reference path from the tool point of ``robot`` at ``q0``."""
+    """docs/design.md §5's reference path from the tool point of ``robot`` at ``q0``."""
 
     def __new__(cls, robot: Robot, q0: npt.ArrayLike | None = None) -> ReferenceTrajectory: ...
     @staticmethod

@@ -19,7 +19,7 @@ True
 | ``Obstacles(spheres, vm=50, law="thesis"|"soi", link_radius=0, influence, safety)`` | — | Σ J_cᵀ v_c | §5.5.4, eqs. 5.41–5.48 |
 | ``JointLimits(k=1)`` | −k Σ((q_i − q̄_i)/Δ_i)² | +∇f | ch. 7 |
 | ``PotentialEnergy(k=1)`` | −k P(q) | −k G(q) | ch. 7 |
-| ``Sum([(w, objective), ...])`` | Σ w_i f_i | Σ w_i g_i | DESIGN §4 |
+| ``Sum([(w, objective), ...])`` | Σ w_i f_i | Σ w_i g_i | docs/design.md §4 |
 
 Each class is named as its scenario type (``Singularity`` ↔ ``{"type": "singularity"}``).
 ``Manipulability``, the old name of ``Singularity``, still works for one release and raises
