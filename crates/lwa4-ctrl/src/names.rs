@@ -106,42 +106,60 @@ struct TagFinder {
     key_is_tag: bool,
 }
 
+/// The parts of a `serde::Serializer` impl that [`NameSerializer`] and [`StrOf`] share:
+/// the associated types (`types: Map` names the map/struct serializer) and the
+/// `serialize_*` methods that refuse their value with `Err(NoName)` (`refuse: ...`, the
+/// `common` ones are those both refuse; `<T>` marks a generic value argument).
 macro_rules! no_name {
-    ($($f:ident($($t:ty),*)),* $(,)?) => {
-        $(fn $f(self, $(_: $t),*) -> std::result::Result<String, NoName> { Err(NoName) })*
+    (types: $map:ty) => {
+        type Ok = String;
+        type Error = NoName;
+        type SerializeSeq = serde::ser::Impossible<String, NoName>;
+        type SerializeTuple = serde::ser::Impossible<String, NoName>;
+        type SerializeTupleStruct = serde::ser::Impossible<String, NoName>;
+        type SerializeTupleVariant = serde::ser::Impossible<String, NoName>;
+        type SerializeMap = $map;
+        type SerializeStruct = $map;
+        type SerializeStructVariant = serde::ser::Impossible<String, NoName>;
     };
+    (refuse: common) => {
+        no_name!(refuse:
+            serialize_bool(bool),
+            serialize_i8(i8),
+            serialize_i16(i16),
+            serialize_i32(i32),
+            serialize_i64(i64),
+            serialize_u8(u8),
+            serialize_u16(u16),
+            serialize_u32(u32),
+            serialize_u64(u64),
+            serialize_f32(f32),
+            serialize_f64(f64),
+            serialize_char(char),
+            serialize_bytes(&[u8]),
+            serialize_none(),
+            serialize_unit(),
+            serialize_unit_struct(&'static str),
+            serialize_seq(Option<usize>) -> Self::SerializeSeq,
+            serialize_tuple(usize) -> Self::SerializeTuple,
+            serialize_tuple_struct(&'static str, usize) -> Self::SerializeTupleStruct,
+            serialize_tuple_variant(&'static str, u32, &'static str, usize) -> Self::SerializeTupleVariant,
+            serialize_struct_variant(&'static str, u32, &'static str, usize) -> Self::SerializeStructVariant,
+        );
+    };
+    (refuse: $($f:ident $(<$g:ident>)? ($($t:ty),*) $(-> $r:ty)?),* $(,)?) => {
+        $(fn $f $(<$g: ?Sized + Serialize>)? (self, $(_: $t),*) -> std::result::Result<no_name!(@ok $($r)?), NoName> {
+            Err(NoName)
+        })*
+    };
+    (@ok) => { String };
+    (@ok $r:ty) => { $r };
 }
 
 impl serde::Serializer for NameSerializer {
-    type Ok = String;
-    type Error = NoName;
-    type SerializeSeq = serde::ser::Impossible<String, NoName>;
-    type SerializeTuple = serde::ser::Impossible<String, NoName>;
-    type SerializeTupleStruct = serde::ser::Impossible<String, NoName>;
-    type SerializeTupleVariant = serde::ser::Impossible<String, NoName>;
-    type SerializeMap = TagFinder;
-    type SerializeStruct = TagFinder;
-    type SerializeStructVariant = serde::ser::Impossible<String, NoName>;
-
-    no_name!(
-        serialize_bool(bool),
-        serialize_i8(i8),
-        serialize_i16(i16),
-        serialize_i32(i32),
-        serialize_i64(i64),
-        serialize_u8(u8),
-        serialize_u16(u16),
-        serialize_u32(u32),
-        serialize_u64(u64),
-        serialize_f32(f32),
-        serialize_f64(f64),
-        serialize_char(char),
-        serialize_str(&str),
-        serialize_bytes(&[u8]),
-        serialize_none(),
-        serialize_unit(),
-        serialize_unit_struct(&'static str),
-    );
+    no_name!(types: TagFinder);
+    no_name!(refuse: common);
+    no_name!(refuse: serialize_str(&str));
 
     fn serialize_some<T: ?Sized + Serialize>(self, value: &T) -> std::result::Result<String, NoName> {
         value.serialize(self)
@@ -170,42 +188,11 @@ impl serde::Serializer for NameSerializer {
     ) -> std::result::Result<String, NoName> {
         Ok(variant.to_string())
     }
-    fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeTupleStruct, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeTupleVariant, NoName> {
-        Err(NoName)
-    }
     fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NoName> {
         Ok(TagFinder { tag: None, key_is_tag: false })
     }
     fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStruct, NoName> {
         Ok(TagFinder { tag: None, key_is_tag: false })
-    }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeStructVariant, NoName> {
-        Err(NoName)
     }
 }
 
@@ -252,95 +239,19 @@ impl serde::ser::SerializeMap for TagFinder {
 struct StrOf;
 
 impl serde::Serializer for StrOf {
-    type Ok = String;
-    type Error = NoName;
-    type SerializeSeq = serde::ser::Impossible<String, NoName>;
-    type SerializeTuple = serde::ser::Impossible<String, NoName>;
-    type SerializeTupleStruct = serde::ser::Impossible<String, NoName>;
-    type SerializeTupleVariant = serde::ser::Impossible<String, NoName>;
-    type SerializeMap = serde::ser::Impossible<String, NoName>;
-    type SerializeStruct = serde::ser::Impossible<String, NoName>;
-    type SerializeStructVariant = serde::ser::Impossible<String, NoName>;
+    no_name!(types: serde::ser::Impossible<String, NoName>);
+    no_name!(refuse: common);
+    no_name!(refuse:
+        serialize_unit_variant(&'static str, u32, &'static str),
+        serialize_some<T>(&T),
+        serialize_newtype_struct<T>(&'static str, &T),
+        serialize_newtype_variant<T>(&'static str, u32, &'static str, &T),
+        serialize_map(Option<usize>) -> Self::SerializeMap,
+        serialize_struct(&'static str, usize) -> Self::SerializeStruct,
+    );
 
     fn serialize_str(self, v: &str) -> std::result::Result<String, NoName> {
         Ok(v.to_string())
-    }
-
-    no_name!(
-        serialize_bool(bool),
-        serialize_i8(i8),
-        serialize_i16(i16),
-        serialize_i32(i32),
-        serialize_i64(i64),
-        serialize_u8(u8),
-        serialize_u16(u16),
-        serialize_u32(u32),
-        serialize_u64(u64),
-        serialize_f32(f32),
-        serialize_f64(f64),
-        serialize_char(char),
-        serialize_bytes(&[u8]),
-        serialize_none(),
-        serialize_unit(),
-        serialize_unit_struct(&'static str),
-        serialize_unit_variant(&'static str, u32, &'static str),
-    );
-
-    fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> std::result::Result<String, NoName> {
-        Err(NoName)
-    }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: &T,
-    ) -> std::result::Result<String, NoName> {
-        Err(NoName)
-    }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: &T,
-    ) -> std::result::Result<String, NoName> {
-        Err(NoName)
-    }
-    fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeTupleStruct, NoName> {
-        Err(NoName)
-    }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeTupleVariant, NoName> {
-        Err(NoName)
-    }
-    fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NoName> {
-        Err(NoName)
-    }
-    fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStruct, NoName> {
-        Err(NoName)
-    }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> std::result::Result<Self::SerializeStructVariant, NoName> {
-        Err(NoName)
     }
 }
 
