@@ -134,6 +134,8 @@ impl ControllerConfig {
     }
 }
 
+// Deliberate repetition: one documented field per signal, alike in shape to the
+// `lwa4_kin::Workspace` buffers and the sim's series/metrics records, but different data.
 /// The torque and diagnostics of one step (every buffer allocated once).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepOutput {

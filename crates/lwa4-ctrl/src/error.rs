@@ -23,6 +23,8 @@ pub enum CtrlError {
         /// Why, and what is accepted.
         reason: String,
     },
+    // Deliberate repetition: these variants match `KinError`'s (same wording), because each
+    // crate has its one error enum (house rule) and ctrl checks its own inputs.
     /// An input vector has the wrong length.
     #[error("{what}: expected length {expected}, got {got}")]
     DimensionMismatch {

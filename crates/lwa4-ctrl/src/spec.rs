@@ -135,6 +135,8 @@ impl GainsSpec {
     }
 }
 
+// Deliberate repetition: the file-format mirror of `ObstacleMotion` (tagged, strict serde;
+// samples as lists), which `build` validates into the runtime motion.
 /// How an obstacle moves (see [`ObstacleMotion`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]

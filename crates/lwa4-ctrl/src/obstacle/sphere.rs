@@ -16,6 +16,8 @@ use lwa4_kin::math::{Vec3, axis_angle};
 use crate::error::{Result, check_finite, check_nonneg, unit};
 use crate::trajectory::CubicSpline3;
 
+// Deliberate repetition: `crate::spec::MotionSpec` mirrors these variants as the strict
+// serde file format (samples as lists, not a built spline); this is the validated runtime form.
 /// How an obstacle's centre moves.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ObstacleMotion {
