@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{Rng, assert_close_vec};
+use common::{Rng, assert_close_vec, lwa4_setup};
 use lwa4_ctrl::{
     BiasModel, ConstantTarget, Controller, ControllerConfig, CtrlError, EscapeLaw, Gains, ImpactForce, ImpactMode,
     JointLimits, JointMotion, Objective, Obstacles, PinvPolicy, PotentialEnergy, ReferenceTrajectory, Singularity,
@@ -128,9 +128,7 @@ fn diagnostics_are_the_kinematic_quantities() {
 #[test]
 fn task_and_null_space_split_for_every_objective() {
     // J q̈_ref = ẍ_d + K_v ė + K_p e − J̇ q̇ and J θ̈_N = 0 (eqs. 5.9, 5.15–5.17).
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(41);
+    let (robot, mut ws, mut rng) = lwa4_setup(41);
     let kn = DVector::from_vec(vec![100.0, 50.0, 80.0, 120.0, 60.0, 90.0, 70.0]);
     let gains = Gains { kp: Vec3::new(100.0, 64.0, 25.0), kv: Vec3::new(100.0, 20.0, 12.0), kn };
     for obj in all_objectives() {

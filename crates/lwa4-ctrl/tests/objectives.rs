@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{H, Rng, assert_close_vec, axpy};
+use common::{H, Rng, assert_close_vec, axpy, lwa4_setup};
 use lwa4_ctrl::{
     CtrlError, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, ObstacleMotion, Obstacles,
     PotentialEnergy, Singularity, Sphere, Sum, evaluate_at,
@@ -82,9 +82,7 @@ fn gradients_match_finite_differences_of_f() {
 
 #[test]
 fn values_are_the_thesis_functions() {
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(21);
+    let (robot, mut ws, mut rng) = lwa4_setup(21);
     let q = rng.config(7);
     let det = lwa4_kin::det_jjt(&robot, &mut ws, &q).unwrap();
     let u = Vec3::new(1.0, 2.0, 2.0);

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Rng, assert_close_vec};
+use common::{Rng, assert_close_vec, lwa4_setup};
 use lwa4_ctrl::obstacle::{fallback_direction, pair_geometry};
 use lwa4_ctrl::{EscapeLaw, Objective, ObstacleScene, Obstacles, Sphere, evaluate_at, link_segments};
 use lwa4_kin::math::Vec3;
@@ -42,33 +42,19 @@ fn lwa4_segments_are_the_design_links() {
 
 #[test]
 fn a_point_on_the_upper_arm_has_the_same_jacobian_on_link_2_and_3() {
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(30);
+    let (robot, mut ws, mut rng) = lwa4_setup(30);
     for _ in 0..20 {
         let q = rng.config(7);
         let poses = lwa4_kin::link_poses(&robot, &mut ws, &q).unwrap().to_vec();
         for (a, b, link_a, link_b) in [(2usize, 3usize, 2usize, 3usize), (0, 1, 0, 1), (4, 5, 4, 5)] {
             let (pa, pb) = (poses[a].translation.vector, poses[b].translation.vector);
             let x = pa + (pb - pa) * 0.37;
-            let ja = lwa4_kin::point_jacobian(
-                &robot,
-                &mut ws,
-                &q,
-                link_a,
-                &poses[link_a].inverse_transform_point(&x.into()).coords,
-            )
-            .unwrap()
-            .clone();
-            let jb = lwa4_kin::point_jacobian(
-                &robot,
-                &mut ws,
-                &q,
-                link_b,
-                &poses[link_b].inverse_transform_point(&x.into()).coords,
-            )
-            .unwrap()
-            .clone();
+            // The Jacobian of the world point x, as a point of `link`.
+            let mut jac_on = |link: usize| {
+                let local = poses[link].inverse_transform_point(&x.into()).coords;
+                lwa4_kin::point_jacobian(&robot, &mut ws, &q, link, &local).unwrap().clone()
+            };
+            let (ja, jb) = (jac_on(link_a), jac_on(link_b));
             // Linear rows agree: the proximal joint's axis runs along the segment.
             assert!((ja.rows(0, 3) - jb.rows(0, 3)).amax() < 1e-12, "O{a}→O{b}");
         }

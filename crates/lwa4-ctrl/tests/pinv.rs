@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{H, Rng, axpy};
+use common::{H, Rng, axpy, lwa4_setup};
 use lwa4_ctrl::pinv::{pseudo_inverse, pseudo_inverse_dot, weights};
 use lwa4_ctrl::{CtrlError, PinvPolicy};
 use lwa4_kin::math::Jacobian;
@@ -25,9 +25,7 @@ fn pos_rows(j: &Jacobian) -> DMatrix<f64> {
 
 #[test]
 fn exact_policy_is_the_moore_penrose_inverse() {
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(1);
+    let (robot, mut ws, mut rng) = lwa4_setup(1);
     for _ in 0..50 {
         let q = rng.config(7);
         let j = jac(&robot, &mut ws, &q);
@@ -47,9 +45,7 @@ fn exact_policy_is_the_moore_penrose_inverse() {
 
 #[test]
 fn pinv_dot_matches_finite_differences() {
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(2);
+    let (robot, mut ws, mut rng) = lwa4_setup(2);
     // The damped policy with a threshold below σ_min is exact; the SVD policy with a tiny
     // cutoff drops nothing. The J̇⁺ formula is the true derivative for all three.
     let policies = [

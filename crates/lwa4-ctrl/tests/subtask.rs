@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{H, Rng, assert_close_vec, axpy};
+use common::{H, Rng, assert_close_vec, axpy, lwa4_setup};
 use lwa4_ctrl::PinvPolicy;
 use lwa4_ctrl::pinv::weights;
 use lwa4_ctrl::subtask::{SubtaskOut, free_self_motion, project, subtask_acceleration};
@@ -68,9 +68,7 @@ fn run(c: &Case) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
 #[test]
 fn projector_annihilates_j() {
     // Eq. 5.15: J (I − J⁺J) = 0, column by column.
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(10);
+    let (robot, mut ws, mut rng) = lwa4_setup(10);
     for _ in 0..100 {
         let q = rng.config(7);
         let j = lwa4_kin::tool_jacobian(&robot, &mut ws, &q).unwrap().clone();
@@ -89,9 +87,7 @@ fn projector_annihilates_j() {
 #[test]
 fn theta_n_ddot_lies_in_the_null_space() {
     // Eqs. 5.15–5.17: J θ̈_N = 0 for any g, ġ (full-rank J, exact policy).
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(11);
+    let (robot, mut ws, mut rng) = lwa4_setup(11);
     for _ in 0..200 {
         let c = case(&mut rng, &robot, &mut ws);
         let (en, tn, tnn) = run(&c);
@@ -107,9 +103,7 @@ fn theta_n_ddot_lies_in_the_null_space() {
 fn matches_a_dense_transcription_with_an_independent_pinv() {
     // θ̈_N = (I − J⁺J) ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N (I − J⁺J)(g − q̇), with J⁺ from
     // nalgebra's SVD and J̇⁺ from central differences of it along q̇.
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(12);
+    let (robot, mut ws, mut rng) = lwa4_setup(12);
     for _ in 0..30 {
         let c = case(&mut rng, &robot, &mut ws);
         let (en, tn, tnn) = run(&c);
@@ -136,9 +130,7 @@ fn matches_a_dense_transcription_with_an_independent_pinv() {
 #[test]
 fn uniform_kn_is_exactly_eq_5_14() {
     // With the thesis's K_N = k I, P K_N ė_N = K_N ė_N: eq. 5.14 unprojected.
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(14);
+    let (robot, mut ws, mut rng) = lwa4_setup(14);
     for _ in 0..30 {
         let mut c = case(&mut rng, &robot, &mut ws);
         c.kn = DVector::from_element(7, 100.0);
@@ -157,9 +149,7 @@ fn uniform_kn_is_exactly_eq_5_14() {
 #[test]
 fn unprojected_feedback_with_nonuniform_kn_would_leave_the_null_space() {
     // Why the deviation: J K_N ė_N ≠ 0 for a non-uniform diagonal K_N (eq. 5.17 fails).
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(15);
+    let (robot, mut ws, mut rng) = lwa4_setup(15);
     let c = case(&mut rng, &robot, &mut ws);
     let (en, _, _) = run(&c);
     let leak = pos_rows(&c.j) * c.kn.component_mul(&en);
@@ -168,9 +158,7 @@ fn unprojected_feedback_with_nonuniform_kn_would_leave_the_null_space() {
 
 #[test]
 fn free_self_motion_sets_theta_n_ddot_to_zero() {
-    let robot = Robot::lwa4();
-    let mut ws = Workspace::new(&robot);
-    let mut rng = Rng::new(13);
+    let (robot, mut ws, mut rng) = lwa4_setup(13);
     let c = case(&mut rng, &robot, &mut ws);
     let pw = weights(&PinvPolicy::Exact, &jjt(&c.j)).unwrap();
     let (mut en, mut tn, mut tnn) = (DVector::zeros(7), DVector::from_element(7, 1.0), DVector::from_element(7, 1.0));

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use lwa4_kin::math::Vec3;
+use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
 
 /// Step of the central differences (Pinocchio's unittests use 1e-8 for first
@@ -42,6 +43,13 @@ impl Rng {
             })
             .collect()
     }
+}
+
+/// The start of most tests: the LWA4, a workspace for it and an RNG seeded `seed`.
+pub fn lwa4_setup(seed: u64) -> (Robot, Workspace, Rng) {
+    let robot = Robot::lwa4();
+    let ws = Workspace::new(&robot);
+    (robot, ws, Rng::new(seed))
 }
 
 pub fn axpy(q: &[f64], s: f64, d: &[f64]) -> Vec<f64> {
