@@ -47,6 +47,16 @@
 
 #![warn(missing_docs)]
 
+/// serde's `#[serde(default = "path")]` names a function: this writes one per default,
+/// `serde_defaults! { fn fifty() -> f64 = THESIS_OBJECTIVE_GAIN; }`, private to the module.
+macro_rules! serde_defaults {
+    ($(fn $f:ident() -> $t:ty = $v:expr;)*) => {
+        $(fn $f() -> $t {
+            $v
+        })*
+    };
+}
+
 pub mod controller;
 pub mod error;
 pub mod main_task;

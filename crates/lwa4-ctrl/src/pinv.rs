@@ -110,14 +110,10 @@ pub enum PinvPolicy {
     },
 }
 
-fn default_damping_threshold() -> f64 {
-    DEFAULT_DAMPING_THRESHOLD
-}
-fn default_max_damping() -> f64 {
-    DEFAULT_MAX_DAMPING
-}
-fn default_svd_cutoff() -> f64 {
-    DEFAULT_SVD_CUTOFF
+serde_defaults! {
+    fn default_damping_threshold() -> f64 = DEFAULT_DAMPING_THRESHOLD;
+    fn default_max_damping() -> f64 = DEFAULT_MAX_DAMPING;
+    fn default_svd_cutoff() -> f64 = DEFAULT_SVD_CUTOFF;
 }
 
 impl PinvPolicy {

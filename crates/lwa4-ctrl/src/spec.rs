@@ -250,20 +250,12 @@ pub fn default_direction() -> Vec3 {
     Vec3::x()
 }
 
-fn fifty() -> f64 {
-    THESIS_OBJECTIVE_GAIN
-}
-fn escape_speed() -> f64 {
-    THESIS_ESCAPE_SPEED
-}
-fn one() -> f64 {
-    DEFAULT_OBJECTIVE_GAIN
-}
-fn unit_weight() -> f64 {
-    1.0
-}
-fn yes() -> bool {
-    true
+serde_defaults! {
+    fn fifty() -> f64 = THESIS_OBJECTIVE_GAIN;
+    fn escape_speed() -> f64 = THESIS_ESCAPE_SPEED;
+    fn one() -> f64 = DEFAULT_OBJECTIVE_GAIN;
+    fn unit_weight() -> f64 = 1.0;
+    fn yes() -> bool = true;
 }
 
 /// A subtask objective (see [`crate::objective`]); defaults are the thesis's values.
