@@ -20,6 +20,8 @@ fn reference(robot: &Robot) -> Arc<ReferenceTrajectory> {
     Arc::new(ReferenceTrajectory::from_robot(robot, &LWA4_Q0).unwrap())
 }
 
+// Deliberate repetition: every objective spelled out with its thesis parameters, like the
+// cases in objectives.rs; each test file states its own cases.
 fn all_objectives() -> Vec<Option<Box<dyn Objective>>> {
     let sp = |c: [f64; 3], r: f64| Sphere::fixed(Vec3::from(c), r).unwrap();
     vec![

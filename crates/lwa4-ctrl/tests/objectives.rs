@@ -105,6 +105,7 @@ fn values_are_the_thesis_functions() {
     assert_eq!((jm.f, jm.g.amax(), jm.gd.amax()), (0.0, 0.0, 0.0));
 }
 
+// Deliberate repetition: the loop of the gradient test above, here for ġ (one property per test).
 #[test]
 fn gradient_derivatives_match_finite_differences() {
     let robot = Robot::lwa4();
@@ -315,6 +316,7 @@ fn gradients_agree_with_lwa4_kin_measures_including_prismatic_joints() {
     // DH arm mixing prismatic and revolute joints.
     use lwa4_kin::DhRow;
     use std::f64::consts::FRAC_PI_2;
+    // Deliberate repetition: its own DH arm (prismatic joints 2 and 5), not the one in obstacles.rs.
     let mixed = Robot::from_dh(
         &[
             DhRow::revolute(0.3, 0.05, FRAC_PI_2),

@@ -308,6 +308,7 @@ fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
     // body carries the segment.
     use lwa4_kin::DhRow;
     use std::f64::consts::FRAC_PI_2;
+    // Deliberate repetition: its own DH arm (one prismatic joint, 5), not the one in objectives.rs.
     let robot = Robot::from_dh(
         &[
             DhRow::revolute(0.3, 0.0, FRAC_PI_2),

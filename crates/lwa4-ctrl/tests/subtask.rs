@@ -99,6 +99,7 @@ fn theta_n_ddot_lies_in_the_null_space() {
     }
 }
 
+// Deliberate repetition: each test draws its own cases and checks one property of them.
 #[test]
 fn matches_a_dense_transcription_with_an_independent_pinv() {
     // θ̈_N = (I − J⁺J) ġ − (J⁺ J̇ J⁺ + J̇⁺) J g + K_N (I − J⁺J)(g − q̇), with J⁺ from
