@@ -12,8 +12,11 @@
 //! `hessian.rs`: `b_c = (uᵀJ_c) u`, `ḃ_c = (uᵀJ̇_c) u`.
 
 use lwa4_kin::math::Vec3;
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
+use super::{Objective, ObjectiveState};
 use crate::error::{Result, check_nonneg, unit};
 
 /// Whether the impact force along `u` is maximised or minimised.
@@ -58,9 +61,19 @@ impl ImpactForce {
     }
 }
 
-super::objective_impl! {
-    impl ImpactForce, "impact_force";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for ImpactForce {
+    fn name(&self) -> &'static str {
+        "impact_force"
+    }
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let (j, jd) = (&ws.jacobian, &ws.jacobian_dot);
         // g = ∓k ∇(uᵀAu): the sign and k folded into b.
         let s = match self.mode {

@@ -8,8 +8,10 @@
 //! which pulls every joint toward the middle of its range. Joints without finite position
 //! limits contribute nothing (`g_i = 0`); a robot with no limited joint is an error.
 
-use lwa4_kin::Robot;
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
 
+use super::{Objective, ObjectiveState};
 use crate::error::{CtrlError, Result, check_nonneg};
 
 /// `f = −k Σ((q_i − q̄_i)/Δ_i)²`, `g = +∇f`, limits from the robot.
@@ -23,7 +25,7 @@ pub struct JointLimits {
 
 impl JointLimits {
     /// With gain `k` (finite, ≥ 0). The limits are read from the robot in
-    /// [`Objective::prepare`](super::Objective::prepare).
+    /// [`Objective::prepare`].
     pub fn new(k: f64) -> Result<JointLimits> {
         check_nonneg("joint limits k", k)?;
         Ok(JointLimits { k, mid: vec![], inv_range_sq: vec![] })
@@ -35,23 +37,10 @@ impl JointLimits {
     }
 }
 
-super::objective_impl! {
-    impl JointLimits, "joint_limits";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
-        if self.mid.len() != robot.dof() {
-            return Err(CtrlError::NotPrepared { objective: self.name() });
-        }
-        let mut f = 0.0;
-        for i in 0..robot.dof() {
-            let r = self.inv_range_sq[i];
-            let dq = state.q[i] - self.mid[i];
-            f -= self.k * dq * dq * r;
-            g[i] = -2.0 * self.k * dq * r;
-            g_dot[i] = -2.0 * self.k * state.qd[i] * r;
-        }
-        Ok(f)
+impl Objective for JointLimits {
+    fn name(&self) -> &'static str {
+        "joint_limits"
     }
-
     fn prepare(&mut self, robot: &Robot) -> Result<()> {
         let lim = robot.limits();
         self.mid = lim.iter().map(|l| if l.has_position_limits() { 0.5 * (l.lower + l.upper) } else { 0.0 }).collect();
@@ -69,5 +58,27 @@ super::objective_impl! {
             });
         }
         Ok(())
+    }
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
+        if self.mid.len() != robot.dof() {
+            return Err(CtrlError::NotPrepared { objective: self.name() });
+        }
+        let mut f = 0.0;
+        for i in 0..robot.dof() {
+            let r = self.inv_range_sq[i];
+            let dq = state.q[i] - self.mid[i];
+            f -= self.k * dq * dq * r;
+            g[i] = -2.0 * self.k * dq * r;
+            g_dot[i] = -2.0 * self.k * state.qd[i] * r;
+        }
+        Ok(f)
     }
 }

@@ -10,6 +10,10 @@
 //! carry the thesis's value, and is validated like every other gain, but it changes
 //! nothing.
 
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
+
+use super::{Objective, ObjectiveState};
 use crate::error::{Result, check_nonneg};
 
 /// Joint-motion minimisation: `g = 0`. See the module docs (the thesis's `k` is inert).
@@ -31,9 +35,19 @@ impl JointMotion {
     }
 }
 
-super::objective_impl! {
-    impl JointMotion, "joint_motion";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for JointMotion {
+    fn name(&self) -> &'static str {
+        "joint_motion"
+    }
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         g.fill(0.0);
         g_dot.fill(0.0);
         Ok(0.0)

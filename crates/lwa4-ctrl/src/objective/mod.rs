@@ -214,45 +214,6 @@ pub(crate) fn check_buffers(
     Ok(())
 }
 
-/// Implements [`Objective`] for a built-in objective, so the contract of every
-/// `evaluate` lives in one place: `name` returns the given name, `evaluate` checks the
-/// sizes first ([`check_buffers`], so a wrong call is an error, never a panic) and then
-/// runs the body with the arguments bound to the names given (`self`, robot, workspace,
-/// state, `g`, `ġ`); any further items (`prepare`, `clearance_scene`) are copied as
-/// written. Expands to the plain trait method: no allocation, no extra call in the
-/// control step.
-///
-/// ```text
-/// objective_impl! {
-///     impl Singularity, "singularity";
-///     fn evaluate(self, robot, ws, state, g, g_dot) { ... Ok(f) }
-///     fn prepare(&mut self, robot: &Robot) -> Result<()> { ... }
-/// }
-/// ```
-macro_rules! objective_impl {
-    (
-        impl $ty:ty, $name:literal;
-        fn evaluate($self_:ident, $robot:ident, $ws:ident, $state:ident, $g:ident, $g_dot:ident) $body:block
-        $($item:tt)*
-    ) => {
-        impl $crate::objective::Objective for $ty {
-            fn name(&self) -> &'static str { $name }
-
-            fn evaluate(
-                &mut $self_, $robot: &lwa4_kin::Robot, $ws: &mut lwa4_kin::Workspace,
-                $state: &$crate::objective::ObjectiveState<'_>,
-                $g: &mut nalgebra::DVector<f64>, $g_dot: &mut nalgebra::DVector<f64>,
-            ) -> $crate::error::Result<f64> {
-                $crate::objective::check_buffers($robot, $ws, $state, $g, $g_dot)?;
-                $body
-            }
-
-            $($item)*
-        }
-    };
-}
-pub(crate) use objective_impl;
-
 /// A weighted sum of objectives: `f = Σ w_i f_i`, `g = Σ w_i g_i`, `ġ = Σ w_i ġ_i`
 /// (docs/design.md §4, the `sum` objective). `f` is NaN when any term's is.
 #[derive(Debug, Clone)]
@@ -281,9 +242,29 @@ impl Sum {
     }
 }
 
-objective_impl! {
-    impl Sum, "sum";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for Sum {
+    fn name(&self) -> &'static str {
+        "sum"
+    }
+
+    fn prepare(&mut self, robot: &Robot) -> Result<()> {
+        for (_, o) in &mut self.terms {
+            o.prepare(robot)?;
+        }
+        self.g = DVector::zeros(robot.dof());
+        self.g_dot = DVector::zeros(robot.dof());
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        check_buffers(robot, ws, state, g, g_dot)?;
         if self.g.len() != robot.dof() {
             return Err(CtrlError::NotPrepared { objective: "sum" });
         }
@@ -296,15 +277,6 @@ objective_impl! {
             g_dot.axpy(*w, &self.g_dot, 1.0);
         }
         Ok(f)
-    }
-
-    fn prepare(&mut self, robot: &Robot) -> Result<()> {
-        for (_, o) in &mut self.terms {
-            o.prepare(robot)?;
-        }
-        self.g = DVector::zeros(robot.dof());
-        self.g_dot = DVector::zeros(robot.dof());
-        Ok(())
     }
 
     fn clearance_scene(&self) -> Option<&ObstacleScene> {

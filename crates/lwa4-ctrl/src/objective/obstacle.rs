@@ -40,10 +40,12 @@
 //! the 6×n matrices, with the `Ṡ_c` computed once per step; the tests check the result
 //! against `lwa4_kin::point_jacobian` and finite differences.
 
-use lwa4_kin::Robot;
 use lwa4_kin::spatial::Motion;
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
+use super::{Objective, ObjectiveState};
 use crate::error::{CtrlError, Result, check_nonneg};
 use crate::obstacle::{ObstacleScene, Sphere};
 
@@ -152,9 +154,26 @@ impl Obstacles {
     }
 }
 
-super::objective_impl! {
-    impl Obstacles, "obstacles";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for Obstacles {
+    fn name(&self) -> &'static str {
+        "obstacles"
+    }
+
+    fn prepare(&mut self, robot: &Robot) -> Result<()> {
+        self.scene = Some(ObstacleScene::new(robot, self.spheres.clone(), self.link_radius)?);
+        self.sdot = vec![Motion::ZERO; robot.dof()];
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let n = robot.dof();
         let Some(scene) = self.scene.as_mut().filter(|s| s.dof() == n) else {
             return Err(CtrlError::NotPrepared { objective: "obstacles" });
@@ -186,12 +205,6 @@ super::objective_impl! {
             }
         }
         Ok(f64::NAN)
-    }
-
-    fn prepare(&mut self, robot: &Robot) -> Result<()> {
-        self.scene = Some(ObstacleScene::new(robot, self.spheres.clone(), self.link_radius)?);
-        self.sdot = vec![Motion::ZERO; robot.dof()];
-        Ok(())
     }
 
     fn clearance_scene(&self) -> Option<&ObstacleScene> {

@@ -4,6 +4,10 @@
 //! see `lwa4_kin::dynamics` for the sign of `P`), and `ġ = −k Ġ` with
 //! `Ġ = (∂G/∂q) q̇` from [`lwa4_kin::gravity_dot_from_state`].
 
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
+
+use super::{Objective, ObjectiveState};
 use crate::error::{Result, check_nonneg};
 
 /// `f = −k P(q)`, `g = −k G(q)`, `ġ = −k Ġ`.
@@ -25,9 +29,19 @@ impl PotentialEnergy {
     }
 }
 
-super::objective_impl! {
-    impl PotentialEnergy, "potential_energy";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for PotentialEnergy {
+    fn name(&self) -> &'static str {
+        "potential_energy"
+    }
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let p = lwa4_kin::potential_energy_from_state(robot, ws);
         let gr = lwa4_kin::gravity_from_state(robot, ws);
         g.copy_from(gr);

@@ -7,6 +7,10 @@
 //! adjugate), evaluated in O(n) by the contraction of `hessian.rs`:
 //! `b_c = adj(A) J_c`, `ḃ_c = adj(A)˙ J_c + adj(A) J̇_c`, `A = J Jᵀ`.
 
+use lwa4_kin::{Robot, Workspace};
+use nalgebra::DVector;
+
+use super::{Objective, ObjectiveState};
 use crate::error::{Result, check_nonneg};
 
 /// Singularity avoidance: `f = k det(J Jᵀ)`, `g = +∇f` (thesis eq. 5.29). `f` is `k` times
@@ -31,9 +35,19 @@ impl Singularity {
     }
 }
 
-super::objective_impl! {
-    impl Singularity, "singularity";
-    fn evaluate(self, robot, ws, state, g, g_dot) {
+impl Objective for Singularity {
+    fn name(&self) -> &'static str {
+        "singularity"
+    }
+    fn evaluate(
+        &mut self,
+        robot: &Robot,
+        ws: &mut Workspace,
+        state: &ObjectiveState<'_>,
+        g: &mut DVector<f64>,
+        g_dot: &mut DVector<f64>,
+    ) -> Result<f64> {
+        super::check_buffers(robot, ws, state, g, g_dot)?;
         let (j, jd) = (&ws.jacobian, &ws.jacobian_dot);
         let a = lwa4_kin::math::jjt(j);
         let a_dot = lwa4_kin::math::jjt_dot(j, jd);
