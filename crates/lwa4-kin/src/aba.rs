@@ -388,6 +388,7 @@ fn aba_passes<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64], tau: &[f64])
 ///
 /// Fails with [`KinError::Singular`] if the mass matrix is not positive definite (an
 /// articulated inertia is not positive along its joint axis: a massless distal chain).
+// Deliberate repetition: one signature with the CRBA form (dynamics.rs); the checks are shared.
 pub fn forward_dynamics_from_state<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
@@ -401,6 +402,7 @@ pub fn forward_dynamics_from_state<'w>(
 /// Forward dynamics: joint accelerations `q̈` under torques `tau` at `(q, qd)` (thesis eq. 5.8
 /// without friction and disturbance), by the articulated-body algorithm. Result in
 /// `ws.qdd`; see [`forward_dynamics_from_state`].
+// Deliberate repetition: the signature of `forward_dynamics_crba`, so the two are interchangeable.
 pub fn forward_dynamics<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

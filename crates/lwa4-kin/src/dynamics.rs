@@ -128,6 +128,7 @@ pub(crate) fn forward_dynamics_inputs(
 /// `ws.tau`. Checks the workspace and `qd`, `tau` (lengths, finite), unlike the other staged
 /// functions. Interchangeable with the ABA's form by design: the same signature, the same
 /// checks, the same result to round-off.
+// Deliberate repetition: the signature of `forward_dynamics_from_state` (aba.rs); the checks are shared.
 pub fn forward_dynamics_crba_from_state<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
@@ -158,6 +159,7 @@ fn forward_dynamics_crba_staged<'w>(
 /// Forward dynamics by the mass matrix: joint accelerations under torques `tau` at
 /// `(q, qd)` (thesis eq. 5.8 without friction and disturbance), `M⁻¹ (τ − C q̇ − G)` by RNEA,
 /// CRBA and Cholesky. Result in `ws.qdd`; see [`forward_dynamics_crba_from_state`].
+// Deliberate repetition: the signature of `forward_dynamics` (aba.rs); the checks are shared.
 pub fn forward_dynamics_crba<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

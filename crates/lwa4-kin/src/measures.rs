@@ -183,6 +183,7 @@ pub fn det_jjt_gradient<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> 
 }
 
 /// `d/dt ∂ det(J Jᵀ)/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`).
+// Deliberate repetition: one public signature per measure; the work is shared in `det_jjt_terms`.
 pub fn det_jjt_gradient_dot<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
@@ -232,6 +233,7 @@ pub fn manipulability_gradient<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f6
 
 /// `d/dt ∂w/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`). Fails at a
 /// singular configuration, like [`manipulability_gradient`].
+// Deliberate repetition: the signature of `det_jjt_gradient_dot`; the work is in `det_jjt_terms`.
 pub fn manipulability_gradient_dot<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

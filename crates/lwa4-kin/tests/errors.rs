@@ -426,8 +426,20 @@ fn joint(name: &str, kind: &str, parent: &str, child: &str) -> String {
     )
 }
 
-fn robot_xml(parts: &[String]) -> String {
-    format!("<robot name=\"t\">{}</robot>", parts.concat())
+/// A robot of `links` (each with a unit inertial) and `joints` (name, type, parent, child),
+/// followed by `extra` elements written out by hand.
+fn urdf_with(links: &[&str], joints: &[(&str, &str, &str, &str)], extra: &[&str]) -> String {
+    let parts: String = links
+        .iter()
+        .map(|l| link(l))
+        .chain(joints.iter().map(|&(name, kind, parent, child)| joint(name, kind, parent, child)))
+        .chain(extra.iter().map(|e| e.to_string()))
+        .collect();
+    format!("<robot name=\"t\">{parts}</robot>")
+}
+
+fn urdf(links: &[&str], joints: &[(&str, &str, &str, &str)]) -> String {
+    urdf_with(links, joints, &[])
 }
 
 fn load(xml: &str) -> Result<Robot> {
@@ -470,13 +482,7 @@ fn malformed_xml() {
 
 #[test]
 fn unknown_base_or_tip_lists_the_known_links() {
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("c"),
-        joint("j1", "revolute", "a", "b"),
-        joint("j2", "revolute", "b", "c"),
-    ]);
+    let xml = urdf(&["a", "b", "c"], &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c")]);
     for (base, tip, bad) in [(Some("nope"), None, "nope"), (None, Some("tip0"), "tip0")] {
         let e = load_with(&xml, base, tip).unwrap_err();
         match &e {
@@ -490,17 +496,17 @@ fn unknown_base_or_tip_lists_the_known_links() {
     }
 }
 
+/// `a → b`, then `b` branches to `left` and `right`.
+fn branching() -> String {
+    urdf(
+        &["a", "b", "left", "right"],
+        &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "left"), ("j3", "revolute", "b", "right")],
+    )
+}
+
 #[test]
 fn branching_urdf_without_tip_names_the_candidates() {
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("left"),
-        link("right"),
-        joint("j1", "revolute", "a", "b"),
-        joint("j2", "revolute", "b", "left"),
-        joint("j3", "revolute", "b", "right"),
-    ]);
+    let xml = branching();
     let e = load(&xml).unwrap_err();
     assert_eq!(e, KinError::AmbiguousTip { candidates: "left, right".into() });
     assert!(e.to_string().contains("left, right"));
@@ -510,15 +516,7 @@ fn branching_urdf_without_tip_names_the_candidates() {
 
 #[test]
 fn tip_not_below_base() {
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("left"),
-        link("right"),
-        joint("j1", "revolute", "a", "b"),
-        joint("j2", "revolute", "b", "left"),
-        joint("j3", "revolute", "b", "right"),
-    ]);
+    let xml = branching();
     let e = load_with(&xml, Some("left"), Some("right")).unwrap_err();
     assert!(matches!(&e, KinError::InvalidModel(m) if m.contains("'right'") && m.contains("'left'")), "{e}");
     let e = load_with(&xml, Some("b"), Some("a")).unwrap_err();
@@ -528,31 +526,20 @@ fn tip_not_below_base() {
 #[test]
 fn unsupported_joint_types_are_named() {
     for kind in ["floating", "planar", "spherical"] {
-        let xml = robot_xml(&[
-            link("a"),
-            link("b"),
-            link("c"),
-            joint("j1", "revolute", "a", "b"),
-            joint("odd", kind, "b", "c"),
-        ]);
+        let xml = urdf(&["a", "b", "c"], &[("j1", "revolute", "a", "b"), ("odd", kind, "b", "c")]);
         let e = load(&xml).unwrap_err();
         assert_eq!(e, KinError::UnsupportedJoint { joint: "odd".into(), kind: kind.into() }, "{kind}");
         assert!(e.to_string().contains("'odd'") && e.to_string().contains(kind));
         // Off the chain, such a joint is simply left out.
-        let xml = robot_xml(&[
-            link("a"),
-            link("b"),
-            link("c"),
-            link("d"),
-            joint("j1", "revolute", "a", "b"),
-            joint("j2", "revolute", "b", "c"),
-            joint("odd", kind, "b", "d"),
-        ]);
+        let xml = urdf(
+            &["a", "b", "c", "d"],
+            &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("odd", kind, "b", "d")],
+        );
         assert_eq!(load_with(&xml, None, Some("c")).unwrap().dof(), 2);
     }
     let mimic = "<joint name=\"m\" type=\"revolute\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"0 0 1\"/>\
                  <limit effort=\"1\" velocity=\"1\"/><mimic joint=\"j1\" multiplier=\"2\"/></joint>";
-    let xml = robot_xml(&[link("a"), link("b"), link("c"), joint("j1", "revolute", "a", "b"), mimic.to_string()]);
+    let xml = urdf_with(&["a", "b", "c"], &[("j1", "revolute", "a", "b")], &[mimic]);
     let e = load(&xml).unwrap_err();
     assert_eq!(e, KinError::UnsupportedJoint { joint: "m".into(), kind: "mimic".into() });
 }
@@ -561,7 +548,7 @@ fn unsupported_joint_types_are_named() {
 fn zero_and_non_finite_axes_and_origins() {
     let bad_axis = "<joint name=\"j2\" type=\"revolute\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"0 0 0\"/>\
                     <limit effort=\"1\" velocity=\"1\"/></joint>";
-    let xml = robot_xml(&[link("a"), link("b"), link("c"), joint("j1", "revolute", "a", "b"), bad_axis.into()]);
+    let xml = urdf_with(&["a", "b", "c"], &[("j1", "revolute", "a", "b")], &[bad_axis]);
     let e = load(&xml).unwrap_err();
     assert!(
         matches!(&e, KinError::MalformedUrdf { element, reason } if element == "joint 'j2'" && reason.contains("zero")),
@@ -573,7 +560,7 @@ fn zero_and_non_finite_axes_and_origins() {
             "<joint name=\"j2\" type=\"revolute\"><parent link=\"b\"/><child link=\"c\"/><{el} {at}=\"{val}\"/>\
              <limit effort=\"1\" velocity=\"1\"/></joint>"
         );
-        let xml = robot_xml(&[link("a"), link("b"), link("c"), joint("j1", "revolute", "a", "b"), j]);
+        let xml = urdf_with(&["a", "b", "c"], &[("j1", "revolute", "a", "b")], &[&j]);
         let e = load(&xml).unwrap_err();
         assert!(matches!(&e, KinError::MalformedUrdf { element, .. } if element == "joint 'j2'"), "{attr}: {e}");
     }
@@ -593,98 +580,56 @@ fn unphysical_inertials_name_the_link() {
             "<link name=\"heavy\"><inertial><mass value=\"{m}\"/><inertia ixx=\"{ixx}\" ixy=\"{ixy}\" ixz=\"0\" \
              iyy=\"{iyy}\" iyz=\"0\" izz=\"{izz}\"/></inertial></link>"
         );
-        let xml = robot_xml(&[
-            link("a"),
-            link("b"),
-            l.clone(),
-            joint("j1", "revolute", "a", "b"),
-            joint("j2", "revolute", "b", "heavy"),
-        ]);
+        let xml = urdf_with(&["a", "b"], &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "heavy")], &[&l]);
         let e = load(&xml).unwrap_err();
         assert!(
             matches!(&e, KinError::InvalidInertia { link, reason } if link == "heavy" && reason.contains(why)),
             "{m} {ixx}: {e}"
         );
         // Merged through a fixed joint, or on a branch that is left out: still checked, still named.
-        let xml = robot_xml(&[
-            link("a"),
-            link("b"),
-            l.clone(),
-            joint("j1", "revolute", "a", "b"),
-            joint("j2", "fixed", "b", "heavy"),
-        ]);
+        let xml = urdf_with(&["a", "b"], &[("j1", "revolute", "a", "b"), ("j2", "fixed", "b", "heavy")], &[&l]);
         assert!(matches!(load(&xml), Err(KinError::InvalidInertia { link, .. }) if link == "heavy"));
-        let xml = robot_xml(&[
-            link("a"),
-            link("b"),
-            link("c"),
-            l,
-            joint("j1", "revolute", "a", "b"),
-            joint("j2", "revolute", "b", "c"),
-            joint("j3", "revolute", "b", "heavy"),
-        ]);
+        let xml = urdf_with(
+            &["a", "b", "c"],
+            &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("j3", "revolute", "b", "heavy")],
+            &[&l],
+        );
         assert!(
             matches!(load_with(&xml, None, Some("c")), Err(KinError::InvalidInertia { link, .. }) if link == "heavy")
         );
     }
 }
 
+/// Each malformed graph, with the element the error names (`None`: the whole file) and a
+/// fragment of its reason.
 #[test]
 fn graph_errors() {
-    // Duplicate names.
-    let xml = robot_xml(&[link("a"), link("a"), joint("j", "revolute", "a", "a")]);
-    let e = load(&xml).unwrap_err();
-    assert!(
-        matches!(&e, KinError::MalformedUrdf { element, reason } if element == "link 'a'" && reason.contains("twice")),
-        "{e}"
-    );
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("c"),
-        joint("j", "revolute", "a", "b"),
-        joint("j", "revolute", "b", "c"),
-    ]);
-    let e = load(&xml).unwrap_err();
-    assert!(
-        matches!(&e, KinError::MalformedUrdf { element, reason } if element == "joint 'j'" && reason.contains("twice")),
-        "{e}"
-    );
-    // Unknown link in a joint.
-    let xml = robot_xml(&[link("a"), link("b"), joint("j", "revolute", "a", "ghost")]);
-    let e = load(&xml).unwrap_err();
-    assert!(
-        matches!(&e, KinError::MalformedUrdf { element, reason } if element == "joint 'j'" && reason.contains("'ghost'")),
-        "{e}"
-    );
-    // A link with two parents.
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("c"),
-        joint("j1", "revolute", "a", "c"),
-        joint("j2", "revolute", "b", "c"),
-    ]);
-    let e = load(&xml).unwrap_err();
-    assert!(
-        matches!(&e, KinError::MalformedUrdf { element, reason } if element == "link 'c'" && reason.contains("two joints")),
-        "{e}"
-    );
-    // Two roots.
-    let xml = robot_xml(&[
-        link("a"),
-        link("b"),
-        link("c"),
-        link("d"),
-        joint("j1", "revolute", "a", "b"),
-        joint("j2", "revolute", "c", "d"),
-    ]);
-    let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, KinError::MalformedUrdf { reason, .. } if reason.contains("several root links: a, c")), "{e}");
-    // A pure cycle (no root).
-    let xml = robot_xml(&[link("a"), link("b"), joint("j1", "revolute", "a", "b"), joint("j2", "revolute", "b", "a")]);
-    let e = within_time(move || load(&xml)).unwrap_err();
-    assert!(matches!(&e, KinError::MalformedUrdf { reason, .. } if reason.contains("cycle")), "{e}");
+    let rev = "revolute";
+    let cases = [
+        // Duplicate names.
+        (urdf(&["a", "a"], &[("j", rev, "a", "a")]), Some("link 'a'"), "twice"),
+        (urdf(&["a", "b", "c"], &[("j", rev, "a", "b"), ("j", rev, "b", "c")]), Some("joint 'j'"), "twice"),
+        // Unknown link in a joint.
+        (urdf(&["a", "b"], &[("j", rev, "a", "ghost")]), Some("joint 'j'"), "'ghost'"),
+        // A link with two parents.
+        (urdf(&["a", "b", "c"], &[("j1", rev, "a", "c"), ("j2", rev, "b", "c")]), Some("link 'c'"), "two joints"),
+        // Two roots.
+        (
+            urdf(&["a", "b", "c", "d"], &[("j1", rev, "a", "b"), ("j2", rev, "c", "d")]),
+            None,
+            "several root links: a, c",
+        ),
+        // A pure cycle (no root).
+        (urdf(&["a", "b"], &[("j1", rev, "a", "b"), ("j2", rev, "b", "a")]), None, "cycle"),
+    ];
+    for (xml, named, why) in cases {
+        let e = within_time(move || load(&xml)).unwrap_err();
+        assert!(
+            matches!(&e, KinError::MalformedUrdf { element, reason }
+                if named.is_none_or(|n| element == n) && reason.contains(why)),
+            "{e}"
+        );
+    }
 }
 
 /// A cycle beside a proper root: whichever base and tip are asked for, loading fails with an
@@ -692,15 +637,10 @@ fn graph_errors() {
 /// the tip or base lay on the cycle).
 #[test]
 fn cycles_beside_a_root_do_not_hang() {
-    let xml = robot_xml(&[
-        link("root"),
-        link("b"),
-        link("x"),
-        link("y"),
-        joint("j1", "revolute", "root", "b"),
-        joint("jx", "revolute", "x", "y"),
-        joint("jy", "revolute", "y", "x"),
-    ]);
+    let xml = urdf(
+        &["root", "b", "x", "y"],
+        &[("j1", "revolute", "root", "b"), ("jx", "revolute", "x", "y"), ("jy", "revolute", "y", "x")],
+    );
     for (base, tip) in [(None, Some("x")), (Some("x"), None), (Some("x"), Some("y")), (Some("root"), Some("y"))] {
         let xml = xml.clone();
         let e = within_time(move || load_with(&xml, base, tip)).unwrap_err();
@@ -723,20 +663,19 @@ fn file_not_found_names_the_path() {
 
 #[test]
 fn chain_without_moving_joints() {
-    let xml =
-        robot_xml(&[link("a"), link("b"), link("c"), joint("f1", "fixed", "a", "b"), joint("f2", "fixed", "b", "c")]);
+    let xml = urdf(&["a", "b", "c"], &[("f1", "fixed", "a", "b"), ("f2", "fixed", "b", "c")]);
     let e = load(&xml).unwrap_err();
     assert!(
         matches!(&e, KinError::InvalidModel(m) if m.contains("'a'") && m.contains("'c'") && m.contains("no revolute")),
         "{e}"
     );
-    let e = load(&robot_xml(&[link("alone")])).unwrap_err();
+    let e = load(&urdf(&["alone"], &[])).unwrap_err();
     assert!(matches!(e, KinError::InvalidModel(_)));
 }
 
 #[test]
 fn bad_urdf_options_and_limits() {
-    let xml = robot_xml(&[link("a"), link("b"), joint("j1", "revolute", "a", "b")]);
+    let xml = urdf(&["a", "b"], &[("j1", "revolute", "a", "b")]);
     let opts = UrdfOptions { tool_offset: Vec3::new(0.0, f64::NAN, 0.0), ..Default::default() };
     assert!(matches!(
         Robot::from_urdf_str(&xml, &opts),
@@ -745,7 +684,7 @@ fn bad_urdf_options_and_limits() {
     // lower > upper is an error naming the joint (lower == upper means "no limit").
     let j = "<joint name=\"jl\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/>\
              <limit lower=\"1\" upper=\"-1\" effort=\"1\" velocity=\"1\"/></joint>";
-    let e = load(&robot_xml(&[link("a"), link("b"), j.into()])).unwrap_err();
+    let e = load(&urdf_with(&["a", "b"], &[], &[j])).unwrap_err();
     assert!(
         matches!(&e, KinError::MalformedUrdf { element, reason } if element == "joint 'jl'" && reason.contains("lower")),
         "{e}"
