@@ -91,10 +91,8 @@ proptest! {
     /// velocities in `ws.vel`, and its staged form gives the same numbers bitwise.
     #[test]
     fn aba_on_the_zoo(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, _) = state(&mut rng, &robot);
                 let tau = rng.vec(n, -20.0, 20.0);

@@ -30,10 +30,8 @@ proptest! {
     /// functions, and the special cases `RNEA(q, 0, 0) = G`, `bias(q, 0) = G`.
     #[test]
     fn rnea_is_mass_matrix_times_acceleration_plus_bias(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, qdd) = state(&mut rng, &robot);
                 let tau = dm_vec(rnea(&robot, &mut ws, &q, &qd, &qdd).unwrap());
@@ -63,9 +61,8 @@ proptest! {
     /// positive definite.
     #[test]
     fn mass_matrix_is_the_jacobian_sum_and_spd(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, .. } in cases {
             for _ in 0..3 {
                 let q = rng.q(&robot);
                 let m = crba(&robot, &mut ws, &q).unwrap().clone();
@@ -86,10 +83,8 @@ proptest! {
     /// own checks are in `aba.rs`.)
     #[test]
     fn forward_dynamics_crba_inverts_rnea(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, qdd) = state(&mut rng, &robot);
                 let tau = rng.vec(n, -20.0, 20.0);
@@ -114,10 +109,8 @@ proptest! {
     /// reference; `∂P/∂q = G` (central differences).
     #[test]
     fn energies_and_gravity_as_potential_gradient(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, n, .. } in cases {
             let (q, qd, _) = state(&mut rng, &robot);
             let k = kinetic_energy(&robot, &mut ws, &q, &qd).unwrap();
             let m = crba(&robot, &mut ws, &q).unwrap().clone();
@@ -146,10 +139,8 @@ proptest! {
     /// `Ġ = (∂G/∂q) q̇` against central differences of `G` along `q̇`.
     #[test]
     fn gravity_dot_is_the_time_derivative_of_gravity(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let mut w2 = Workspace::new(&robot);
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, mut w2, .. } in cases {
             let (q, qd, _) = state(&mut rng, &robot);
             let gd = dm_vec(gravity_dot(&robot, &mut ws, &q, &qd).unwrap());
             let fd = central(H, |t| dm_vec(gravity(&robot, &mut w2, &along(&q, &qd, t)).unwrap()));
@@ -165,10 +156,8 @@ proptest! {
     /// `d/dt (K + P) = q̇ᵀ τ` (no friction), central differences of the energies.
     #[test]
     fn power_balance(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             let (q, qd, qdd) = state(&mut rng, &robot);
             let tau = dv(rnea(&robot, &mut ws, &q, &qd, &qdd).unwrap().as_slice());
             let power = dv(&qd).dot(&tau);
@@ -188,10 +177,8 @@ proptest! {
     /// `C(q, q̇) q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q`, both derivatives by central differences.
     #[test]
     fn coriolis_follows_from_lagrange(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, n, .. } in cases {
             let (q, qd, _) = state(&mut rng, &robot);
             let c = dm_vec(coriolis(&robot, &mut ws, &q, &qd).unwrap());
             let qdv = dm_slice(&qd);

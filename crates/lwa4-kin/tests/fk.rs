@@ -22,9 +22,8 @@ proptest! {
     /// Link frames, tool point and joint axes equal the references' at random `q`.
     #[test]
     fn poses_and_tool_match_the_reference_models(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, .. } in cases {
             for _ in 0..4 {
                 let q = rng.q(&robot);
                 let s = (reference.state)(&q);
@@ -61,10 +60,8 @@ proptest! {
     /// along `q(t) = q + t q̇`.
     #[test]
     fn body_velocities_are_time_derivatives_of_poses(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, n, .. } in cases {
             let (q, qd, _) = state(&mut rng, &robot);
             forward_kinematics(&robot, &mut ws, &q).unwrap();
             forward_velocity(&robot, &mut ws, &qd).unwrap();

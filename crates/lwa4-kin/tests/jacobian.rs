@@ -54,10 +54,8 @@ proptest! {
     /// the reference columns.
     #[test]
     fn tool_jacobian_is_the_derivative_of_the_tool_pose(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let q = rng.q(&robot);
                 let j = dm_jac(tool_jacobian(&robot, &mut ws, &q).unwrap());
@@ -77,10 +75,8 @@ proptest! {
     /// Jacobians of arbitrary points on arbitrary links (and the base, which gives zeros).
     #[test]
     fn point_jacobian_is_the_derivative_of_the_point(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, reference) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, reference, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let q = rng.q(&robot);
                 let k = rng.below(n + 1);
@@ -109,11 +105,8 @@ proptest! {
     /// `J̇` of the tool and of fixed points on links is the time derivative of `J` along `q̇`.
     #[test]
     fn jacobian_dot_is_the_time_derivative_of_the_jacobian(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let mut ws2 = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, w2: mut ws2, n, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, _) = state(&mut rng, &robot);
                 let jd = dm_jac(tool_jacobian_dot(&robot, &mut ws, &q, &qd).unwrap());
@@ -134,11 +127,8 @@ proptest! {
     /// `point_jacobian_dot_from_state(link, p, ṗ)`.
     #[test]
     fn jacobian_dot_of_a_sliding_point(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let mut ws2 = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, w2: mut ws2, n, .. } in cases {
             let (q, qd, _) = state(&mut rng, &robot);
             let k = 1 + rng.below(n);
             let p = rng.vec3(-1.0, 1.0);
@@ -159,10 +149,8 @@ proptest! {
     /// `q(t) = q + t q̇ + ½ t² q̈`) and the angular acceleration of link n.
     #[test]
     fn jdot_qd_is_the_classical_acceleration(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             let (q, qd, qdd) = state(&mut rng, &robot);
             let a = tool_jdot_qd(&robot, &mut ws, &q, &qd).unwrap();
             let a = DMatrix::from_column_slice(6, 1, a.as_slice());

@@ -55,10 +55,8 @@ proptest! {
     /// with finite differences of the values.
     #[test]
     fn gradients_are_derivatives_of_the_measures(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let mut w2 = Workspace::new(&robot);
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, mut w2, .. } in cases {
             for _ in 0..3 {
                 let q = rng.q(&robot);
                 // A direction of any length: the functions normalise it.
@@ -91,10 +89,8 @@ proptest! {
     /// gradients along `q̇`; each `*_gradient_dot` also leaves the gradient in `ws.grad`.
     #[test]
     fn gradient_dots_are_time_derivatives_of_the_gradients(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let mut w2 = Workspace::new(&robot);
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, mut w2, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, _) = state(&mut rng, &robot);
                 let u = rng.unit3() * rng.range(0.2, 5.0);

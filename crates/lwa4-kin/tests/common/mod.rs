@@ -763,6 +763,30 @@ pub fn zoo(seed: u64) -> Vec<(String, Robot, RefModel)> {
     v
 }
 
+/// One robot of the [`zoo`], with what a property test sets up for it: two fresh workspaces
+/// and its number of joints.
+pub struct ZooCase {
+    pub name: String,
+    pub robot: Robot,
+    pub reference: RefModel,
+    pub ws: Workspace,
+    pub w2: Workspace,
+    pub n: usize,
+}
+
+/// The set-up of every property test over the zoo: the generator seeded with `seed`, and the
+/// zoo of `seed`, each robot with its workspaces.
+pub fn zoo_cases(seed: u64) -> (Gen, Vec<ZooCase>) {
+    let cases = zoo(seed)
+        .into_iter()
+        .map(|(name, robot, reference)| {
+            let (ws, w2, n) = (Workspace::new(&robot), Workspace::new(&robot), robot.dof());
+            ZooCase { name, robot, reference, ws, w2, n }
+        })
+        .collect();
+    (Gen::new(seed), cases)
+}
+
 /// A random state `(q, q̇, q̈)` for `robot`.
 pub fn state(rng: &mut Gen, robot: &Robot) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = robot.dof();
