@@ -10,8 +10,8 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::{Result, check_vec};
-use crate::fk::forward_kinematics_unchecked;
+use crate::error::Result;
+use crate::fk::checked_position_stage;
 use crate::math::Mat3;
 use crate::robot::Robot;
 use crate::spatial::SpatialInertia;
@@ -69,8 +69,6 @@ pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<
 /// Joint-space mass (inertia) matrix `M(q)` (thesis eq. 4.21), symmetric positive
 /// definite for a physical robot. Result in `ws.mass`.
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[])?;
     Ok(crba_from_state(robot, ws))
 }

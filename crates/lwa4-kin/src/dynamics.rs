@@ -20,7 +20,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{KinError, Result, check_vec};
-use crate::fk::{forward_kinematics_unchecked, forward_velocity_unchecked};
+use crate::fk::{checked_position_stage, forward_kinematics_unchecked, forward_velocity_unchecked};
 use crate::math::Vec3;
 use crate::robot::Robot;
 use crate::workspace::Workspace;
@@ -45,9 +45,7 @@ pub fn gravity_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DVect
 /// Gravity torques `G(q)` (thesis eq. 4.32): the torques that hold the arm still at `q`.
 /// Result in `ws.gravity`.
 pub fn gravity<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[])?;
     Ok(gravity_from_state(robot, ws))
 }
 
@@ -173,10 +171,7 @@ pub fn forward_dynamics_crba<'w>(
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇`, J.
 pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<f64> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
     // K = Σ ½ (m |ċ|² + ω_bᵀ I_c ω_b), ω_b = Rᵀω the angular velocity in body axes.
     let mut k = 0.0;
@@ -205,9 +200,7 @@ pub fn potential_energy_from_state(robot: &Robot, ws: &Workspace) -> f64 {
 
 /// Potential energy `P(q) = −Σ m_k gᵀ c_k` (thesis eq. 4.23, sign as in the module docs), J.
 pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<f64> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[])?;
     Ok(potential_energy_from_state(robot, ws))
 }
 
@@ -239,10 +232,7 @@ pub fn gravity_dot_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w D
 
 /// `Ġ = (∂G/∂q) q̇` at `(q, q̇)`, into `ws.grad_dot` (see [`gravity_dot_from_state`]).
 pub fn gravity_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
     Ok(gravity_dot_from_state(robot, ws))
 }

@@ -28,8 +28,23 @@ use crate::workspace::Workspace;
 /// Position stage: fills `ws.rot`, `ws.pos`, `ws.axis`, `ws.motion` and `ws.tool` for
 /// configuration `q` (length n, finite).
 pub fn forward_kinematics(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
+    checked_position_stage(robot, ws, q, &[])
+}
+
+/// The entry of every checked function taking `q`: checks the workspace, `q`, then each
+/// `(name, slice)` of `also` in order (n finite entries each), and runs the position stage
+/// at `q` (nothing is computed when a check fails).
+pub(crate) fn checked_position_stage(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    also: &[(&'static str, &[f64])],
+) -> Result<()> {
     ws.check(robot)?;
     check_vec("q", q, robot.dof())?;
+    for &(what, v) in also {
+        check_vec(what, v, robot.dof())?;
+    }
     forward_kinematics_unchecked(robot, ws, q);
     Ok(())
 }

@@ -16,7 +16,7 @@
 use nalgebra::Vector6;
 
 use crate::error::{Result, check_vec};
-use crate::fk::{forward_kinematics, forward_kinematics_unchecked, forward_velocity_unchecked};
+use crate::fk::{checked_position_stage, forward_kinematics, forward_velocity_unchecked};
 use crate::math::{Jacobian, Vec3, set_col};
 use crate::robot::Robot;
 use crate::spatial::Motion;
@@ -133,10 +133,7 @@ pub fn tool_jacobian_dot_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) ->
 
 /// Time derivative `J̇` (6×n) of the world-aligned tool Jacobian at `(q, q̇)`.
 pub fn tool_jacobian_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w Jacobian> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
     Ok(tool_jacobian_dot_from_state(robot, ws))
 }
@@ -148,10 +145,7 @@ pub fn tool_jacobian_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd
 /// `p̈ = a_v + a_ω × p + ω × ṗ` — independently of [`tool_jacobian_dot`], which the tests
 /// use as a cross-check.
 pub fn tool_jdot_qd(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<Vector6<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
     Ok(tool_jdot_qd_from_state(robot, ws, qd))
 }

@@ -29,7 +29,7 @@
 use nalgebra::DVector;
 
 use crate::error::{KinError, Result, check_vec};
-use crate::fk::{forward_kinematics_unchecked, forward_velocity_unchecked};
+use crate::fk::{checked_position_stage, forward_velocity_unchecked};
 use crate::jacobian::{tool_jacobian_dot_from_state, tool_jacobian_from_state};
 use crate::math::{Jacobian, Mat3, Vec3, ang_col, jjt, jjt_dot, lin_col, ut_jjt_u};
 use crate::robot::Robot;
@@ -149,9 +149,7 @@ fn unit(u: &Vec3) -> Result<Vec3> {
 }
 
 fn position_stage(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[])?;
     tool_jacobian_from_state(robot, ws);
     Ok(())
 }

@@ -11,8 +11,8 @@
 
 use nalgebra::DVector;
 
-use crate::error::{Result, check_vec};
-use crate::fk::forward_kinematics_unchecked;
+use crate::error::Result;
+use crate::fk::checked_position_stage;
 use crate::inertia::Inertia;
 use crate::math::{Mat3, Vec3};
 use crate::robot::Robot;
@@ -71,21 +71,14 @@ pub(crate) fn rnea_from_state(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd
 /// Inverse dynamics: joint torques `τ` that produce accelerations `qdd` at `(q, qd)`,
 /// gravity included (thesis eq. 4.34). Result in `ws.tau`.
 pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    check_vec("qdd", qdd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd), ("qdd", qdd)])?;
     rnea_from_state(robot, ws, qd, Some(qdd), true);
     Ok(&ws.tau)
 }
 
 /// Nonlinear effects `C(q, q̇) q̇ + G(q)` = `RNEA(q, q̇, 0)`. Result in `ws.tau`.
 pub fn bias<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     rnea_from_state(robot, ws, qd, None, true);
     Ok(&ws.tau)
 }
@@ -98,10 +91,7 @@ pub fn bias_from_state<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64]) -> 
 
 /// Coriolis and centrifugal torques `C(q, q̇) q̇` alone (no gravity). Result in `ws.tau`.
 pub fn coriolis<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    check_vec("qd", qd, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     rnea_from_state(robot, ws, qd, None, false);
     Ok(&ws.tau)
 }
