@@ -88,6 +88,16 @@ pub struct Overrides {
     pub share_kinematics: Option<bool>,
 }
 
+/// `set_each!(o.x => s.y, …)`: for each override that is set, writes its value to its place,
+/// in the order written (the order of [`Overrides::NAMES`]).
+macro_rules! set_each {
+    ($($from:expr => $to:expr),* $(,)?) => {
+        $(if let Some(v) = $from {
+            $to = v;
+        })*
+    };
+}
+
 impl Overrides {
     /// The settings' names (the fields', Python's keywords), in the order [`apply`] writes
     /// them.
@@ -127,12 +137,7 @@ impl Overrides {
     /// `s` partly changed: apply to a copy to keep the original.
     pub fn apply(&self, s: &mut Scenario) -> Result<()> {
         let o = self.clone();
-        if let Some(v) = o.name {
-            s.name = v;
-        }
-        if let Some(v) = o.description {
-            s.description = v;
-        }
+        set_each!(o.name => s.name, o.description => s.description);
         if let Some(dt) = o.dt {
             if o.record_interval.is_some() {
                 s.sim.dt = dt;
@@ -140,61 +145,34 @@ impl Overrides {
                 s.sim.set_dt(dt);
             }
         }
-        if let Some(v) = o.duration {
-            s.sim.duration = v;
-        }
-        if let Some(v) = o.record_interval {
-            s.sim.record_interval = v;
-        }
-        if let Some(v) = o.integrator {
-            s.sim.integrator = v;
-        }
+        set_each!(
+            o.duration => s.sim.duration,
+            o.record_interval => s.sim.record_interval,
+            o.integrator => s.sim.integrator,
+        );
         if let Some(p) = o.control_period {
             s.sim.control = p.map_or(ControlMode::Continuous, |period| ControlMode::Zoh { period });
         }
         let c = &mut s.controller;
-        if let Some(v) = o.model {
-            c.model = v;
-        }
-        if let Some(v) = o.pinv {
-            c.pinv = v;
-        }
+        set_each!(o.model => c.model, o.pinv => c.pinv);
         if let Some(t) = o.pinv_threshold {
             c.pinv = pinv_with(c.pinv, Some(t), None)?;
         }
         if let Some(d) = o.pinv_damping {
             c.pinv = pinv_with(c.pinv, None, Some(d))?;
         }
-        if let Some(v) = o.kp {
-            c.gains.kp = v;
-        }
-        if let Some(v) = o.kv {
-            c.gains.kv = v;
-        }
-        if let Some(v) = o.kn {
-            c.gains.kn = v;
-        }
-        if let Some(v) = o.objective {
-            c.objective = v;
-        }
-        if let Some(v) = o.q0 {
-            s.q0 = v;
-        }
-        if let Some(v) = o.qd0 {
-            s.qd0 = v;
-        }
-        if let Some(v) = o.mass_scale {
-            s.plant.mass_scale = v;
-        }
-        if let Some(v) = o.compatibility_direction {
-            s.controller.compatibility_direction = v;
-        }
-        if let Some(v) = o.stage_timers {
-            s.sim.stage_timers = v;
-        }
-        if let Some(v) = o.share_kinematics {
-            s.sim.share_kinematics = v;
-        }
+        set_each!(
+            o.kp => c.gains.kp,
+            o.kv => c.gains.kv,
+            o.kn => c.gains.kn,
+            o.objective => c.objective,
+            o.q0 => s.q0,
+            o.qd0 => s.qd0,
+            o.mass_scale => s.plant.mass_scale,
+            o.compatibility_direction => s.controller.compatibility_direction,
+            o.stage_timers => s.sim.stage_timers,
+            o.share_kinematics => s.sim.share_kinematics,
+        );
         Ok(())
     }
 }

@@ -120,6 +120,16 @@ struct Line {
     width: u32,
 }
 
+/// What one time plot of [`write_plots`] draws.
+enum Curves<'a> {
+    /// Every column of a trace, scaled, with a label per column.
+    Trace(&'a Trace, f64, fn(usize) -> String),
+    /// The norm of a trace's rows, one curve (nothing if the trace was not recorded).
+    Norm(&'a str, &'a Trace),
+    /// One recorded curve (nothing if it was not recorded).
+    Values(String, &'a [f64]),
+}
+
 /// A time plot.
 struct Figure {
     title: String,
@@ -219,56 +229,77 @@ pub fn write_plots_with(
     let title = info.display_title();
     let suffix = if title.is_empty() { String::new() } else { format!(" — {title}") };
     let t = &series.t;
-    let mut figures: Vec<(&str, Figure)> = Vec::new();
-
-    let mut f = Figure::new(format!("End-effector position error{suffix}"), "position error e (mm)");
-    f.trace(t, &series.e, 1e3, |j| ["x", "y", "z"].get(j).map_or(format!("e{j}"), |s| format!("{s} axis")));
-    figures.push(("tracking_error", f));
-
-    let mut f = Figure::new(format!("Joint positions{suffix}"), "joint position q (rad)");
-    f.trace(t, &series.q, 1.0, |j| format!("q{}", j + 1));
-    figures.push(("joint_positions", f));
-
-    let mut f = Figure::new(format!("Joint velocities{suffix}"), "joint velocity (rad/s)");
-    f.trace(t, &series.qd, 1.0, |j| format!("q̇{}", j + 1));
-    figures.push(("joint_velocities", f));
-
-    let mut f = Figure::new(format!("Joint velocities vector norm{suffix}"), "joint velocity norm (rad/s)");
-    if !series.qd.is_empty() {
-        f.line("‖q̇‖", t, series.qd.row_norms());
-    }
-    figures.push(("joint_speed_norm", f));
-
-    let mut f = Figure::new(format!("Controller output torque signals{suffix}"), "torque τ (N·m)");
-    f.trace(t, &series.tau, 1.0, |j| format!("T{}", j + 1));
-    figures.push(("torques", f));
-
-    let mut f = Figure::new(format!("Manipulability measure{suffix}"), "manipulability √det(JJᵀ)");
-    if !series.manipulability.is_empty() {
-        f.line("√det(JJᵀ)", t, series.manipulability.clone());
-    }
-    figures.push(("manipulability", f));
-
-    let u = info.impact_direction.map_or(String::new(), |u| format!(", u = ({}, {}, {})", u[0], u[1], u[2]));
-    let mut f = Figure::new(format!("Task-compatibility index uᵀJJᵀu{u}{suffix}"), "uᵀJJᵀu (m²)");
-    if !series.impact_index.is_empty() {
-        f.line("uᵀJJᵀu", t, series.impact_index.clone());
-    }
-    figures.push(("impact_index", f));
-
     let what = if info.objective_label.is_empty() { "f(q, t)".to_string() } else { info.objective_label.clone() };
     let unit = if info.objective_unit.is_empty() { String::new() } else { format!(" ({})", info.objective_unit) };
-    let mut f = Figure::new(format!("Objective function magnitude{suffix}"), format!("{what}{unit}"));
-    if !series.objective.is_empty() {
-        f.line(what.clone(), t, series.objective.clone());
+    let u = info.impact_direction.map_or(String::new(), |u| format!(", u = ({}, {}, {})", u[0], u[1], u[2]));
+    // (file name, title, y axis, curves), in the order the files are written.
+    let table = [
+        (
+            "tracking_error",
+            "End-effector position error".to_string(),
+            "position error e (mm)".to_string(),
+            Curves::Trace(&series.e, 1e3, |j| ["x", "y", "z"].get(j).map_or(format!("e{j}"), |s| format!("{s} axis"))),
+        ),
+        (
+            "joint_positions",
+            "Joint positions".into(),
+            "joint position q (rad)".into(),
+            Curves::Trace(&series.q, 1.0, |j| format!("q{}", j + 1)),
+        ),
+        (
+            "joint_velocities",
+            "Joint velocities".into(),
+            "joint velocity (rad/s)".into(),
+            Curves::Trace(&series.qd, 1.0, |j| format!("q̇{}", j + 1)),
+        ),
+        (
+            "joint_speed_norm",
+            "Joint velocities vector norm".into(),
+            "joint velocity norm (rad/s)".into(),
+            Curves::Norm("‖q̇‖", &series.qd),
+        ),
+        (
+            "torques",
+            "Controller output torque signals".into(),
+            "torque τ (N·m)".into(),
+            Curves::Trace(&series.tau, 1.0, |j| format!("T{}", j + 1)),
+        ),
+        (
+            "manipulability",
+            "Manipulability measure".into(),
+            "manipulability √det(JJᵀ)".into(),
+            Curves::Values("√det(JJᵀ)".into(), &series.manipulability),
+        ),
+        (
+            "impact_index",
+            format!("Task-compatibility index uᵀJJᵀu{u}"),
+            "uᵀJJᵀu (m²)".into(),
+            Curves::Values("uᵀJJᵀu".into(), &series.impact_index),
+        ),
+        (
+            "objective",
+            "Objective function magnitude".into(),
+            format!("{what}{unit}"),
+            Curves::Values(what.clone(), &series.objective),
+        ),
+        (
+            "subtask_error",
+            "Subtask error signal norm ‖ė_N‖".into(),
+            "subtask error norm (rad/s)".into(),
+            Curves::Norm("‖ė_N‖", &series.e_n),
+        ),
+    ];
+    let mut figures: Vec<(&str, Figure)> = Vec::new();
+    for (name, title, y_desc, curves) in table {
+        let mut f = Figure::new(format!("{title}{suffix}"), y_desc);
+        match curves {
+            Curves::Trace(trace, scale, label) => f.trace(t, trace, scale, label),
+            Curves::Norm(label, trace) if !trace.is_empty() => f.line(label, t, trace.row_norms()),
+            Curves::Values(label, values) if !values.is_empty() => f.line(label, t, values.to_vec()),
+            Curves::Norm(..) | Curves::Values(..) => {}
+        }
+        figures.push((name, f));
     }
-    figures.push(("objective", f));
-
-    let mut f = Figure::new(format!("Subtask error signal norm ‖ė_N‖{suffix}"), "subtask error norm (rad/s)");
-    if !series.e_n.is_empty() {
-        f.line("‖ė_N‖", t, series.e_n.row_norms());
-    }
-    figures.push(("subtask_error", f));
 
     let mut f = Figure::new(format!("Link–obstacle clearance{suffix}"), "signed clearance (m)");
     f.trace(t, &series.clearance, 1.0, |j| {
