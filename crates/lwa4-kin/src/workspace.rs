@@ -18,6 +18,7 @@ use crate::spatial::{Force, Motion, SpatialInertia};
 
 /// Scratch space and results for one robot. Build with [`Workspace::new`].
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Workspace {
     pub(crate) dof: usize,
     /// World rotation of body frame `B_k`, `n + 1` (filled by every call, forward kinematics).

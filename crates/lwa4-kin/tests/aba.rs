@@ -83,6 +83,8 @@ fn aba_follows_set_inertia() {
     assert!(max_abs(&(&a - &before)) > 1e-3, "the new inertia changes q̈");
 }
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(12))]
 

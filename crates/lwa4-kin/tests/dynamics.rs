@@ -23,6 +23,8 @@ fn dv(v: &[f64]) -> DVector<f64> {
     DVector::from_column_slice(v)
 }
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(12))]
 

@@ -83,6 +83,14 @@ fn good_inputs(robot: &Robot) -> Inputs {
     Inputs { q, qd, qdd, tau: vec![1.0; robot.dof()], point: Vec3::new(0.1, 0.0, 0.0), u: Vec3::new(0.0, 0.6, 0.8) }
 }
 
+/// The built-in arm, its workspace and [`good_inputs`]: the set-up of the tests over [`calls`].
+fn lwa4_and_good_inputs() -> (Robot, Workspace, Inputs) {
+    let r = Robot::lwa4();
+    let ws = Workspace::new(&r);
+    let good = good_inputs(&r);
+    (r, ws, good)
+}
+
 fn slice_of<'a>(i: &'a mut Inputs, name: &str) -> &'a mut Vec<f64> {
     match name {
         "q" => &mut i.q,
@@ -95,9 +103,7 @@ fn slice_of<'a>(i: &'a mut Inputs, name: &str) -> &'a mut Vec<f64> {
 
 #[test]
 fn every_call_succeeds_on_good_inputs() {
-    let r = Robot::lwa4();
-    let mut ws = Workspace::new(&r);
-    let good = good_inputs(&r);
+    let (r, mut ws, good) = lwa4_and_good_inputs();
     for (name, _, f) in calls() {
         f(&r, &mut ws, &good).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
@@ -107,9 +113,7 @@ fn every_call_succeeds_on_good_inputs() {
 /// lengths.
 #[test]
 fn wrong_lengths_are_dimension_errors() {
-    let r = Robot::lwa4();
-    let mut ws = Workspace::new(&r);
-    let good = good_inputs(&r);
+    let (r, mut ws, good) = lwa4_and_good_inputs();
     for (name, inputs, f) in calls() {
         for input in inputs.iter().filter(|i| !matches!(**i, "point" | "u")) {
             for len in [0, 6, 8] {
@@ -144,9 +148,7 @@ fn leak(s: &str) -> &'static str {
 /// the index.
 #[test]
 fn non_finite_inputs_are_errors() {
-    let r = Robot::lwa4();
-    let mut ws = Workspace::new(&r);
-    let good = good_inputs(&r);
+    let (r, mut ws, good) = lwa4_and_good_inputs();
     for (name, inputs, f) in calls() {
         for input in inputs.iter() {
             let len = if matches!(*input, "point" | "u") { 3 } else { 7 };

@@ -16,6 +16,8 @@ use lwa4_kin::math::Vec3;
 use lwa4_kin::*;
 use proptest::prelude::*;
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(16))]
 

@@ -47,6 +47,8 @@ fn fd_jacobian(robot: &Robot, q: &[f64], k: usize, local: &Vec3) -> DMatrix<f64>
     j
 }
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(12))]
 

@@ -48,6 +48,8 @@ fn check_gradient_dot(
     assert_close(&dm_vec(grad_dot), &fd, 1e-6, 1e-8 * scale, what);
 }
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(12))]
 

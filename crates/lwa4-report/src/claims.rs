@@ -55,6 +55,7 @@ pub struct Section {
 
 /// One row: a statement of the thesis and our figure next to it.
 #[derive(Debug, Clone, PartialEq)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Claim {
     /// What is compared ("max tracking error per axis").
     pub claim: String,
@@ -145,6 +146,7 @@ pub enum SeriesQuantity {
 
 /// One comparison of a claim's check.
 #[derive(Debug, Clone, PartialEq)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Comparison {
     /// The value compared.
     pub metric: Quantity,

@@ -50,6 +50,7 @@ pub use error::{ReportError, Result};
 
 /// One run of the reproduction.
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Experiment {
     /// What ran.
     pub scenario: Scenario,
@@ -59,6 +60,7 @@ pub struct Experiment {
 
 /// All runs of the reproduction, by name.
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Reproduction {
     /// The eight experiments, then the baselines.
     pub runs: Vec<Experiment>,

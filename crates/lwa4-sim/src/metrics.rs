@@ -45,6 +45,7 @@ pub struct JointMax {
 
 /// Violations of one kind of joint limit.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct LimitReport {
     /// Steps at which any joint exceeded the limit.
     pub steps: usize,
@@ -97,6 +98,7 @@ pub struct StageTimes {
 
 /// Everything `metrics.json` holds. See the [module docs](self).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,

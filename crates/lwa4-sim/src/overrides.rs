@@ -42,6 +42,7 @@ use crate::scenario::{ControlMode, IntegratorKind, Scenario};
 /// A field of type `Option<Option<T>>` sets a setting that may itself be absent:
 /// `Some(None)` clears it (e.g. `q0: Some(None)`, the robot's default start).
 #[derive(Debug, Clone, Default, PartialEq)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Overrides {
     /// `name`.
     pub name: Option<String>,

@@ -58,6 +58,7 @@ impl Trace {
 
 /// Time series of one run. All traces have one row per entry of `t`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct Series {
     /// Sample times, s.
     pub t: Vec<f64>,

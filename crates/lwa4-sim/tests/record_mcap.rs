@@ -52,6 +52,7 @@ fn rotate(q: &foxglove::messages::Quaternion, v: [f64; 3]) -> [f64; 3] {
 
 #[test]
 fn synthetic_run_reads_back_with_the_expected_schemas_and_counts() {
+    // Deliberate repetition: each recorder test times its own writer on the same synthetic run.
     let (series, info) = record_support::synthetic(2001);
     let path = scratch("synthetic.mcap");
     let start = std::time::Instant::now();

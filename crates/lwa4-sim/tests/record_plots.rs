@@ -60,6 +60,7 @@ const NAMES: [&str; 11] = [
 
 #[test]
 fn synthetic_run_gives_every_figure_decodable_and_drawn() {
+    // Deliberate repetition: each recorder test times its own writer on the same synthetic run.
     let (series, info) = record_support::synthetic(2001);
     let dir = scratch("plots");
     let start = std::time::Instant::now();

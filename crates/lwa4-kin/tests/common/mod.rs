@@ -183,6 +183,7 @@ pub fn log3(r: &Mat3) -> Vec3 {
 /// One rigid body of a reference model, fixed in reference frame `frame` (an index into
 /// [`RefState::frames`]), moved by the chain's joints `0..moved_by` (0 = static).
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct RefBody {
     pub frame: usize,
     pub moved_by: usize,
@@ -192,6 +193,7 @@ pub struct RefBody {
 
 /// The state of a reference model at `q`.
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct RefState {
     /// World poses of the robot's link frames `L_0..L_n` (what `link_poses` returns).
     pub links: Vec<Iso3>,

@@ -525,6 +525,7 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
         .x_label_area_size(64)
         .y_label_area_size(110)
         .build_cartesian_2d(t0..t1, y0..y1)?;
+    // Deliberate repetition: the time plots' mesh style; the snapshots (below) have their own sizes and greys.
     chart
         .configure_mesh()
         .x_desc("time (s)")
@@ -878,6 +879,7 @@ fn draw_snapshots_file(
                 .build_cartesian_2d(x0..x1, y0..y1)?;
             let x_fmt = tick_format(x1 - x0, x0.abs().max(x1.abs()));
             let y_fmt = tick_format(y1 - y0, y0.abs().max(y1.abs()));
+            // Deliberate repetition: the snapshots' mesh style (sizes, greys) differs from the time plots'.
             chart
                 .configure_mesh()
                 .x_desc(AXES[h])
