@@ -29,7 +29,7 @@
 use nalgebra::DVector;
 
 use crate::error::{KinError, Result, check_vec};
-use crate::fk::{forward_kinematics_unchecked, forward_velocity_unchecked};
+use crate::fk::{checked_position_stage, forward_velocity_unchecked};
 use crate::jacobian::{tool_jacobian_dot_from_state, tool_jacobian_from_state};
 use crate::math::{Jacobian, Mat3, Vec3, ang_col, jjt, jjt_dot, lin_col, ut_jjt_u};
 use crate::robot::Robot;
@@ -149,9 +149,7 @@ fn unit(u: &Vec3) -> Result<Vec3> {
 }
 
 fn position_stage(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
-    ws.check(robot)?;
-    check_vec("q", q, robot.dof())?;
-    forward_kinematics_unchecked(robot, ws, q);
+    checked_position_stage(robot, ws, q, &[])?;
     tool_jacobian_from_state(robot, ws);
     Ok(())
 }
@@ -183,6 +181,7 @@ pub fn det_jjt_gradient<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> 
 }
 
 /// `d/dt ∂ det(J Jᵀ)/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`).
+// Deliberate repetition: one public signature per measure; the work is shared in `det_jjt_terms`.
 pub fn det_jjt_gradient_dot<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
@@ -232,6 +231,7 @@ pub fn manipulability_gradient<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f6
 
 /// `d/dt ∂w/∂q` at `(q, q̇)` into `ws.grad_dot` (gradient left in `ws.grad`). Fails at a
 /// singular configuration, like [`manipulability_gradient`].
+// Deliberate repetition: the signature of `det_jjt_gradient_dot`; the work is in `det_jjt_terms`.
 pub fn manipulability_gradient_dot<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

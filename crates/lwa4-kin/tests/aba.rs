@@ -83,6 +83,8 @@ fn aba_follows_set_inertia() {
     assert!(max_abs(&(&a - &before)) > 1e-3, "the new inertia changes q̈");
 }
 
+// Deliberate repetition: each property opens with the same `zoo_cases` loop (set-up in common), as proptest! wants
+// one test function per property.
 proptest! {
     #![proptest_config(cases(12))]
 
@@ -91,10 +93,8 @@ proptest! {
     /// velocities in `ws.vel`, and its staged form gives the same numbers bitwise.
     #[test]
     fn aba_on_the_zoo(seed in any::<u64>()) {
-        let mut rng = Gen::new(seed);
-        for (name, robot, _) in zoo(seed) {
-            let mut ws = Workspace::new(&robot);
-            let n = robot.dof();
+        let (mut rng, cases) = zoo_cases(seed);
+        for ZooCase { name, robot, mut ws, n, .. } in cases {
             for _ in 0..3 {
                 let (q, qd, _) = state(&mut rng, &robot);
                 let tau = rng.vec(n, -20.0, 20.0);

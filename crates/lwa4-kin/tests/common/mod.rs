@@ -183,6 +183,7 @@ pub fn log3(r: &Mat3) -> Vec3 {
 /// One rigid body of a reference model, fixed in reference frame `frame` (an index into
 /// [`RefState::frames`]), moved by the chain's joints `0..moved_by` (0 = static).
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct RefBody {
     pub frame: usize,
     pub moved_by: usize,
@@ -192,6 +193,7 @@ pub struct RefBody {
 
 /// The state of a reference model at `q`.
 #[derive(Debug, Clone)]
+// Deliberate repetition: documented data fields; alike other structs in shape only, no shared logic.
 pub struct RefState {
     /// World poses of the robot's link frames `L_0..L_n` (what `link_poses` returns).
     pub links: Vec<Iso3>,
@@ -761,6 +763,30 @@ pub fn zoo(seed: u64) -> Vec<(String, Robot, RefModel)> {
     let (r, m, _) = random_urdf_robot(&mut rng, 12, 0.25, true);
     v.push(("urdf12".into(), r, m));
     v
+}
+
+/// One robot of the [`zoo`], with what a property test sets up for it: two fresh workspaces
+/// and its number of joints.
+pub struct ZooCase {
+    pub name: String,
+    pub robot: Robot,
+    pub reference: RefModel,
+    pub ws: Workspace,
+    pub w2: Workspace,
+    pub n: usize,
+}
+
+/// The set-up of every property test over the zoo: the generator seeded with `seed`, and the
+/// zoo of `seed`, each robot with its workspaces.
+pub fn zoo_cases(seed: u64) -> (Gen, Vec<ZooCase>) {
+    let cases = zoo(seed)
+        .into_iter()
+        .map(|(name, robot, reference)| {
+            let (ws, w2, n) = (Workspace::new(&robot), Workspace::new(&robot), robot.dof());
+            ZooCase { name, robot, reference, ws, w2, n }
+        })
+        .collect();
+    (Gen::new(seed), cases)
 }
 
 /// A random state `(q, q̇, q̈)` for `robot`.
