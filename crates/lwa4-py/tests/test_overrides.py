@@ -93,5 +93,5 @@ def test_the_override_names_are_the_simulators(cli):
     out = subprocess.run([str(cli), "show", "free_motion", "--integrator", "euler"], capture_output=True, text=True)
     assert out.returncode == 2
     assert "[possible values: rk3, rk4, bs23]" in out.stderr
-    with pytest.raises(lwa4.ScenarioError, match="rk3"):
+    with pytest.raises(lwa4.ParameterError, match="rk3"):
         lwa4.scenario("free_motion").replace(integrator="euler")
