@@ -33,8 +33,8 @@ use pyo3::types::PyDict;
 
 use crate::batch;
 use crate::conversion::{
-    any_vector, array_out, enum_arg, enum_name, gain, gain_out, pinv_policy, points, rows, tagged_field, vec_out, vec3,
-    vector,
+    any_vector, array_out, enum_arg, enum_name, gain, gain_out, pinv_policy, points, rows_all, tagged_field, vec_out,
+    vec3, vector,
 };
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
@@ -522,8 +522,7 @@ impl PyController {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
         let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let (rows_n, [q, qd]) = rows_all([(q, "q"), (qd, "qd")], n)?;
         let ts = any_vector(t, "t")?;
         if ts.len() != rows_n {
             return Err(error::dimension(format!(

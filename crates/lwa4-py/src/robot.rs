@@ -23,12 +23,15 @@ use std::sync::{Arc, Mutex, RwLock, TryLockError};
 
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{DhRow, Inertia, JointKind, KinError, Robot, UrdfOptions, Workspace};
+use nalgebra::{Dim, Matrix, RawStorage};
 use numpy::{PyArray1, PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
 use crate::batch;
-use crate::conversion::{array_out, array_with, float_array, mat_out, mat3, rows, shape_str, vec_out, vec3, vector};
+use crate::conversion::{
+    array_out, array_with, float_array, mat_out, mat3, rows_all, shape_str, vec_out, vec3, vector,
+};
 use crate::conversion::{write_matrix, write_pose};
 use crate::error::{self, kin_err};
 
@@ -83,6 +86,24 @@ impl PyRobot {
             Err(TryLockError::Poisoned(p)) => f(&model, &mut p.into_inner()),
             Err(TryLockError::WouldBlock) => f(&model, &mut Workspace::new(&model)),
         }
+    }
+
+    /// The body of every `*_batch` method: reads the `(N, n)` inputs in order (the first
+    /// sets N, [`rows_all`]), runs `f(robot, ws, rows, out)` on every row ([`batch::run`])
+    /// and returns the results shaped `(N, *row_shape)` (`&[]`: one float a row).
+    fn batch<'py, const K: usize>(
+        &self,
+        py: Python<'py>,
+        inputs: [(&Bound<'py, PyAny>, &str); K],
+        row_shape: &[usize],
+        f: impl Fn(&Robot, &mut Workspace, [&[f64]; K], &mut [f64]) -> Result<(), KinError> + Sync + Send,
+    ) -> PyResult<Array<'py>> {
+        let (rows_n, data) = rows_all(inputs, self.dof)?;
+        let out_width = row_shape.iter().product();
+        let out = batch::run(py, &self.model(), rows_n, data.each_ref().map(|d| (&d[..], self.dof)), out_width, f)?;
+        let mut shape = [rows_n; 4];
+        shape[1..=row_shape.len()].copy_from_slice(row_shape);
+        array_out(py, &shape[..=row_shape.len()], out)
     }
 
     /// Replaces the model by a modified copy; on error the model is unchanged.
@@ -724,40 +745,28 @@ impl PyRobot {
     }
 
     // ------------------------------------------------------------------------ batch
+    //
+    // Deliberate repetition: pyo3 needs one method per Python name (its own signature and
+    // docstring); everything they share is in `PyRobot::batch` and `put`/`put_matrix`.
 
     /// ``tool_position`` for every row of ``q`` (N, n): (N, 3).
     fn tool_position_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 3, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::tool_position(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 3], out)
+        self.batch(py, [(q, "q")], &[3], |r, ws, [q], o| put(o, lwa4_kin::tool_position(r, ws, q)?.as_slice()))
     }
 
     /// ``link_poses`` for every row of ``q`` (N, n): (N, n + 1, 4, 4).
     fn link_poses_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 16 * (n + 1), |r, ws, [q], o| {
+        self.batch(py, [(q, "q")], &[self.dof + 1, 4, 4], |r, ws, [q], o| {
             for (k, pose) in lwa4_kin::link_poses(r, ws, q)?.iter().enumerate() {
                 write_pose(pose, &mut o[16 * k..16 * (k + 1)]);
             }
             Ok(())
-        })?;
-        array_out(py, &[rows_n, n + 1, 4, 4], out)
+        })
     }
 
     /// ``jacobian`` for every row of ``q`` (N, n): (N, 6, n).
     fn jacobian_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 6 * n, |r, ws, [q], o| {
-            write_matrix(lwa4_kin::tool_jacobian(r, ws, q)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6, n], out)
+        self.batch(py, [(q, "q")], &[6, self.dof], |r, ws, [q], o| put_matrix(o, lwa4_kin::tool_jacobian(r, ws, q)?))
     }
 
     /// ``jacobian_dot`` for every row of ``q``, ``qd`` (N, n): (N, 6, n).
@@ -767,14 +776,9 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6 * n, |r, ws, [q, qd], o| {
-            write_matrix(lwa4_kin::tool_jacobian_dot(r, ws, q, qd)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[6, self.dof], |r, ws, [q, qd], o| {
+            put_matrix(o, lwa4_kin::tool_jacobian_dot(r, ws, q, qd)?)
+        })
     }
 
     /// ``jdot_qd`` for every row of ``q``, ``qd`` (N, n): (N, 6).
@@ -784,14 +788,9 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6, |r, ws, [q, qd], o| {
-            o.copy_from_slice(lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[6], |r, ws, [q, qd], o| {
+            put(o, lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice())
+        })
     }
 
     /// ``rnea`` for every row of ``q``, ``qd``, ``qdd`` (N, n): (N, n).
@@ -802,50 +801,26 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let (_, qdd) = rows(qdd, "qdd", n, Some(("q", rows_n)))?;
-        let inputs = [(&q[..], n), (&qd[..], n), (&qdd[..], n)];
-        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, qdd], o| {
-            o.copy_from_slice(lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd"), (qdd, "qdd")], &[self.dof], |r, ws, [q, qd, qdd], o| {
+            put(o, lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice())
+        })
     }
 
     /// ``bias`` for every row of ``q``, ``qd`` (N, n): (N, n).
     fn bias_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], n, |r, ws, [q, qd], o| {
-            o.copy_from_slice(lwa4_kin::bias(r, ws, q, qd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[self.dof], |r, ws, [q, qd], o| {
+            put(o, lwa4_kin::bias(r, ws, q, qd)?.as_slice())
+        })
     }
 
     /// ``gravity`` for every row of ``q`` (N, n): (N, n).
     fn gravity_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::gravity(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| put(o, lwa4_kin::gravity(r, ws, q)?.as_slice()))
     }
 
     /// ``mass_matrix`` for every row of ``q`` (N, n): (N, n, n).
     fn mass_matrix_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n * n, |r, ws, [q], o| {
-            write_matrix(lwa4_kin::crba(r, ws, q)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof, self.dof], |r, ws, [q], o| put_matrix(o, lwa4_kin::crba(r, ws, q)?))
     }
 
     /// ``forward_dynamics`` (the articulated-body algorithm) for every row of ``q``, ``qd``,
@@ -857,16 +832,9 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let (_, tau) = rows(tau, "tau", n, Some(("q", rows_n)))?;
-        let inputs = [(&q[..], n), (&qd[..], n), (&tau[..], n)];
-        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, tau], o| {
-            o.copy_from_slice(lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd"), (tau, "tau")], &[self.dof], |r, ws, [q, qd, tau], o| {
+            put(o, lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice())
+        })
     }
 
     /// ``kinetic_energy`` for every row of ``q``, ``qd`` (N, n): (N,).
@@ -876,47 +844,43 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 1, |r, ws, [q, qd], o| {
-            o[0] = lwa4_kin::kinetic_energy(r, ws, q, qd)?;
-            Ok(())
-        })?;
-        array_out(py, &[rows_n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[], |r, ws, [q, qd], o| {
+            put(o, &[lwa4_kin::kinetic_energy(r, ws, q, qd)?])
+        })
     }
 
     /// ``manipulability`` for every row of ``q`` (N, n): (N,).
     fn manipulability_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 1, |r, ws, [q], o| {
-            o[0] = lwa4_kin::manipulability(r, ws, q)?;
-            Ok(())
-        })?;
-        array_out(py, &[rows_n], out)
+        self.batch(py, [(q, "q")], &[], |r, ws, [q], o| put(o, &[lwa4_kin::manipulability(r, ws, q)?]))
     }
 
     /// ``manipulability_gradient`` for every row of ``q`` (N, n): (N, n). Raises
     /// ``lwa4.SingularError`` naming the first singular row.
     fn manipulability_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| {
+            put(o, lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice())
+        })
     }
 
     /// ``det_jjt_gradient`` for every row of ``q`` (N, n): (N, n).
     fn det_jjt_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| {
+            put(o, lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice())
+        })
     }
+}
+
+/// Writes one batch row's result (so that a batch closure is one expression).
+fn put(o: &mut [f64], v: &[f64]) -> Result<(), KinError> {
+    o.copy_from_slice(v);
+    Ok(())
+}
+
+/// Writes one batch row's matrix result, row-major.
+fn put_matrix<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    o: &mut [f64],
+    m: &Matrix<f64, R, C, S>,
+) -> Result<(), KinError> {
+    write_matrix(m, o);
+    Ok(())
 }

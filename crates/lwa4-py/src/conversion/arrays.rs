@@ -161,6 +161,21 @@ pub fn rows(
     Ok((rows, data))
 }
 
+/// Reads the `K` `(N, n)` inputs of one batch call, in order, by [`rows`]: the first
+/// sets `N` and every later one must have as many rows (its message names the first).
+/// Returns `(N, data)`.
+pub fn rows_all<const K: usize>(inputs: [(&Bound<'_, PyAny>, &str); K], n: usize) -> PyResult<(usize, [Vec<f64>; K])> {
+    let mut out: [Vec<f64>; K] = std::array::from_fn(|_| Vec::new());
+    let mut rows_n = 0;
+    for (k, (ob, what)) in inputs.iter().enumerate() {
+        let like = if k == 0 { None } else { Some((inputs[0].1, rows_n)) };
+        let (m, data) = rows(ob, what, n, like)?;
+        rows_n = m;
+        out[k] = data;
+    }
+    Ok((rows_n, out))
+}
+
 /// A new 1-D array holding `s`.
 pub fn vec_out<'py>(py: Python<'py>, s: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, s)
