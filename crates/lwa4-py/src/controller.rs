@@ -361,6 +361,20 @@ impl PyController {
             }
         }
     }
+
+    /// The body of ``step`` and ``torque``: reads ``q``, ``qd`` (n,), runs one control step
+    /// at ``t`` ([`Self::with_ctrl`]) and hands its output to `f`.
+    fn step_then<T>(
+        &self,
+        t: f64,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        f: impl FnOnce(&StepOutput) -> PyResult<T>,
+    ) -> PyResult<T> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ctrl(|c| f(c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?))
+    }
 }
 
 /// Every field of a step's output as a dict (arrays are new float64 arrays; the keys are
@@ -488,12 +502,7 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<(Vector1<'py>, Bound<'py, PyDict>)> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ctrl(|c| {
-            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
-            Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?))
-        })
+        self.step_then(t, q, qd, |out| Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?)))
     }
 
     /// The torque of ``step`` alone (n,), without the diagnostics dict.
@@ -504,12 +513,7 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ctrl(|c| {
-            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
-            Ok(vec_out(py, out.tau.as_slice()))
-        })
+        self.step_then(t, q, qd, |out| Ok(vec_out(py, out.tau.as_slice())))
     }
 
     /// ``torque`` for every row: times ``t`` (N,), ``q`` and ``qd`` (N, n); returns

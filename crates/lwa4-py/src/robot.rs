@@ -88,6 +88,25 @@ impl PyRobot {
         }
     }
 
+    /// The body of the per-call methods: reads the `(n,)` inputs in order ([`vector`]; the
+    /// first bad one raises), then runs `f(robot, ws, inputs)` with [`Self::with_ws`].
+    fn call<const K: usize, T>(
+        &self,
+        inputs: [(&Bound<'_, PyAny>, &str); K],
+        f: impl FnOnce(&Robot, &mut Workspace, [&[f64]; K]) -> Result<T, KinError>,
+    ) -> PyResult<T> {
+        let mut failed = None;
+        let read = inputs.map(|(ob, what)| match failed {
+            Some(_) => None,
+            None => vector(ob, what, self.dof).map_err(|e| failed = Some(e)).ok(),
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        let slices = read.each_ref().map(|v| v.as_ref().map_or(&[][..], |v| v.as_slice()));
+        self.with_ws(|r, ws| f(r, ws, slices).map_err(kin_err))
+    }
+
     /// The body of every `*_batch` method: reads the `(N, n)` inputs in order (the first
     /// sets N, [`rows_all`]), runs `f(robot, ws, rows, out)` on every row ([`batch::run`])
     /// and returns the results shaped `(N, *row_shape)` (`&[]`: one float a row).
@@ -447,14 +466,14 @@ impl PyRobot {
     }
 
     // ------------------------------------------------------------------- kinematics
+    //
+    // Deliberate repetition (kinematics, dynamics, measures): pyo3 needs one method per
+    // Python name, each with its own signature and docstring; what they share (reading the
+    // inputs, the workspace, the error mapping) is `PyRobot::call`.
 
     /// World position (3,) of the tool point (thesis eq. 4.7), m.
     fn tool_position<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let p = lwa4_kin::tool_position(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, p.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::tool_position(r, ws, q)?.as_slice())))
     }
 
     /// World poses of the base and every link frame: (n + 1, 4, 4) homogeneous matrices,
@@ -496,11 +515,8 @@ impl PyRobot {
     /// ``J̇ q̇`` (6,): the tool's classical linear acceleration and link n's angular
     /// acceleration when q̈ = 0 (computed by an acceleration pass, not from J̇).
     fn jdot_qd<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let a = lwa4_kin::tool_jdot_qd(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, a.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice()))
         })
     }
 
@@ -548,42 +564,26 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        let qdd = vector(qdd, "qdd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let tau = lwa4_kin::rnea(r, ws, q.as_slice(), qd.as_slice(), qdd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, tau.as_slice()))
+        self.call([(q, "q"), (qd, "qd"), (qdd, "qdd")], |r, ws, [q, qd, qdd]| {
+            Ok(vec_out(py, lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice()))
         })
     }
 
     /// Nonlinear effects C(q, q̇) q̇ + G(q) (n,) = ``rnea(q, qd, 0)``.
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let b = lwa4_kin::bias(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, b.as_slice()))
-        })
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| Ok(vec_out(py, lwa4_kin::bias(r, ws, q, qd)?.as_slice())))
     }
 
     /// Coriolis and centrifugal torques C(q, q̇) q̇ (n,), without gravity.
     fn coriolis<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let c = lwa4_kin::coriolis(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, c.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::coriolis(r, ws, q, qd)?.as_slice()))
         })
     }
 
     /// Gravity torques G(q) (n,), N·m (thesis eq. 4.32): the torques that hold the arm still.
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::gravity(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::gravity(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative of the gravity torques, Ġ = (∂G/∂q) q̇ (n,).
@@ -593,11 +593,8 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::gravity_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::gravity_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
@@ -619,44 +616,32 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        let tau = vector(tau, "tau", self.dof)?;
-        self.with_ws(|r, ws| {
-            let a = lwa4_kin::forward_dynamics(r, ws, q.as_slice(), qd.as_slice(), tau.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, a.as_slice()))
+        self.call([(q, "q"), (qd, "qd"), (tau, "tau")], |r, ws, [q, qd, tau]| {
+            Ok(vec_out(py, lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice()))
         })
     }
 
     /// Kinetic energy ½ q̇ᵀ M(q) q̇, J.
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::kinetic_energy(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| lwa4_kin::kinetic_energy(r, ws, q, qd))
     }
 
     /// Potential energy −Σ m_k gᵀ c_k, J (zero at the base height; ∂P/∂q = G(q)).
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::potential_energy(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::potential_energy(r, ws, q))
     }
 
     // --------------------------------------------------------------------- measures
 
     /// Manipulability w = √det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.27).
     fn manipulability(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::manipulability(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::manipulability(r, ws, q))
     }
 
     /// Analytic gradient ∂w/∂q (n,) of the manipulability, from the kinematic Hessian.
     /// Raises ``lwa4.SingularError`` where w = 0 (use ``det_jjt_gradient`` there).
     fn manipulability_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::manipulability_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative d/dt ∂w/∂q (n,) at (q, q̇). Raises ``lwa4.SingularError`` where w = 0.
@@ -666,27 +651,19 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::manipulability_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::manipulability_gradient_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
     /// det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.29 without its gain).
     fn det_jjt(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::det_jjt(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::det_jjt(r, ws, q))
     }
 
     /// Analytic gradient ∂det(J Jᵀ)/∂q (n,), defined everywhere.
     fn det_jjt_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::det_jjt_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative d/dt ∂det(J Jᵀ)/∂q (n,) at (q, q̇).
@@ -696,11 +673,8 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::det_jjt_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::det_jjt_gradient_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
