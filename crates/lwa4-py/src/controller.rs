@@ -33,8 +33,8 @@ use pyo3::types::PyDict;
 
 use crate::batch;
 use crate::conversion::{
-    any_vector, array_out, enum_arg, enum_name, gain, gain_out, pinv_policy, points, rows_all, tagged_field, vec_out,
-    vec3, vector,
+    any_vector, array_out, enum_arg, enum_name, gain, gain_out, list_of, pinv_policy, points, rows_all, tagged_field,
+    vec_out, vec3, vector,
 };
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
@@ -224,18 +224,7 @@ impl PyPathTrajectory {
     #[pyo3(signature = (start, segments, t0=0.0))]
     fn new(start: &Bound<'_, PyAny>, segments: &Bound<'_, PyAny>, t0: f64) -> PyResult<PyClassInitializer<Self>> {
         let start = vec3(start, "start")?;
-        let mut segs = Vec::new();
-        for (i, s) in segments
-            .try_iter()
-            .map_err(|_| error::input("segments: expected a list of lwa4.PathSegment".into()))?
-            .enumerate()
-        {
-            let s = s?;
-            let seg = s
-                .cast::<PyPathSegment>()
-                .map_err(|_| error::input(format!("segments[{i}]: expected an lwa4.PathSegment")))?;
-            segs.push(seg.get().seg);
-        }
+        let segs = list_of(segments, "segments", "PathSegment", false, |s: &Bound<'_, PyPathSegment>| s.get().seg)?;
         let path = Path::new(start, t0, &segs).map_err(ctrl_err)?;
         Ok(PyClassInitializer::from(trajectory(path.clone())).add_subclass(PyPathTrajectory { path }))
     }
@@ -469,18 +458,7 @@ impl PyController {
         if let Some(list) = clearance
             && !list.is_none()
         {
-            let mut spheres = Vec::new();
-            for (i, s) in list
-                .try_iter()
-                .map_err(|_| error::input("clearance: expected a list of lwa4.Sphere".into()))?
-                .enumerate()
-            {
-                let s = s?;
-                let s = s
-                    .cast::<PySphere>()
-                    .map_err(|_| error::input(format!("clearance[{i}]: expected an lwa4.Sphere")))?;
-                spheres.push(s.get().spec.clone());
-            }
+            let spheres = list_of(list, "clearance", "Sphere", false, |s: &Bound<'_, PySphere>| s.get().spec.clone())?;
             spec.clearance = Some(SceneSpec { spheres, link_radius: clearance_link_radius });
         }
         let r = robot.model();

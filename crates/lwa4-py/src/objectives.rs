@@ -29,7 +29,7 @@ use nalgebra::DVector;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::conversion::{any_vector, enum_name, escape_law, from_py, scalar, to_py, vec_out, vec3, vector};
+use crate::conversion::{any_vector, enum_name, escape_law, from_py, list_of, scalar, to_py, vec_out, vec3, vector};
 use crate::error::{self, ctrl_err};
 use crate::robot::PyRobot;
 
@@ -400,19 +400,7 @@ impl Obstacles {
         influence: Option<f64>,
         safety: Option<f64>,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let mut list = Vec::new();
-        for (i, s) in
-            spheres.try_iter().map_err(|_| error::input("spheres: expected a list of lwa4.Sphere".into()))?.enumerate()
-        {
-            let s = s?;
-            let sphere = s.cast::<PySphere>().map_err(|_| {
-                error::input(format!(
-                    "spheres[{i}]: expected an lwa4.Sphere, got {}",
-                    s.get_type().name().map(|n| n.to_string()).unwrap_or_default()
-                ))
-            })?;
-            list.push(sphere.get().spec.clone());
-        }
+        let list = list_of(spheres, "spheres", "Sphere", true, |s: &Bound<'_, PySphere>| s.get().spec.clone())?;
         let law = match (law, influence, safety) {
             (None, None, None) => EscapeLaw::default(),
             (name, influence, safety) => {

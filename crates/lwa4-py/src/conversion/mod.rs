@@ -27,3 +27,30 @@ use pyo3::prelude::*;
 pub(crate) fn type_name(ob: &Bound<'_, PyAny>) -> String {
     ob.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into())
 }
+
+/// Reads the list (any iterable) argument `what` of `lwa4.{class}` objects, `f` taking
+/// what the caller keeps of each. Errors (`lwa4.InputError`): `{what}: expected a list of
+/// lwa4.{class}`, and `{what}[i]: expected an lwa4.{class}`, followed by `, got {type}`
+/// when `name_got`.
+pub(crate) fn list_of<T: pyo3::type_object::PyTypeCheck, R>(
+    ob: &Bound<'_, PyAny>,
+    what: &str,
+    class: &str,
+    name_got: bool,
+    f: impl Fn(&Bound<'_, T>) -> R,
+) -> PyResult<Vec<R>> {
+    let items = ob.try_iter().map_err(|_| crate::error::input(format!("{what}: expected a list of lwa4.{class}")))?;
+    let mut out = Vec::new();
+    for (i, item) in items.enumerate() {
+        let item = item?;
+        let t = item.cast::<T>().map_err(|_| {
+            let got = match name_got {
+                true => format!(", got {}", item.get_type().name().map(|n| n.to_string()).unwrap_or_default()),
+                false => String::new(),
+            };
+            crate::error::input(format!("{what}[{i}]: expected an lwa4.{class}{got}"))
+        })?;
+        out.push(f(t));
+    }
+    Ok(out)
+}
