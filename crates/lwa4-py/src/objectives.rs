@@ -280,55 +280,53 @@ fn py_bool(b: bool) -> &'static str {
     if b { "True" } else { "False" }
 }
 
+/// One objective class whose only parameter is the gain ``k``: its `#[pyclass]`, ``__new__``
+/// (``k`` defaulting to `$default`, shown as `$text_sig`) and ``k`` getter (`$k_doc`).
+/// Deliberate: pyo3 needs a struct and a `#[pymethods]` block per Python class, so the
+/// four gain-only classes are written by this one macro.
+macro_rules! gain_objective {
+    ($(#[doc = $doc:literal])* $ty:ident, $name:literal, $default:ident, $text_sig:literal, $k_doc:literal) => {
+        $(#[doc = $doc])*
+        #[pyclass(module = "lwa4.objectives", name = $name, extends = PyObjective, frozen)]
+        pub struct $ty;
+
+        #[pymethods]
+        impl $ty {
+            #[new]
+            #[pyo3(signature = (k=$default), text_signature = $text_sig)]
+            fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
+                Ok(PyClassInitializer::from(base(ObjectiveSpec::$ty { k })?).add_subclass($ty))
+            }
+
+            #[doc = $k_doc]
+            #[getter]
+            fn k(slf: PyRef<'_, Self>) -> f64 {
+                match slf.as_super().spec {
+                    ObjectiveSpec::$ty { k } => k,
+                    _ => f64::NAN,
+                }
+            }
+        }
+    };
+}
+
 fn base(spec: ObjectiveSpec) -> PyResult<PyObjective> {
     PyObjective::checked(spec)
 }
 
-/// Joint-motion minimisation (thesis §5.5.1): ``g = 0``, so the subtask damps the
-/// null-space velocity. ``k`` is the thesis's (inert) gain, recorded only.
-#[pyclass(module = "lwa4.objectives", name = "JointMotion", extends = PyObjective, frozen)]
-pub struct JointMotion;
-
-#[pymethods]
-impl JointMotion {
-    #[new]
-    #[pyo3(signature = (k=THESIS_OBJECTIVE_GAIN), text_signature = "(k=50.0)")]
-    fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
-        Ok(PyClassInitializer::from(base(ObjectiveSpec::JointMotion { k })?).add_subclass(JointMotion))
-    }
-
-    /// The recorded gain (no effect on the control law).
-    #[getter]
-    fn k(slf: PyRef<'_, Self>) -> f64 {
-        match slf.as_super().spec {
-            ObjectiveSpec::JointMotion { k } => k,
-            _ => f64::NAN,
-        }
-    }
+gain_objective! {
+    /// Joint-motion minimisation (thesis §5.5.1): ``g = 0``, so the subtask damps the
+    /// null-space velocity. ``k`` is the thesis's (inert) gain, recorded only.
+    JointMotion, "JointMotion", THESIS_OBJECTIVE_GAIN, "(k=50.0)",
+    "The recorded gain (no effect on the control law)."
 }
 
-/// Singularity avoidance (thesis §5.5.2, eq. 5.29): ``f = k det(J Jᵀ)``, ``g = +∇f``
-/// keeps the manipulability ``w = √det(J Jᵀ)`` up (``f`` is ``k w²``, not ``w``). Scenario
-/// name ``"singularity"``; ``Manipulability`` is its deprecated old name.
-#[pyclass(module = "lwa4.objectives", name = "Singularity", extends = PyObjective, frozen)]
-pub struct Singularity;
-
-#[pymethods]
-impl Singularity {
-    #[new]
-    #[pyo3(signature = (k=THESIS_OBJECTIVE_GAIN), text_signature = "(k=50.0)")]
-    fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
-        Ok(PyClassInitializer::from(base(ObjectiveSpec::Singularity { k })?).add_subclass(Singularity))
-    }
-
-    /// The gain ``k``.
-    #[getter]
-    fn k(slf: PyRef<'_, Self>) -> f64 {
-        match slf.as_super().spec {
-            ObjectiveSpec::Singularity { k } => k,
-            _ => f64::NAN,
-        }
-    }
+gain_objective! {
+    /// Singularity avoidance (thesis §5.5.2, eq. 5.29): ``f = k det(J Jᵀ)``, ``g = +∇f``
+    /// keeps the manipulability ``w = √det(J Jᵀ)`` up (``f`` is ``k w²``, not ``w``). Scenario
+    /// name ``"singularity"``; ``Manipulability`` is its deprecated old name.
+    Singularity, "Singularity", THESIS_OBJECTIVE_GAIN, "(k=50.0)",
+    "The gain ``k``."
 }
 
 /// Static impact force (thesis §5.5.3, eq. 5.34): ``f = k uᵀ J Jᵀ u``; ``maximize=True``
@@ -466,50 +464,18 @@ impl Obstacles {
     }
 }
 
-/// Joint-limit avoidance (thesis ch. 7): ``f = −k Σ((q_i − q̄_i)/(q_max,i − q_min,i))²``,
-/// ``g = +∇f``; the limits are the robot's (a robot without any raises when the
-/// controller is built).
-#[pyclass(module = "lwa4.objectives", name = "JointLimits", extends = PyObjective, frozen)]
-pub struct JointLimits;
-
-#[pymethods]
-impl JointLimits {
-    #[new]
-    #[pyo3(signature = (k=DEFAULT_OBJECTIVE_GAIN), text_signature = "(k=1.0)")]
-    fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
-        Ok(PyClassInitializer::from(base(ObjectiveSpec::JointLimits { k })?).add_subclass(JointLimits))
-    }
-
-    /// The gain ``k``.
-    #[getter]
-    fn k(slf: PyRef<'_, Self>) -> f64 {
-        match slf.as_super().spec {
-            ObjectiveSpec::JointLimits { k } => k,
-            _ => f64::NAN,
-        }
-    }
+gain_objective! {
+    /// Joint-limit avoidance (thesis ch. 7): ``f = −k Σ((q_i − q̄_i)/(q_max,i − q_min,i))²``,
+    /// ``g = +∇f``; the limits are the robot's (a robot without any raises when the
+    /// controller is built).
+    JointLimits, "JointLimits", DEFAULT_OBJECTIVE_GAIN, "(k=1.0)",
+    "The gain ``k``."
 }
 
-/// Potential-energy minimisation (thesis ch. 7): ``f = −k P(q)``, ``g = −k G(q)``.
-#[pyclass(module = "lwa4.objectives", name = "PotentialEnergy", extends = PyObjective, frozen)]
-pub struct PotentialEnergy;
-
-#[pymethods]
-impl PotentialEnergy {
-    #[new]
-    #[pyo3(signature = (k=DEFAULT_OBJECTIVE_GAIN), text_signature = "(k=1.0)")]
-    fn new(k: f64) -> PyResult<PyClassInitializer<Self>> {
-        Ok(PyClassInitializer::from(base(ObjectiveSpec::PotentialEnergy { k })?).add_subclass(PotentialEnergy))
-    }
-
-    /// The gain ``k``.
-    #[getter]
-    fn k(slf: PyRef<'_, Self>) -> f64 {
-        match slf.as_super().spec {
-            ObjectiveSpec::PotentialEnergy { k } => k,
-            _ => f64::NAN,
-        }
-    }
+gain_objective! {
+    /// Potential-energy minimisation (thesis ch. 7): ``f = −k P(q)``, ``g = −k G(q)``.
+    PotentialEnergy, "PotentialEnergy", DEFAULT_OBJECTIVE_GAIN, "(k=1.0)",
+    "The gain ``k``."
 }
 
 /// A weighted sum ``Σ w_i f_i`` (``g = Σ w_i g_i``) of ``[(weight, objective), ...]``

@@ -313,6 +313,9 @@ impl PyScenario {
     }
 
     // ------------------------------------------------------------------ attributes
+    //
+    // Deliberate repetition: pyo3 needs a getter and a setter per property, each with its
+    // own docstring and type; every setter is one call of `PyScenario::set` (one rule).
 
     /// Name (the output directory and plot titles).
     #[getter]
@@ -600,6 +603,9 @@ fn pathlib<'py>(py: Python<'py>, p: &std::path::Path) -> PyResult<Bound<'py, PyA
 
 #[pymethods]
 impl PyRun {
+    // Deliberate repetition: pyo3 needs one getter per array property (each its docstring);
+    // every one is a call of `PyRun::array`.
+
     /// Sample times (N,), s.
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
