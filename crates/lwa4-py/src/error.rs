@@ -74,37 +74,47 @@ create_exception!(
 /// Adds the exception classes to the module (called from the module initialiser).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    m.add("Error", py.get_type::<Error>())?;
-    m.add("DimensionError", py.get_type::<DimensionError>())?;
-    m.add("NonFiniteError", py.get_type::<NonFiniteError>())?;
-    m.add("InputError", py.get_type::<InputError>())?;
-    m.add("UrdfError", py.get_type::<UrdfError>())?;
-    m.add("UnknownLinkError", py.get_type::<UnknownLinkError>())?;
-    m.add("ModelError", py.get_type::<ModelError>())?;
-    m.add("InertiaError", py.get_type::<InertiaError>())?;
-    m.add("ParameterError", py.get_type::<ParameterError>())?;
-    m.add("SingularError", py.get_type::<SingularError>())?;
-    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
-    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    macro_rules! add {
+        ($($class:ident),*) => {
+            $(m.add(stringify!($class), py.get_type::<$class>())?;)*
+        };
+    }
+    add!(
+        Error,
+        DimensionError,
+        NonFiniteError,
+        InputError,
+        UrdfError,
+        UnknownLinkError,
+        ModelError,
+        InertiaError,
+        ParameterError,
+        SingularError,
+        ScenarioError,
+        SimulationError
+    );
     Ok(())
 }
 
 /// Maps a `lwa4_kin` error to its Python class; the message is the Rust error's text.
 pub fn kin_err(e: KinError) -> PyErr {
-    kin_err_prefixed(e, "")
+    classed(e, "", kin_class)
 }
 
 /// [`kin_err`] for row `row` of a batch call: the message starts with `row {row}: `.
 pub fn kin_err_at(e: KinError, row: usize) -> PyErr {
-    kin_err_prefixed(e, &format!("row {row}: "))
+    classed(e, &format!("row {row}: "), kin_class)
 }
 
-fn kin_err_prefixed(e: KinError, prefix: &str) -> PyErr {
+/// The error `e` as its Python class (`class`), with the message `{prefix}{e}`: the one
+/// body of every `*_err` and `*_err_at` here.
+fn classed<E: std::fmt::Display>(e: E, prefix: &str, class: fn(&E, String) -> PyErr) -> PyErr {
     let msg = format!("{prefix}{e}");
-    kin_class(&e, msg)
+    class(&e, msg)
 }
 
-/// The class of a `KinError`, raised with the message `msg`.
+/// The class of a `KinError`, raised with the message `msg`. Deliberate repetition (with
+/// `ctrl_class`, `sim_class`): one table per error enum, each variant named on its own.
 fn kin_class(e: &KinError, msg: String) -> PyErr {
     match e {
         KinError::DimensionMismatch { .. } | KinError::WorkspaceMismatch { .. } => DimensionError::new_err(msg),
@@ -126,14 +136,12 @@ fn kin_class(e: &KinError, msg: String) -> PyErr {
 
 /// Maps a `lwa4_ctrl` error to its Python class; the message is the Rust error's text.
 pub fn ctrl_err(e: CtrlError) -> PyErr {
-    let msg = e.to_string();
-    ctrl_class(&e, msg)
+    classed(e, "", ctrl_class)
 }
 
 /// [`ctrl_err`] for row `row` of a batch call: the message starts with `row {row}: `.
 pub fn ctrl_err_at(e: CtrlError, row: usize) -> PyErr {
-    let msg = format!("row {row}: {e}");
-    ctrl_class(&e, msg)
+    classed(e, &format!("row {row}: "), ctrl_class)
 }
 
 /// The class of a `CtrlError`, raised with the message `msg`.
@@ -154,14 +162,12 @@ fn ctrl_class(e: &CtrlError, msg: String) -> PyErr {
 
 /// Maps a `lwa4_sim` error to its Python class; the message is the Rust error's text.
 pub fn sim_err(e: SimError) -> PyErr {
-    let msg = e.to_string();
-    sim_class(&e, msg)
+    classed(e, "", sim_class)
 }
 
 /// [`sim_err`] for item `i` of a `run_many` call: the message starts with `item {i}: `.
 pub fn sim_err_at(e: SimError, i: usize) -> PyErr {
-    let msg = format!("item {i}: {e}");
-    sim_class(&e, msg)
+    classed(e, &format!("item {i}: "), sim_class)
 }
 
 fn sim_class(e: &SimError, msg: String) -> PyErr {
