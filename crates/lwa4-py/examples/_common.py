@@ -48,3 +48,20 @@ def save(fig: plt.Figure, args: argparse.Namespace, name: str) -> Path:
     plt.close(fig)
     print(path)
     return path
+
+
+def panels(args: argparse.Namespace, name: str, ylabel: str, lines, caption, **legend) -> Path:
+    """The one-panel-per-run figure (thesis Figs. 6.4–6.6, ...): every ``(y, label)`` of
+    ``lines(run)`` against ``run.t``, the panel titled with the run and ``caption(run)``;
+    ``legend`` goes to ``ax.legend`` (upper right). Saved as ``name``."""
+    results = runs(args)
+    fig, axes = plt.subplots(len(results), 1, figsize=(8, 2.8 * len(results)), sharex=True, squeeze=False)
+    for ax, run in zip(axes[:, 0], results):
+        for y, label in lines(run):
+            ax.plot(run.t, y, label=label)
+        ax.set_title(f"{title(run)}: {caption(run)}", fontsize=9)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", **legend)
+    axes[-1, 0].set_xlabel("t (s)")
+    return save(fig, args, name)

@@ -18,6 +18,7 @@ import pytest
 
 import lwa4
 from lwa4 import objectives as ob
+from no_panic import no_panic
 
 Q0 = np.array(lwa4.LWA4_Q0)
 Z7 = np.zeros(7)
@@ -443,7 +444,6 @@ def test_step_input_errors(r, traj):
 # ---------------------------------------------------------------- garbage sweep
 
 GARBAGE = [None, "x", 1.5, -3, True, [], [1, 2, 3], np.zeros(7) + 1j, np.full(7, np.nan), np.zeros((7, 7)), object(), {"a": 1}, float("inf")]
-ERRORS = (ValueError, TypeError, OSError, OverflowError)
 
 
 def _call_all(fn, good: list) -> None:
@@ -451,12 +451,7 @@ def _call_all(fn, good: list) -> None:
         for junk in GARBAGE:
             args = list(good)
             args[pos] = junk
-            try:
-                fn(*args)
-            except ERRORS:
-                pass
-            except BaseException as e:  # PanicException is a BaseException
-                pytest.fail(f"{fn}{tuple(type(a).__name__ for a in args)} raised {type(e).__name__}: {e}")
+            no_panic(f"{fn}{tuple(type(a).__name__ for a in args)}", fn, *args)
 
 
 def test_no_panic_on_garbage(r, traj):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import lwa4
+from no_panic import no_panic
 
 Q0 = np.array(lwa4.LWA4_Q0)
 Z7 = np.zeros(7)
@@ -334,8 +335,6 @@ GARBAGE = [
     float("inf"),
 ]
 
-ERRORS = (ValueError, TypeError, OSError, OverflowError)
-
 
 def _methods():
     r = lwa4.Robot.lwa4()
@@ -361,9 +360,4 @@ def test_no_panic_on_garbage(name):
             for batch in (False, True):
                 if batch and name.endswith("_batch"):
                     args = [np.atleast_2d(a) if isinstance(a, np.ndarray) and a is not junk else a for a in args]
-                try:
-                    method(*args)
-                except ERRORS:
-                    pass
-                except BaseException as e:  # PanicException is a BaseException
-                    pytest.fail(f"{name}{tuple(type(a).__name__ for a in args)} raised {type(e).__name__}: {e}")
+                no_panic(f"{name}{tuple(type(a).__name__ for a in args)}", method, *args)

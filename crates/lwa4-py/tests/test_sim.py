@@ -13,16 +13,18 @@ import copy
 import inspect
 import json
 import math
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import lwa4
+from gil_window import ticks_during
 from lwa4 import objectives as ob
+from no_panic import no_panic
 
+# Deliberate repetition of lwa4_sim::BUILTIN: the expected list, spelled out in the
+# thesis's order, is what test_scenarios_lists_the_builtins checks lwa4.scenarios() against.
 BUILTIN = [
     "free_motion",
     "joint_motion_min",
@@ -104,22 +106,7 @@ def test_run_many_equals_sequential_runs():
 def test_run_many_releases_the_gil():
     """While run_many runs in a worker thread, the main thread keeps running Python (as
     test_threads does for the batch calls)."""
-    window: list[float] = []
-
-    def work():
-        window.append(time.perf_counter())
-        lwa4.run_many(["joint_motion_min"] * 4, duration=4.0)
-        window.append(time.perf_counter())
-
-    ticks: list[float] = []
-    t = threading.Thread(target=work)
-    t.start()
-    while t.is_alive():
-        ticks.append(time.perf_counter())
-        time.sleep(0.0005)
-    t.join()
-    start, end = window
-    inside = [x for x in ticks if start < x < end]
+    start, end, inside = ticks_during(lambda: lwa4.run_many(["joint_motion_min"] * 4, duration=4.0), pause=0.0005)
     assert end - start > 0.01
     assert len(inside) >= 5, f"{len(inside)} ticks inside a {end - start:.3f} s call"
 
@@ -333,15 +320,11 @@ def test_no_panic_on_garbage(tmp_path, monkeypatch):
     for key in lwa4.Scenario.OVERRIDES:
         for junk in GARBAGE:
             for target in ("setattr", "override"):
-                try:
-                    if target == "setattr":
-                        setattr(s.copy(), key, junk)
-                    else:
-                        lwa4.run(s, duration=0.02, **{key: junk})
-                except (ValueError, TypeError, OSError, OverflowError):
-                    pass
-                except BaseException as e:  # PanicException is a BaseException
-                    pytest.fail(f"{target} {key}={junk!r} raised {type(e).__name__}: {e}")
+                if target == "setattr":
+                    no_panic(f"{target} {key}={junk!r}", setattr, s.copy(), key, junk)
+                else:
+                    # A lambda: for key "duration" the call itself raises TypeError (twice given).
+                    no_panic(f"{target} {key}={junk!r}", lambda: lwa4.run(s, duration=0.02, **{key: junk}))
     run = lwa4.run("free_motion", duration=0.05)
     calls = [
         (lwa4.run, 1),
@@ -360,12 +343,7 @@ def test_no_panic_on_garbage(tmp_path, monkeypatch):
     ]
     for fn, nargs in calls:
         for junk in GARBAGE:
-            try:
-                fn(*([junk] * nargs))
-            except (ValueError, TypeError, OSError, OverflowError):
-                pass
-            except BaseException as e:
-                pytest.fail(f"{fn}({junk!r}) raised {type(e).__name__}: {e}")
+            no_panic(f"{fn}({junk!r})", fn, *([junk] * nargs))
     public = {n for n, _ in inspect.getmembers(lwa4.Run) if not n.startswith("_") and callable(getattr(run, n))}
     assert public == {"metrics_table", "plot", "save", "save_mcap"}
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import numpy as np
 
 import lwa4
+from gil_window import ticks_during
 
 
 def test_batch_releases_the_gil():
@@ -19,21 +19,8 @@ def test_batch_releases_the_gil():
     """
     r = lwa4.Robot.lwa4()
     qs = np.random.default_rng(0).uniform(-3, 3, (100_000, 7))
-    window: list[float] = []
-
-    def work():
-        window.append(time.perf_counter())
-        r.mass_matrix_batch(qs)
-        window.append(time.perf_counter())
-
-    ticks: list[float] = []
-    t = threading.Thread(target=work)
-    t.start()
-    while t.is_alive():
-        ticks.append(time.perf_counter())
-    t.join()
-    start, end = window
-    inside = sum(1 for x in ticks if start < x < end)
+    start, end, ticks = ticks_during(lambda: r.mass_matrix_batch(qs))
+    inside = len(ticks)
     assert end - start > 0.02, "the batch was too short to tell"
     assert inside > 100, f"only {inside} main-thread iterations during a {end - start:.3f} s batch: GIL held?"
 

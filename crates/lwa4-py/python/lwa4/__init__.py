@@ -67,6 +67,8 @@ from lwa4._lwa4 import (
     scenarios as scenarios,
 )
 
+# Deliberate repetition: type checkers read ``__all__`` only as a literal list, so it
+# names again what the import above brings in (and overlaps ``_lwa4.pyi``'s own list).
 __all__ = [
     "LWA4_Q0",
     "LWA4_TOOL",

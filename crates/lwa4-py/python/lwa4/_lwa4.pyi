@@ -5,6 +5,10 @@ Checked against the built module by ``python -m mypy.stubtest lwa4 lwa4._lwa4``
 (``ArrayLike``); outputs are new C-ordered float64 arrays.
 """
 
+# Deliberate repetition: a stub lists every method, property and class with its own
+# signature (stubtest checks each against the module), so the per-call and ``*_batch``
+# methods, the property pairs and the gain-only objectives repeat their shape here.
+
 import os
 import pathlib
 from collections.abc import Sequence
