@@ -50,6 +50,11 @@ def save(fig: plt.Figure, args: argparse.Namespace, name: str) -> Path:
     return path
 
 
+def joints(values, symbol: str):
+    """The ``lines`` of a per-joint series ``values`` (N, n): ``(column, f"{symbol}{i + 1}")``."""
+    return ((values[:, i], f"{symbol}{i + 1}") for i in range(values.shape[1]))
+
+
 def panels(args: argparse.Namespace, name: str, ylabel: str, lines, caption, **legend) -> Path:
     """The one-panel-per-run figure (thesis Figs. 6.4–6.6, ...): every ``(y, label)`` of
     ``lines(run)`` against ``run.t``, the panel titled with the run and ``caption(run)``;

@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
-from _common import panels, parse
+from _common import joints, panels, parse
 
 args = parse(__doc__, ["free_motion", "joint_motion_min"])
-panels(
-    args,
-    "joint_velocities",
-    "q̇ (rad/s)",
-    lambda run: ((run.qd[:, i], f"q̇{i + 1}") for i in range(run.qd.shape[1])),
-    lambda run: f"max ‖q̇‖ = {run.metrics['max_joint_speed']['overall']:.3f} rad/s",
-    fontsize=7,
-    ncol=4,
-)
+caption = lambda run: f"max ‖q̇‖ = {run.metrics['max_joint_speed']['overall']:.3f} rad/s"  # noqa: E731
+panels(args, "joint_velocities", "q̇ (rad/s)", lambda run: joints(run.qd, "q̇"), caption, fontsize=7, ncol=4)

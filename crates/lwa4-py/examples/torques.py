@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
-from _common import panels, parse
+from _common import joints, panels, parse
 
 args = parse(__doc__, ["free_motion", "impact_max"])
-panels(
-    args,
-    "torques",
-    "τ (N·m)",
-    lambda run: ((run.tau[:, i], f"T{i + 1}") for i in range(run.tau.shape[1])),
-    lambda run: f"max |τ| = {run.metrics['max_abs_torque']['overall']:.2f} N·m",
-    fontsize=7,
-    ncol=4,
-)
+caption = lambda run: f"max |τ| = {run.metrics['max_abs_torque']['overall']:.2f} N·m"  # noqa: E731
+panels(args, "torques", "τ (N·m)", lambda run: joints(run.tau, "T"), caption, fontsize=7, ncol=4)

@@ -5,11 +5,6 @@ from __future__ import annotations
 from _common import panels, parse
 
 args = parse(__doc__, ["free_motion", "singularity"])
-panels(
-    args,
-    "tracking_error",
-    "error (mm)",
-    lambda run: ((1e3 * run.e[:, i], f"e_{axis}") for i, axis in enumerate("xyz")),
-    lambda run: f"max |e| = {1e3 * run.metrics['max_abs_error_m']['norm']:.3f} mm",
-    fontsize=8,
-)
+lines = lambda run: ((1e3 * run.e[:, i], f"e_{axis}") for i, axis in enumerate("xyz"))  # noqa: E731
+caption = lambda run: f"max |e| = {1e3 * run.metrics['max_abs_error_m']['norm']:.3f} mm"  # noqa: E731
+panels(args, "tracking_error", "error (mm)", lines, caption, fontsize=8)

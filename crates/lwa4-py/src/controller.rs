@@ -473,6 +473,8 @@ impl PyController {
     /// ``theta_n_ddot`` (n,); ``objective`` (NaN where undefined), ``manipulability``,
     /// ``det_jjt``, ``compatibility``, ``sigma_min``, ``damping`` (floats); ``clearance``
     /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles).
+    // Deliberate repetition (`step`, `torque`): pyo3 needs one method per Python name with
+    // its own signature and docstring; their body is `step_then`.
     fn step<'py>(
         &self,
         py: Python<'py>,

@@ -314,6 +314,8 @@ fn base(spec: ObjectiveSpec) -> PyResult<PyObjective> {
     PyObjective::checked(spec)
 }
 
+// Deliberate repetition: one `gain_objective!` entry per Python class (its docs, name
+// and default gain); the class itself is written once, in the macro.
 gain_objective! {
     /// Joint-motion minimisation (thesis §5.5.1): ``g = 0``, so the subtask damps the
     /// null-space velocity. ``k`` is the thesis's (inert) gain, recorded only.
@@ -464,6 +466,7 @@ impl Obstacles {
     }
 }
 
+// Deliberate repetition: see `gain_objective!` above.
 gain_objective! {
     /// Joint-limit avoidance (thesis ch. 7): ``f = −k Σ((q_i − q̄_i)/(q_max,i − q_min,i))²``,
     /// ``g = +∇f``; the limits are the robot's (a robot without any raises when the
