@@ -33,8 +33,8 @@ use pyo3::types::PyDict;
 
 use crate::batch;
 use crate::conversion::{
-    any_vector, array_out, enum_arg, enum_name, gain, gain_out, pinv_policy, points, rows, tagged_field, vec_out, vec3,
-    vector,
+    any_vector, array_out, enum_arg, enum_name, gain, gain_out, list_of, pinv_policy, points, rows_all, tagged_field,
+    vec_out, vec3, vector,
 };
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
@@ -224,18 +224,7 @@ impl PyPathTrajectory {
     #[pyo3(signature = (start, segments, t0=0.0))]
     fn new(start: &Bound<'_, PyAny>, segments: &Bound<'_, PyAny>, t0: f64) -> PyResult<PyClassInitializer<Self>> {
         let start = vec3(start, "start")?;
-        let mut segs = Vec::new();
-        for (i, s) in segments
-            .try_iter()
-            .map_err(|_| error::input("segments: expected a list of lwa4.PathSegment".into()))?
-            .enumerate()
-        {
-            let s = s?;
-            let seg = s
-                .cast::<PyPathSegment>()
-                .map_err(|_| error::input(format!("segments[{i}]: expected an lwa4.PathSegment")))?;
-            segs.push(seg.get().seg);
-        }
+        let segs = list_of(segments, "segments", "PathSegment", false, |s: &Bound<'_, PyPathSegment>| s.get().seg)?;
         let path = Path::new(start, t0, &segs).map_err(ctrl_err)?;
         Ok(PyClassInitializer::from(trajectory(path.clone())).add_subclass(PyPathTrajectory { path }))
     }
@@ -361,6 +350,20 @@ impl PyController {
             }
         }
     }
+
+    /// The body of ``step`` and ``torque``: reads ``q``, ``qd`` (n,), runs one control step
+    /// at ``t`` ([`Self::with_ctrl`]) and hands its output to `f`.
+    fn step_then<T>(
+        &self,
+        t: f64,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        f: impl FnOnce(&StepOutput) -> PyResult<T>,
+    ) -> PyResult<T> {
+        let q = vector(q, "q", self.dof)?;
+        let qd = vector(qd, "qd", self.dof)?;
+        self.with_ctrl(|c| f(c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?))
+    }
 }
 
 /// Every field of a step's output as a dict (arrays are new float64 arrays; the keys are
@@ -455,18 +458,7 @@ impl PyController {
         if let Some(list) = clearance
             && !list.is_none()
         {
-            let mut spheres = Vec::new();
-            for (i, s) in list
-                .try_iter()
-                .map_err(|_| error::input("clearance: expected a list of lwa4.Sphere".into()))?
-                .enumerate()
-            {
-                let s = s?;
-                let s = s
-                    .cast::<PySphere>()
-                    .map_err(|_| error::input(format!("clearance[{i}]: expected an lwa4.Sphere")))?;
-                spheres.push(s.get().spec.clone());
-            }
+            let spheres = list_of(list, "clearance", "Sphere", false, |s: &Bound<'_, PySphere>| s.get().spec.clone())?;
             spec.clearance = Some(SceneSpec { spheres, link_radius: clearance_link_radius });
         }
         let r = robot.model();
@@ -481,6 +473,8 @@ impl PyController {
     /// ``theta_n_ddot`` (n,); ``objective`` (NaN where undefined), ``manipulability``,
     /// ``det_jjt``, ``compatibility``, ``sigma_min``, ``damping`` (floats); ``clearance``
     /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles).
+    // Deliberate repetition (`step`, `torque`): pyo3 needs one method per Python name with
+    // its own signature and docstring; their body is `step_then`.
     fn step<'py>(
         &self,
         py: Python<'py>,
@@ -488,12 +482,7 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<(Vector1<'py>, Bound<'py, PyDict>)> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ctrl(|c| {
-            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
-            Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?))
-        })
+        self.step_then(t, q, qd, |out| Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?)))
     }
 
     /// The torque of ``step`` alone (n,), without the diagnostics dict.
@@ -504,12 +493,7 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ctrl(|c| {
-            let out = c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?;
-            Ok(vec_out(py, out.tau.as_slice()))
-        })
+        self.step_then(t, q, qd, |out| Ok(vec_out(py, out.tau.as_slice())))
     }
 
     /// ``torque`` for every row: times ``t`` (N,), ``q`` and ``qd`` (N, n); returns
@@ -522,8 +506,7 @@ impl PyController {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
         let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
+        let (rows_n, [q, qd]) = rows_all([(q, "q"), (qd, "qd")], n)?;
         let ts = any_vector(t, "t")?;
         if ts.len() != rows_n {
             return Err(error::dimension(format!(

@@ -23,12 +23,15 @@ use std::sync::{Arc, Mutex, RwLock, TryLockError};
 
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{DhRow, Inertia, JointKind, KinError, Robot, UrdfOptions, Workspace};
+use nalgebra::{Dim, Matrix, RawStorage};
 use numpy::{PyArray1, PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
 use crate::batch;
-use crate::conversion::{array_out, array_with, float_array, mat_out, mat3, rows, shape_str, vec_out, vec3, vector};
+use crate::conversion::{
+    array_out, array_with, float_array, mat_out, mat3, rows_all, shape_str, vec_out, vec3, vector,
+};
 use crate::conversion::{write_matrix, write_pose};
 use crate::error::{self, kin_err};
 
@@ -83,6 +86,43 @@ impl PyRobot {
             Err(TryLockError::Poisoned(p)) => f(&model, &mut p.into_inner()),
             Err(TryLockError::WouldBlock) => f(&model, &mut Workspace::new(&model)),
         }
+    }
+
+    /// The body of the per-call methods: reads the `(n,)` inputs in order ([`vector`]; the
+    /// first bad one raises), then runs `f(robot, ws, inputs)` with [`Self::with_ws`].
+    fn call<const K: usize, T>(
+        &self,
+        inputs: [(&Bound<'_, PyAny>, &str); K],
+        f: impl FnOnce(&Robot, &mut Workspace, [&[f64]; K]) -> Result<T, KinError>,
+    ) -> PyResult<T> {
+        let mut failed = None;
+        let read = inputs.map(|(ob, what)| match failed {
+            Some(_) => None,
+            None => vector(ob, what, self.dof).map_err(|e| failed = Some(e)).ok(),
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        let slices = read.each_ref().map(|v| v.as_ref().map_or(&[][..], |v| v.as_slice()));
+        self.with_ws(|r, ws| f(r, ws, slices).map_err(kin_err))
+    }
+
+    /// The body of every `*_batch` method: reads the `(N, n)` inputs in order (the first
+    /// sets N, [`rows_all`]), runs `f(robot, ws, rows, out)` on every row ([`batch::run`])
+    /// and returns the results shaped `(N, *row_shape)` (`&[]`: one float a row).
+    fn batch<'py, const K: usize>(
+        &self,
+        py: Python<'py>,
+        inputs: [(&Bound<'py, PyAny>, &str); K],
+        row_shape: &[usize],
+        f: impl Fn(&Robot, &mut Workspace, [&[f64]; K], &mut [f64]) -> Result<(), KinError> + Sync + Send,
+    ) -> PyResult<Array<'py>> {
+        let (rows_n, data) = rows_all(inputs, self.dof)?;
+        let out_width = row_shape.iter().product();
+        let out = batch::run(py, &self.model(), rows_n, data.each_ref().map(|d| (&d[..], self.dof)), out_width, f)?;
+        let mut shape = [rows_n; 4];
+        shape[1..=row_shape.len()].copy_from_slice(row_shape);
+        array_out(py, &shape[..=row_shape.len()], out)
     }
 
     /// Replaces the model by a modified copy; on error the model is unchanged.
@@ -426,14 +466,14 @@ impl PyRobot {
     }
 
     // ------------------------------------------------------------------- kinematics
+    //
+    // Deliberate repetition (kinematics, dynamics, measures): pyo3 needs one method per
+    // Python name, each with its own signature and docstring; what they share (reading the
+    // inputs, the workspace, the error mapping) is `PyRobot::call`.
 
     /// World position (3,) of the tool point (thesis eq. 4.7), m.
     fn tool_position<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let p = lwa4_kin::tool_position(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, p.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::tool_position(r, ws, q)?.as_slice())))
     }
 
     /// World poses of the base and every link frame: (n + 1, 4, 4) homogeneous matrices,
@@ -475,11 +515,8 @@ impl PyRobot {
     /// ``J̇ q̇`` (6,): the tool's classical linear acceleration and link n's angular
     /// acceleration when q̈ = 0 (computed by an acceleration pass, not from J̇).
     fn jdot_qd<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let a = lwa4_kin::tool_jdot_qd(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, a.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice()))
         })
     }
 
@@ -527,42 +564,26 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        let qdd = vector(qdd, "qdd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let tau = lwa4_kin::rnea(r, ws, q.as_slice(), qd.as_slice(), qdd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, tau.as_slice()))
+        self.call([(q, "q"), (qd, "qd"), (qdd, "qdd")], |r, ws, [q, qd, qdd]| {
+            Ok(vec_out(py, lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice()))
         })
     }
 
     /// Nonlinear effects C(q, q̇) q̇ + G(q) (n,) = ``rnea(q, qd, 0)``.
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let b = lwa4_kin::bias(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, b.as_slice()))
-        })
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| Ok(vec_out(py, lwa4_kin::bias(r, ws, q, qd)?.as_slice())))
     }
 
     /// Coriolis and centrifugal torques C(q, q̇) q̇ (n,), without gravity.
     fn coriolis<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let c = lwa4_kin::coriolis(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, c.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::coriolis(r, ws, q, qd)?.as_slice()))
         })
     }
 
     /// Gravity torques G(q) (n,), N·m (thesis eq. 4.32): the torques that hold the arm still.
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::gravity(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::gravity(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative of the gravity torques, Ġ = (∂G/∂q) q̇ (n,).
@@ -572,11 +593,8 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::gravity_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::gravity_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
@@ -598,44 +616,32 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        let tau = vector(tau, "tau", self.dof)?;
-        self.with_ws(|r, ws| {
-            let a = lwa4_kin::forward_dynamics(r, ws, q.as_slice(), qd.as_slice(), tau.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, a.as_slice()))
+        self.call([(q, "q"), (qd, "qd"), (tau, "tau")], |r, ws, [q, qd, tau]| {
+            Ok(vec_out(py, lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice()))
         })
     }
 
     /// Kinetic energy ½ q̇ᵀ M(q) q̇, J.
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::kinetic_energy(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| lwa4_kin::kinetic_energy(r, ws, q, qd))
     }
 
     /// Potential energy −Σ m_k gᵀ c_k, J (zero at the base height; ∂P/∂q = G(q)).
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::potential_energy(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::potential_energy(r, ws, q))
     }
 
     // --------------------------------------------------------------------- measures
 
     /// Manipulability w = √det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.27).
     fn manipulability(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::manipulability(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::manipulability(r, ws, q))
     }
 
     /// Analytic gradient ∂w/∂q (n,) of the manipulability, from the kinematic Hessian.
     /// Raises ``lwa4.SingularError`` where w = 0 (use ``det_jjt_gradient`` there).
     fn manipulability_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::manipulability_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative d/dt ∂w/∂q (n,) at (q, q̇). Raises ``lwa4.SingularError`` where w = 0.
@@ -645,27 +651,19 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::manipulability_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::manipulability_gradient_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
     /// det(J Jᵀ) of the 3×n position Jacobian (thesis eq. 5.29 without its gain).
     fn det_jjt(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| lwa4_kin::det_jjt(r, ws, q.as_slice()).map_err(kin_err))
+        self.call([(q, "q")], |r, ws, [q]| lwa4_kin::det_jjt(r, ws, q))
     }
 
     /// Analytic gradient ∂det(J Jᵀ)/∂q (n,), defined everywhere.
     fn det_jjt_gradient<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::det_jjt_gradient(r, ws, q.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
-        })
+        self.call([(q, "q")], |r, ws, [q]| Ok(vec_out(py, lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice())))
     }
 
     /// Time derivative d/dt ∂det(J Jᵀ)/∂q (n,) at (q, q̇).
@@ -675,11 +673,8 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        let q = vector(q, "q", self.dof)?;
-        let qd = vector(qd, "qd", self.dof)?;
-        self.with_ws(|r, ws| {
-            let g = lwa4_kin::det_jjt_gradient_dot(r, ws, q.as_slice(), qd.as_slice()).map_err(kin_err)?;
-            Ok(vec_out(py, g.as_slice()))
+        self.call([(q, "q"), (qd, "qd")], |r, ws, [q, qd]| {
+            Ok(vec_out(py, lwa4_kin::det_jjt_gradient_dot(r, ws, q, qd)?.as_slice()))
         })
     }
 
@@ -724,40 +719,28 @@ impl PyRobot {
     }
 
     // ------------------------------------------------------------------------ batch
+    //
+    // Deliberate repetition: pyo3 needs one method per Python name (its own signature and
+    // docstring); everything they share is in `PyRobot::batch` and `put`/`put_matrix`.
 
     /// ``tool_position`` for every row of ``q`` (N, n): (N, 3).
     fn tool_position_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 3, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::tool_position(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 3], out)
+        self.batch(py, [(q, "q")], &[3], |r, ws, [q], o| put(o, lwa4_kin::tool_position(r, ws, q)?.as_slice()))
     }
 
     /// ``link_poses`` for every row of ``q`` (N, n): (N, n + 1, 4, 4).
     fn link_poses_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 16 * (n + 1), |r, ws, [q], o| {
+        self.batch(py, [(q, "q")], &[self.dof + 1, 4, 4], |r, ws, [q], o| {
             for (k, pose) in lwa4_kin::link_poses(r, ws, q)?.iter().enumerate() {
                 write_pose(pose, &mut o[16 * k..16 * (k + 1)]);
             }
             Ok(())
-        })?;
-        array_out(py, &[rows_n, n + 1, 4, 4], out)
+        })
     }
 
     /// ``jacobian`` for every row of ``q`` (N, n): (N, 6, n).
     fn jacobian_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 6 * n, |r, ws, [q], o| {
-            write_matrix(lwa4_kin::tool_jacobian(r, ws, q)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6, n], out)
+        self.batch(py, [(q, "q")], &[6, self.dof], |r, ws, [q], o| put_matrix(o, lwa4_kin::tool_jacobian(r, ws, q)?))
     }
 
     /// ``jacobian_dot`` for every row of ``q``, ``qd`` (N, n): (N, 6, n).
@@ -767,14 +750,9 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6 * n, |r, ws, [q, qd], o| {
-            write_matrix(lwa4_kin::tool_jacobian_dot(r, ws, q, qd)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[6, self.dof], |r, ws, [q, qd], o| {
+            put_matrix(o, lwa4_kin::tool_jacobian_dot(r, ws, q, qd)?)
+        })
     }
 
     /// ``jdot_qd`` for every row of ``q``, ``qd`` (N, n): (N, 6).
@@ -784,14 +762,9 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 6, |r, ws, [q, qd], o| {
-            o.copy_from_slice(lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, 6], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[6], |r, ws, [q, qd], o| {
+            put(o, lwa4_kin::tool_jdot_qd(r, ws, q, qd)?.as_slice())
+        })
     }
 
     /// ``rnea`` for every row of ``q``, ``qd``, ``qdd`` (N, n): (N, n).
@@ -802,50 +775,26 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let (_, qdd) = rows(qdd, "qdd", n, Some(("q", rows_n)))?;
-        let inputs = [(&q[..], n), (&qd[..], n), (&qdd[..], n)];
-        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, qdd], o| {
-            o.copy_from_slice(lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd"), (qdd, "qdd")], &[self.dof], |r, ws, [q, qd, qdd], o| {
+            put(o, lwa4_kin::rnea(r, ws, q, qd, qdd)?.as_slice())
+        })
     }
 
     /// ``bias`` for every row of ``q``, ``qd`` (N, n): (N, n).
     fn bias_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], n, |r, ws, [q, qd], o| {
-            o.copy_from_slice(lwa4_kin::bias(r, ws, q, qd)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[self.dof], |r, ws, [q, qd], o| {
+            put(o, lwa4_kin::bias(r, ws, q, qd)?.as_slice())
+        })
     }
 
     /// ``gravity`` for every row of ``q`` (N, n): (N, n).
     fn gravity_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::gravity(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| put(o, lwa4_kin::gravity(r, ws, q)?.as_slice()))
     }
 
     /// ``mass_matrix`` for every row of ``q`` (N, n): (N, n, n).
     fn mass_matrix_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n * n, |r, ws, [q], o| {
-            write_matrix(lwa4_kin::crba(r, ws, q)?, o);
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof, self.dof], |r, ws, [q], o| put_matrix(o, lwa4_kin::crba(r, ws, q)?))
     }
 
     /// ``forward_dynamics`` (the articulated-body algorithm) for every row of ``q``, ``qd``,
@@ -857,16 +806,9 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let (_, tau) = rows(tau, "tau", n, Some(("q", rows_n)))?;
-        let inputs = [(&q[..], n), (&qd[..], n), (&tau[..], n)];
-        let out = batch::run(py, &self.model(), rows_n, inputs, n, |r, ws, [q, qd, tau], o| {
-            o.copy_from_slice(lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q"), (qd, "qd"), (tau, "tau")], &[self.dof], |r, ws, [q, qd, tau], o| {
+            put(o, lwa4_kin::forward_dynamics(r, ws, q, qd, tau)?.as_slice())
+        })
     }
 
     /// ``kinetic_energy`` for every row of ``q``, ``qd`` (N, n): (N,).
@@ -876,47 +818,43 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let (_, qd) = rows(qd, "qd", n, Some(("q", rows_n)))?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n), (&qd[..], n)], 1, |r, ws, [q, qd], o| {
-            o[0] = lwa4_kin::kinetic_energy(r, ws, q, qd)?;
-            Ok(())
-        })?;
-        array_out(py, &[rows_n], out)
+        self.batch(py, [(q, "q"), (qd, "qd")], &[], |r, ws, [q, qd], o| {
+            put(o, &[lwa4_kin::kinetic_energy(r, ws, q, qd)?])
+        })
     }
 
     /// ``manipulability`` for every row of ``q`` (N, n): (N,).
     fn manipulability_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], 1, |r, ws, [q], o| {
-            o[0] = lwa4_kin::manipulability(r, ws, q)?;
-            Ok(())
-        })?;
-        array_out(py, &[rows_n], out)
+        self.batch(py, [(q, "q")], &[], |r, ws, [q], o| put(o, &[lwa4_kin::manipulability(r, ws, q)?]))
     }
 
     /// ``manipulability_gradient`` for every row of ``q`` (N, n): (N, n). Raises
     /// ``lwa4.SingularError`` naming the first singular row.
     fn manipulability_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| {
+            put(o, lwa4_kin::manipulability_gradient(r, ws, q)?.as_slice())
+        })
     }
 
     /// ``det_jjt_gradient`` for every row of ``q`` (N, n): (N, n).
     fn det_jjt_gradient_batch<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Array<'py>> {
-        let n = self.dof;
-        let (rows_n, q) = rows(q, "q", n, None)?;
-        let out = batch::run(py, &self.model(), rows_n, [(&q[..], n)], n, |r, ws, [q], o| {
-            o.copy_from_slice(lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice());
-            Ok(())
-        })?;
-        array_out(py, &[rows_n, n], out)
+        self.batch(py, [(q, "q")], &[self.dof], |r, ws, [q], o| {
+            put(o, lwa4_kin::det_jjt_gradient(r, ws, q)?.as_slice())
+        })
     }
+}
+
+/// Writes one batch row's result (so that a batch closure is one expression).
+fn put(o: &mut [f64], v: &[f64]) -> Result<(), KinError> {
+    o.copy_from_slice(v);
+    Ok(())
+}
+
+/// Writes one batch row's matrix result, row-major.
+fn put_matrix<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    o: &mut [f64],
+    m: &Matrix<f64, R, C, S>,
+) -> Result<(), KinError> {
+    write_matrix(m, o);
+    Ok(())
 }
