@@ -26,6 +26,12 @@
 //! The table predates `forward_dynamics` by the articulated-body algorithm (then in the
 //! plant, `forward_dynamics_crba` was `forward_dynamics`); `benches/scenario.rs`'s
 //! `plant/kinematics_and_aba` measured the same work, forward kinematics plus ABA, at 0.63 µs.
+//!
+//! Issue 8 (ABA moved into lwa4-kin), the bench binaries of before and after run A/B in the
+//! same minutes on the same VM, quieter (load ≈ 1), wall-clock medians: `forward_dynamics`
+//! (now ABA) 624–699 ns against 809–912 ns for the RNEA + CRBA + Cholesky route it replaced
+//! (`forward_dynamics_crba`, unchanged: 852–915 ns); gravity 237–253 ns (before 234–248),
+//! gravity_dot 290–306 ns (before 295–312), rnea 445–461 ns (before 446–450).
 
 mod common;
 
