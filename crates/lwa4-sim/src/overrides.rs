@@ -133,11 +133,19 @@ impl Overrides {
         *self == Overrides::default()
     }
 
-    /// Writes the settings into `s`, in the order of [`Overrides::NAMES`] (module docs). An
-    /// error (a pseudoinverse parameter the policy does not have or out of range) leaves
-    /// `s` partly changed: apply to a copy to keep the original.
+    /// Writes the settings into `s`, in the order of [`Overrides::NAMES`] (module docs). On
+    /// an error (a pseudoinverse parameter the policy does not have or out of range) `s` is
+    /// left as it was: the settings are written into a copy that replaces `s` only whole.
     pub fn apply(&self, s: &mut Scenario) -> Result<()> {
-        let o = self.clone();
+        let mut out = s.clone();
+        self.clone().write(&mut out)?;
+        *s = out;
+        Ok(())
+    }
+
+    /// [`Overrides::apply`]'s writes, in order, into `s` (left partly written on an error).
+    fn write(self, s: &mut Scenario) -> Result<()> {
+        let o = self;
         set_each!(o.name => s.name, o.description => s.description);
         if let Some(dt) = o.dt {
             if o.record_interval.is_some() {
@@ -269,9 +277,11 @@ mod tests {
                 "damping threshold",
             ),
         ] {
-            let e = o.apply(&mut free()).unwrap_err();
+            let mut s = free();
+            let e = o.apply(&mut s).unwrap_err();
             assert!(matches!(e, crate::SimError::Ctrl(CtrlError::InvalidParameter { .. })), "{e:?}");
             assert!(e.to_string().contains(expect), "{e}");
+            assert_eq!(s, free(), "a failed apply leaves the scenario as it was");
         }
     }
 
