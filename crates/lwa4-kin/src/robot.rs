@@ -152,6 +152,8 @@ pub(crate) struct JointCache {
     pub(crate) frame_rot: Mat3,
     /// Translation of the link frame in the body frame.
     pub(crate) frame_trans: Vec3,
+    /// The same constants, packed row by row for the forward-kinematics kernel.
+    pub(crate) fk: crate::fk::FkJoint,
 }
 
 impl Robot {
@@ -220,14 +222,16 @@ impl Robot {
             .map(|(j, l)| {
                 let rot = iso_rot(&j.placement);
                 let k = j.axis.cross_matrix();
+                let (trans, axis, pk, pk2) = (j.placement.translation.vector, rot * j.axis, rot * k, rot * k * k);
                 JointCache {
                     rot,
-                    trans: j.placement.translation.vector,
-                    axis: rot * j.axis,
-                    pk: rot * k,
-                    pk2: rot * k * k,
+                    trans,
+                    axis,
+                    pk,
+                    pk2,
                     frame_rot: iso_rot(&l.frame),
                     frame_trans: l.frame.translation.vector,
+                    fk: crate::fk::FkJoint::new(j.kind, &rot, &trans, &axis, &pk, &pk2),
                 }
             })
             .collect();

@@ -69,6 +69,10 @@ pub struct Workspace {
     pub grad: DVector<f64>,
     /// Time derivative of that gradient, n ([`crate::measures`]).
     pub grad_dot: DVector<f64>,
+    /// Scratch of the mass-matrix pass ([`crate::crba()`]): the six components of
+    /// `I^c_k S_k` for every joint, component by component (structure of arrays, each of
+    /// [`crate::crba::lanes_len`] entries and a vector of padding), so that a row of `M` is a few vector operations.
+    pub(crate) crba_f: Vec<f64>,
 }
 
 impl Workspace {
@@ -100,6 +104,7 @@ impl Workspace {
             aba: vec![AbaBody::default(); n + 1],
             grad: DVector::zeros(n),
             grad_dot: DVector::zeros(n),
+            crba_f: vec![0.0; 6 * (crate::crba::lanes_len(n) + crate::crba::LANES)],
         }
     }
 
