@@ -32,6 +32,26 @@
 //! (now ABA) 624–699 ns against 809–912 ns for the RNEA + CRBA + Cholesky route it replaced
 //! (`forward_dynamics_crba`, unchanged: 852–915 ns); gravity 237–253 ns (before 234–248),
 //! gravity_dot 290–306 ns (before 295–312), rnea 445–461 ns (before 446–450).
+//!
+//! Issue 15 (ahead of Pinocchio), side by side, measured as in `benches/kinematics.rs`
+//! (`benches/side_by_side.rs` against Pinocchio 4.1 `-O3 -march=native`, thread CPU time,
+//! interleaved, 2026-12-15 14:53–15:01 UTC, load average 15–20; medians of two rounds, ns;
+//! forward dynamics: ours with forward kinematics, Pinocchio's `aba`, which includes them):
+//!
+//! | call | LWA4 before | LWA4 now | Pinocchio | ratio | Panda before | Panda now | Pinocchio | ratio |
+//! |---|---|---|---|---|---|---|---|---|
+//! | rnea | 416 | 353 | 862 | **0.41** | 422 | 358 | 822 | **0.44** |
+//! | bias (`nonLinearEffects`) | 408 | 341 | 898 | **0.38** | 413 | 347 | 887 | **0.39** |
+//! | gravity | 230 | 165 | 512 | **0.32** | 232 | 165 | 508 | **0.32** |
+//! | crba | 365 | 298 | 424 | 0.70 | 368 | 302 | 378 | 0.80 |
+//! | forward_dynamics (ABA) | 571 | 514 | 1785 | **0.29** | 610 | 549 | 1698 | **0.32** |
+//!
+//! CRBA is bitwise what it was (`crba::tests::passes_equal_the_matrix_form_bit_for_bit`)
+//! and 20 % faster, mostly from the faster forward kinematics in it; the mass-matrix pass
+//! itself (≈ 170 ns after forward kinematics, ≈ 175 before) is dominated by the seven world
+//! inertias `R I_c Rᵀ + m(|c|² 1 − c cᵀ)` (≈ 125 flops each, kept in their old order for
+//! the bits) — a structure-of-arrays pass over four bodies at a time is what is left to win
+//! the 0.6.
 
 mod common;
 
@@ -94,6 +114,47 @@ fn dynamics<M: Measurement + 'static>(c: &mut Criterion<M>) {
     });
 }
 
+/// The same calls on the Franka Emika Panda (`models/panda/panda.urdf`, tip `panda_hand_tcp`).
+fn panda<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    let robot = common::panda();
+    let mut ws = Workspace::new(&robot);
+    let mut rng = SplitMix(2);
+    let q = rng.vec(7, 1.0);
+    let qd = rng.vec(7, 0.4);
+    let qdd = rng.vec(7, 2.0);
+    let tau = rng.vec(7, 10.0);
+    c.bench_function("panda/rnea", |b| {
+        b.iter(|| {
+            lwa4_kin::rnea(&robot, &mut ws, black_box(&q), black_box(&qd), black_box(&qdd)).unwrap();
+        })
+    });
+    c.bench_function("panda/gravity", |b| {
+        b.iter(|| {
+            lwa4_kin::gravity(&robot, &mut ws, black_box(&q)).unwrap();
+        })
+    });
+    c.bench_function("panda/bias", |b| {
+        b.iter(|| {
+            lwa4_kin::bias(&robot, &mut ws, black_box(&q), black_box(&qd)).unwrap();
+        })
+    });
+    c.bench_function("panda/crba", |b| {
+        b.iter(|| {
+            lwa4_kin::crba(&robot, &mut ws, black_box(&q)).unwrap();
+        })
+    });
+    c.bench_function("panda/forward_dynamics", |b| {
+        b.iter(|| {
+            lwa4_kin::forward_dynamics(&robot, &mut ws, black_box(&q), black_box(&qd), black_box(&tau)).unwrap();
+        })
+    });
+}
+
+fn all<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    dynamics(c);
+    panda(c);
+}
+
 fn main() {
-    common::run(dynamics, dynamics);
+    common::run(all, all);
 }

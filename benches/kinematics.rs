@@ -30,6 +30,34 @@
 //! Every call includes forward kinematics (seven `sin_cos`, about 75 ns of it) and the
 //! argument checks. Before the FK/`link_poses` work of this issue: forward_kinematics
 //! 287 ns, link_poses 12.7 µs, tool_jacobian 336 ns (first run, similar load).
+//!
+//! Issue 15 (ahead of Pinocchio), side by side: `benches/side_by_side.rs` (Pinocchio's
+//! timing loop, call for call: 1000 states, best of 7 sweeps of 200 each) against
+//! Pinocchio 4.1's C++ (the `pin` wheel's headers, `-O3 -march=native`, its clock switched
+//! to the thread's CPU time), interleaved Pinocchio, lwa4, lwa4 before, twice, 2026-12-15
+//! 14:53–15:01 UTC, thread CPU time (`LWA4_BENCH_CLOCK=thread`): the VM's other jobs held
+//! the load average at 15–20 throughout, so wall times were 3× inflated and useless. Medians
+//! of the two rounds, ns:
+//!
+//! | call | LWA4 before | LWA4 now | Pinocchio | ratio | Panda before | Panda now | Pinocchio | ratio |
+//! |---|---|---|---|---|---|---|---|---|
+//! | forward_kinematics | 190 | 126 | 222 | **0.57** | 192 | 126 | 195 | 0.65 |
+//! | tool_jacobian | 206 | 136 | 364 | **0.37** | 209 | 139 | 346 | **0.40** |
+//!
+//! (Panda: `models/panda/panda.urdf` to `panda_hand_tcp` for lwa4, the same chain without
+//! the fingers, `benches/models/panda_arm.urdf`, for Pinocchio, whose joints there are all
+//! its specialised `JointModelRZ`.) Where forward kinematics spends its instructions
+//! (callgrind, per call on the LWA4, load-independent): before, 2 700 — the seven
+//! `sin_cos` (glibc's `sincos`) 770, the nalgebra products of the chain 1 850 (the
+//! Rodrigues matrix, `R_{k−1}` times it, the placement offset and the axis, with their
+//! bounds checks; `R_{k−1}` spilled around every `sin_cos` call, which clobbers all vector
+//! registers), argument checks and the call < 100. Now 2 000: `sin_cos` the same 770 (now
+//! taken ahead of the chain, eight joints at a time), the chain 1 170 (`R_{k−1}` three AVX
+//! columns held in registers, the five products with it in one pass; SSE2 where the CPU has
+//! no AVX). The results are bitwise those of before (`fk::tests`,
+//! `kernel_equals_the_matrix_form_bit_for_bit`), so every thesis figure stays as it was;
+//! the Panda's 0.65 is the part left: glibc's `sincos` is a third of our call and the same
+//! in both, and a vectorised sine would change the last bits of every result.
 
 mod common;
 
@@ -112,6 +140,28 @@ fn kinematics<M: Measurement + 'static>(c: &mut Criterion<M>) {
     });
 }
 
+/// The same first calls on the Franka Emika Panda (`models/panda/panda.urdf`, tip
+/// `panda_hand_tcp`), the second real arm of the side-by-side figures.
+fn panda<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    let robot = common::panda();
+    let mut ws = Workspace::new(&robot);
+    let mut rng = SplitMix(2);
+    let q = rng.vec(7, 1.0);
+    c.bench_function("panda/forward_kinematics", |b| {
+        b.iter(|| lwa4_kin::forward_kinematics(&robot, &mut ws, black_box(&q)).unwrap())
+    });
+    c.bench_function("panda/tool_jacobian", |b| {
+        b.iter(|| {
+            lwa4_kin::tool_jacobian(&robot, &mut ws, black_box(&q)).unwrap();
+        })
+    });
+}
+
+fn all<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    kinematics(c);
+    panda(c);
+}
+
 fn main() {
-    common::run(kinematics, kinematics);
+    common::run(all, all);
 }

@@ -32,9 +32,24 @@ impl SplitMix {
     }
 }
 
+/// The Franka Emika Panda of `models/panda/panda.urdf`, tip `panda_hand_tcp` (the loader
+/// leaves the fingers' subtree out; `benches/models/panda_arm.urdf` is the same chain for
+/// Pinocchio's side of the comparison).
+pub fn panda() -> lwa4_kin::Robot {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/panda/panda.urdf");
+    let options = lwa4_kin::UrdfOptions { tip: Some("panda_hand_tcp".into()), ..Default::default() };
+    lwa4_kin::Robot::from_urdf_file(path, &options).expect("the shipped Panda loads")
+}
+
+/// Wall-clock time since the first call, ns.
+pub fn wall_ns() -> f64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START.get_or_init(std::time::Instant::now).elapsed().as_nanos() as f64
+}
+
 /// CPU time of the calling thread, ns.
 #[cfg(target_os = "linux")]
-fn thread_cpu_ns() -> f64 {
+pub fn thread_cpu_ns() -> f64 {
     #[repr(C)]
     struct Timespec {
         tv_sec: i64,
@@ -53,9 +68,8 @@ fn thread_cpu_ns() -> f64 {
 
 /// Elsewhere: wall time (no portable thread clock in std).
 #[cfg(not(target_os = "linux"))]
-fn thread_cpu_ns() -> f64 {
-    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
-    START.get_or_init(std::time::Instant::now).elapsed().as_nanos() as f64
+pub fn thread_cpu_ns() -> f64 {
+    wall_ns()
 }
 
 /// Criterion measurement: CPU time of the benchmark thread (Linux; wall time elsewhere).
