@@ -31,8 +31,10 @@
 //! argument checks. Before the FK/`link_poses` work of this issue: forward_kinematics
 //! 287 ns, link_poses 12.7 µs, tool_jacobian 336 ns (first run, similar load).
 //!
-//! Issue 15 (ahead of Pinocchio), side by side: `benches/side_by_side.rs` (Pinocchio's
-//! timing loop, call for call: 1000 states, best of 7 sweeps of 200 each) against
+//! Issue 15 (ahead of Pinocchio), side by side: the loop of `benches/side_by_side.rs`
+//! (Pinocchio's timing loop, call for call: 1000 states, best of 7 sweeps of 200 each; for
+//! these figures built against `lwa4-kin` alone with the bench profile's settings, the
+//! whole bench build being too slow on the loaded VM that day) against
 //! Pinocchio 4.1's C++ (the `pin` wheel's headers, `-O3 -march=native`, its clock switched
 //! to the thread's CPU time), interleaved Pinocchio, lwa4, lwa4 before, twice, 2026-12-15
 //! 14:53–15:01 UTC, thread CPU time (`LWA4_BENCH_CLOCK=thread`): the VM's other jobs held
