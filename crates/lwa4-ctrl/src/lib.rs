@@ -13,6 +13,8 @@
 //! | objectives `g`, `ġ` | [`objective`] | §5.5 |
 //! | obstacles, link segments, distances | [`obstacle`] | eq. 5.41–5.48 |
 //! | the controller, one allocation-free step | [`controller`] | eq. 5.9 |
+//! | tasks: position (any link point, axis subset), orientation, pose, posture | [`task`] | eq. 5.9 generalised |
+//! | task stack: strict priorities, weighted mode, the gradient subtask at the bottom | [`stack`] | Siciliano & Slotine 1991; eq. 5.13–5.14 |
 //! | the controller as serde data | [`spec`] | — |
 //! | enum names ↔ values, one vocabulary for files, CLI and Python | [`names`] | — |
 //!
@@ -59,13 +61,16 @@ macro_rules! serde_defaults {
 
 pub mod controller;
 pub mod error;
+pub mod linalg;
 pub mod main_task;
 pub mod names;
 pub mod objective;
 pub mod obstacle;
 pub mod pinv;
 pub mod spec;
+pub mod stack;
 pub mod subtask;
+pub mod task;
 pub mod trajectory;
 
 pub use controller::{BiasModel, Controller, ControllerConfig, Gains, StepOutput, THESIS_GAIN};
@@ -81,6 +86,10 @@ pub use pinv::{PinvPolicy, PinvWeights};
 pub use spec::{
     ControllerSpec, GainValue, GainsSpec, MotionSpec, ObjectiveSpec, SceneSpec, SphereSpec, TrajectorySpec,
     WeightedObjectiveSpec,
+};
+pub use stack::{Level, LevelOutput, PriorityMode, StackConfig, StackOutput, TaskController};
+pub use task::{
+    FrameTarget, JointReference, OrientationReference, OrientationTask, PoseTask, PositionTask, PostureTask, Task,
 };
 pub use trajectory::{
     ConstantTarget, CubicSpline3, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, Setpoint, Trajectory,

@@ -24,7 +24,7 @@ use crate::workspace::Workspace;
 
 /// Writes the Jacobian of the world point `p` fixed on link `link` into `out`.
 #[inline]
-fn fill_point_jacobian(motion: &[Motion], link: usize, p: &Vec3, out: &mut Jacobian) {
+pub(crate) fn fill_point_jacobian(motion: &[Motion], link: usize, p: &Vec3, out: &mut Jacobian) {
     for (c, s) in motion.iter().enumerate() {
         if c < link {
             set_col(out, c, &s.point_velocity(p), &s.w);
@@ -36,7 +36,14 @@ fn fill_point_jacobian(motion: &[Motion], link: usize, p: &Vec3, out: &mut Jacob
 
 /// Writes `J̇` of the world point `p` on link `link`, moving with velocity `pd`, into `out`.
 #[inline]
-fn fill_point_jacobian_dot(motion: &[Motion], vel: &[Motion], link: usize, p: &Vec3, pd: &Vec3, out: &mut Jacobian) {
+pub(crate) fn fill_point_jacobian_dot(
+    motion: &[Motion],
+    vel: &[Motion],
+    link: usize,
+    p: &Vec3,
+    pd: &Vec3,
+    out: &mut Jacobian,
+) {
     for (c, s) in motion.iter().enumerate() {
         if c < link {
             // Ṡ = v × S with v the velocity of the body the axis is fixed in.

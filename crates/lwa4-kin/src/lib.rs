@@ -10,6 +10,7 @@
 //! | tool point, link frames | [`tool_position`], [`link_poses`] | eq. 4.3–4.7 |
 //! | 6×n point Jacobian (world-aligned) | [`tool_jacobian`], [`point_jacobian`] | eq. 4.8–4.15 |
 //! | `J̇`, `J̇ q̇` | [`tool_jacobian_dot`], [`tool_jdot_qd`] | eq. 5.3 |
+//! | any frame on any link: pose, `J`, `J̇`, `J̇ q̇` | [`frame`] | eq. 4.3–4.15, 5.3 |
 //! | `τ = M q̈ + C q̇ + G` | [`rnea()`], [`bias`], [`gravity`] | eq. 4.34 |
 //! | `M(q)` | [`crba()`] | eq. 4.21 |
 //! | `q̈ = M⁻¹(τ − C q̇ − G)`, articulated-body algorithm, O(n) | [`forward_dynamics`], [`aba_from_state`] | eq. 5.8 |
@@ -41,6 +42,7 @@ pub mod dh;
 pub mod dynamics;
 pub mod error;
 pub mod fk;
+pub mod frame;
 pub mod inertia;
 pub mod jacobian;
 pub mod lwa4;
@@ -62,6 +64,10 @@ pub use dynamics::{
 pub use error::{KinError, Result};
 pub use fk::{
     forward_kinematics, forward_velocity, link_origin_from_state, link_poses, link_poses_from_state, tool_position,
+};
+pub use frame::{
+    BodyFrame, frame_jacobian_dot_from_state, frame_jacobian_from_state, frame_jdot_qd_from_state, frame_kinematics,
+    frame_pose_from_state, velocity_product_from_state,
 };
 pub use inertia::Inertia;
 pub use jacobian::{
