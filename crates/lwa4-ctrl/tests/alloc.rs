@@ -142,3 +142,63 @@ fn step_allocates_nothing() {
     // The counter does count: an allocation inside the window is seen.
     assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))), 1);
 }
+
+/// `TaskController::step` allocates nothing: a pose level, an elbow-height level and a
+/// posture level, strict and weighted, with and without an objective.
+#[test]
+fn task_stack_step_allocates_nothing() {
+    use lwa4_ctrl::{
+        FrameTarget, JointReference, Level, OrientationReference, PoseTask, PositionTask, PostureTask, PriorityMode,
+        StackConfig, Task, TaskController, Trajectory,
+    };
+    use lwa4_kin::math::Iso3;
+    let robot = Robot::lwa4();
+    let traj: Arc<dyn Trajectory> = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
+    let g = Vec3::repeat(100.0);
+    let keys = OrientationReference::keyframes(
+        &[0.0, 5.0],
+        &[nalgebra::UnitQuaternion::identity(), nalgebra::UnitQuaternion::from_scaled_axis(Vec3::new(0.0, 0.3, 0.0))],
+    )
+    .unwrap();
+    for mode in [PriorityMode::Strict, PriorityMode::Weighted] {
+        for with_obj in [false, true] {
+            let levels = vec![
+                Level::new(vec![Task::Pose(PoseTask::new(
+                    FrameTarget::Tool,
+                    traj.clone(),
+                    keys.clone(),
+                    g,
+                    g,
+                    100.0,
+                    g,
+                ))]),
+                Level::new(vec![Task::Position(PositionTask::new(
+                    FrameTarget::Link { link: 4, offset: Iso3::identity() },
+                    [false, false, true],
+                    traj.clone(),
+                    g,
+                    g,
+                ))]),
+                Level::new(vec![Task::Posture(PostureTask::new(
+                    JointReference::Keyframes { times: vec![0.0, 3.0], postures: vec![vec![0.0; 7], vec![0.1; 7]] },
+                    vec![10.0; 7],
+                    vec![5.0; 7],
+                ))]),
+            ];
+            let obj: Option<Box<dyn Objective>> =
+                if with_obj { Some(Box::new(Singularity::new(50.0).unwrap())) } else { None };
+            let mut cfg = StackConfig::thesis(7);
+            cfg.mode = mode;
+            let mut c = TaskController::new(&robot, levels, obj, cfg).unwrap();
+            let q = LWA4_Q0;
+            let qd = [0.1, -0.2, 0.1, 0.2, -0.1, 0.3, 0.1];
+            c.step(0.0, &q, &qd).unwrap();
+            let n = allocations(|| {
+                for k in 0..200 {
+                    c.step(k as f64 * 0.01, &q, &qd).unwrap();
+                }
+            });
+            assert_eq!(n, 0, "{mode:?}, objective {with_obj}: {n} allocations");
+        }
+    }
+}
