@@ -73,7 +73,7 @@ pub enum GainValue {
 }
 
 impl GainValue {
-    fn expand(&self, what: &'static str, len: usize) -> Result<Vec<f64>> {
+    pub(crate) fn expand(&self, what: &'static str, len: usize) -> Result<Vec<f64>> {
         match self {
             GainValue::Scalar(x) => Ok(vec![*x; len]),
             GainValue::Vector(v) if v.len() == len => Ok(v.clone()),

@@ -398,10 +398,10 @@ impl TaskController {
                 }
                 p_mul(&s.p, &s.tmp, &mut out.e_n_dot);
                 p_mul_slice(&s.p, qd, &mut out.theta_n_dot);
-                // y = (J Jᵀ)^# J g over all rows (exact truncation)
+                // y = (J Jᵀ)^# J g over all rows: Cholesky when every pivot clears the rank
+                // floor (full row rank, the usual case), else the truncated eigen-inverse.
                 let m = self.all.m;
                 gram(&self.all.j, m, n, &mut s.g);
-                sym_eigen(&mut s.g, &mut s.v, &mut s.lam, m);
                 let floor = (RANK_RCOND * self.all.j.norm()).max(RANK_ATOL).powi(2);
                 for i in 0..m {
                     let mut v = 0.0;
@@ -410,21 +410,26 @@ impl TaskController {
                     }
                     s.d[i] = v;
                 }
-                // y = V diag(1/λ) Vᵀ d
-                for i in 0..m {
-                    let mut v = 0.0;
-                    for r in 0..m {
-                        v += s.v[(r, i)] * s.d[r];
-                    }
-                    let li = s.lam[i];
-                    s.lam[i] = if li > floor { v / li } else { 0.0 };
-                }
-                for r in 0..m {
-                    let mut v = 0.0;
+                if cholesky_solve(&s.g, &mut s.b, m, floor, &s.d, &mut s.y) {
+                    // done: s.y = G⁻¹ d
+                } else {
+                    sym_eigen(&mut s.g, &mut s.v, &mut s.lam, m);
+                    // y = V diag(1/λ) Vᵀ d
                     for i in 0..m {
-                        v += s.v[(r, i)] * s.lam[i];
+                        let mut v = 0.0;
+                        for r in 0..m {
+                            v += s.v[(r, i)] * s.d[r];
+                        }
+                        let li = s.lam[i];
+                        s.lam[i] = if li > floor { v / li } else { 0.0 };
                     }
-                    s.y[r] = v;
+                    for r in 0..m {
+                        let mut v = 0.0;
+                        for i in 0..m {
+                            v += s.v[(r, i)] * s.lam[i];
+                        }
+                        s.y[r] = v;
+                    }
                 }
                 // v = ġ − J̇ᵀ y + K_N ė_N ; θ̈_N = P v
                 for c in 0..n {
@@ -492,6 +497,51 @@ impl LevelBuf {
             jt: DMatrix::zeros(m, n),
         }
     }
+}
+
+/// Solves `G y = d` (top-left `m×m` of the symmetric `g`) by Cholesky into `l` (lower
+/// triangle used); returns false, leaving `y` unspecified, when a pivot is `≤ floor`.
+fn cholesky_solve(
+    g: &DMatrix<f64>,
+    l: &mut DMatrix<f64>,
+    m: usize,
+    floor: f64,
+    d: &DVector<f64>,
+    y: &mut DVector<f64>,
+) -> bool {
+    for j in 0..m {
+        let mut dj = g[(j, j)];
+        for k in 0..j {
+            dj -= l[(j, k)] * l[(j, k)];
+        }
+        if dj.is_nan() || dj <= floor {
+            return false;
+        }
+        let ljj = dj.sqrt();
+        l[(j, j)] = ljj;
+        for i in j + 1..m {
+            let mut v = g[(i, j)];
+            for k in 0..j {
+                v -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = v / ljj;
+        }
+    }
+    for i in 0..m {
+        let mut v = d[i];
+        for k in 0..i {
+            v -= l[(i, k)] * y[k];
+        }
+        y[i] = v / l[(i, i)];
+    }
+    for i in (0..m).rev() {
+        let mut v = y[i];
+        for k in i + 1..m {
+            v -= l[(k, i)] * y[k];
+        }
+        y[i] = v / l[(i, i)];
+    }
+    true
 }
 
 /// `out = P x`.

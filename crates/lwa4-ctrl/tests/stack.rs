@@ -599,3 +599,71 @@ fn bad_stacks_are_typed_errors() {
     assert!(c.step(0.0, &[0.0; 6], &[0.0; 7]).is_err());
     assert!(c.step(f64::INFINITY, &[0.0; 7], &[0.0; 7]).is_err());
 }
+
+/// The stack as data: JSON with defaults builds the same controller as the Rust API (same
+/// τ bit for bit), round-trips, and bad input is a typed error.
+#[test]
+fn stack_spec_builds_and_round_trips() {
+    use lwa4_ctrl::task::StackSpec;
+    let robot = Robot::lwa4();
+    let json = r#"{
+        "levels": [
+            { "tasks": [ { "type": "pose", "frame": "tool" } ] },
+            { "tasks": [ { "type": "position", "frame": "link_4", "axes": "z" } ], "pinv": { "type": "damped" } }
+        ],
+        "objective": { "type": "singularity", "k": 50 }
+    }"#;
+    let spec: StackSpec = serde_json::from_str(json).unwrap();
+    let back: StackSpec = serde_json::from_str(&serde_json::to_string(&spec).unwrap()).unwrap();
+    assert_eq!(spec, back);
+    let mut a = spec.build(&robot, &LWA4_Q0).unwrap();
+    // The same by hand.
+    let mut ws = Workspace::new(&robot);
+    let (r0, ..) = frame_kinematics(&robot, &mut ws, &LWA4_Q0, &[0.0; 7], &BodyFrame::tool(&robot)).unwrap();
+    let (_, pe, ..) = frame_kinematics(
+        &robot,
+        &mut ws,
+        &LWA4_Q0,
+        &[0.0; 7],
+        &BodyFrame::on_link(&robot, 4, &Iso3::identity()).unwrap(),
+    )
+    .unwrap();
+    let traj: Arc<dyn Trajectory> = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
+    let g = Vec3::repeat(100.0);
+    let pose = Task::Pose(PoseTask::new(FrameTarget::Tool, traj, OrientationReference::constant(&r0), g, g, 100.0, g));
+    let elbow = Task::Position(PositionTask::new(
+        FrameTarget::Link { link: 4, offset: Iso3::identity() },
+        [false, false, true],
+        Arc::new(ConstantTarget::new(pe).unwrap()),
+        g,
+        g,
+    ));
+    let mut l2 = level(vec![elbow]);
+    l2.pinv = PinvPolicy::damped();
+    let obj: Option<Box<dyn Objective>> = Some(Box::new(Singularity::new(50.0).unwrap()));
+    let mut b = TaskController::new(&robot, vec![level(vec![pose]), l2], obj, StackConfig::thesis(7)).unwrap();
+    let q = [0.1, -0.5, 0.2, -0.7, 0.1, 0.3, 0.2];
+    let qd = [0.1, 0.0, -0.1, 0.2, 0.0, 0.1, 0.0];
+    let ta = a.step(3.0, &q, &qd).unwrap().tau.clone();
+    let tb = b.step(3.0, &q, &qd).unwrap().tau.clone();
+    assert_eq!(ta, tb);
+    // Every default of a task, spelled out by serialisation.
+    let t: lwa4_ctrl::task::TaskSpec = serde_json::from_str(r#"{ "type": "posture" }"#).unwrap();
+    let text = serde_json::to_string(&t).unwrap();
+    assert!(text.contains("\"kp\":100.0") && text.contains("initial"), "{text}");
+    // Bad input: typed errors, never a panic.
+    for (bad, what) in [
+        (r#"{"levels":[{"tasks":[{"type":"position","frame":"link_99"}]}]}"#, "unknown link"),
+        (r#"{"levels":[{"tasks":[{"type":"position","axes":"zx"}]}]}"#, "axes"),
+        (r#"{"levels":[{"tasks":[{"type":"position","axes":"w"}]}]}"#, "axes"),
+        (r#"{"levels":[{"tasks":[{"type":"posture","kp":[1,2]}]}]}"#, "kp"),
+        (r#"{"levels":[]}"#, "tasks"),
+        (r#"{"levels":[{"tasks":[{"type":"orientation","kp":-1}]}]}"#, "kp"),
+    ] {
+        let spec: StackSpec = serde_json::from_str(bad).unwrap();
+        let e = spec.build(&robot, &LWA4_Q0).err().unwrap_or_else(|| panic!("{bad} should fail"));
+        assert!(e.to_string().contains(what) || format!("{e:?}").contains(what), "{bad}: {e}");
+    }
+    assert!(serde_json::from_str::<StackSpec>(r#"{"levels":[],"bogus":1}"#).is_err());
+    assert!(serde_json::from_str::<StackSpec>(r#"{"levels":[{"tasks":[{"type":"nope"}]}]}"#).is_err());
+}

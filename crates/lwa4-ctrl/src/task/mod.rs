@@ -22,10 +22,12 @@
 mod frame;
 pub mod orientation;
 mod posture;
+pub mod spec;
 
 pub use frame::{FrameTarget, OrientationTask, PoseTask, PositionTask};
 pub use orientation::{OrientationReference, OrientationSetpoint, orientation_error, quat_of, rot_vector};
 pub use posture::{JointReference, PostureTask};
+pub use spec::{FrameSpec, LevelSpec, OrientationSpec, PostureSpec, StackSpec, TaskSpec};
 
 use lwa4_kin::{Robot, Workspace};
 use nalgebra::{DMatrix, DVector};
