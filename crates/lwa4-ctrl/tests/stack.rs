@@ -27,8 +27,14 @@ fn panda() -> Robot {
     Robot::from_urdf_file(path, &opts).expect("the Panda URDF loads")
 }
 
+/// The LWA4 on a prismatic linear axis (8 joints, `models/lwa4_linear_axis.urdf`).
+fn linear_axis() -> Robot {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/lwa4_linear_axis.urdf");
+    Robot::from_urdf_file(path, &UrdfOptions::default()).expect("the linear-axis URDF loads")
+}
+
 fn robots() -> Vec<(&'static str, Robot)> {
-    vec![("lwa4", Robot::lwa4()), ("panda", panda())]
+    vec![("lwa4", Robot::lwa4()), ("panda", panda()), ("lwa4_linear_axis", linear_axis())]
 }
 
 fn frames(robot: &Robot) -> Vec<BodyFrame> {
@@ -666,4 +672,50 @@ fn stack_spec_builds_and_round_trips() {
     }
     assert!(serde_json::from_str::<StackSpec>(r#"{"levels":[],"bogus":1}"#).is_err());
     assert!(serde_json::from_str::<StackSpec>(r#"{"levels":[{"tasks":[{"type":"nope"}]}]}"#).is_err());
+}
+
+/// A chain with more than 7 joints: the LWA4 on a linear axis (8 joints) with a two-level
+/// stack — a 6-D tool pose along the thesis's path, an elbow height below it — and
+/// joint-motion minimisation in the remaining null space. Exact model, full N_c: the pose
+/// starts on its reference and stays on it to round-off while the elbow error (started
+/// 2 cm off) follows ë + K_v ė + K_p e = 0.
+#[test]
+fn linear_axis_two_level_stack() {
+    use lwa4_ctrl::task::StackSpec;
+    let robot = linear_axis();
+    assert_eq!(robot.dof(), 8);
+    assert!(!robot.is_revolute(0));
+    let q0 = [0.0, 0.0, -0.436, 0.0, -0.611, 0.0, 0.3, 0.0];
+    let mut ws = Workspace::new(&robot);
+    let elbow = BodyFrame::on_link(&robot, 4, &Iso3::identity()).unwrap();
+    let (_, pe, ..) = frame_kinematics(&robot, &mut ws, &q0, &[0.0; 8], &elbow).unwrap();
+    let json = format!(
+        r#"{{ "model": "full",
+             "levels": [
+               {{ "tasks": [ {{ "type": "pose", "kp": 25, "kv": 10, "kp_rot": 25, "kv_rot": 10 }} ] }},
+               {{ "tasks": [ {{ "type": "position", "frame": "{}", "axes": "z", "kp": 25, "kv": 10,
+                              "reference": {{ "type": "constant", "point": [0, 0, {}] }} }} ] }} ],
+             "objective": {{ "type": "joint_motion" }} }}"#,
+        robot.link_names()[4],
+        pe.z - 0.02
+    );
+    let spec: StackSpec = serde_json::from_str(&json).unwrap();
+    let mut c = spec.build(&robot, &q0).unwrap();
+    let (mut q, mut qd) = (q0.to_vec(), vec![0.0; 8]);
+    let dt = 1e-3;
+    let mut worst_pose: f64 = 0.0;
+    let mut worst_elbow: f64 = 0.0;
+    for k in 0..3000 {
+        let t = k as f64 * dt;
+        let out = c.step(t, &q, &qd).unwrap().clone();
+        assert_eq!(out.null_dim, 1);
+        worst_pose = worst_pose.max(out.levels[0].e.amax());
+        let want = -0.02 * (1.0 + 5.0 * t) * (-5.0 * t).exp();
+        worst_elbow = worst_elbow.max((out.levels[1].e[0] - want).abs());
+        rk4(&robot, &mut q, &mut qd, t, dt, &mut ws, |t, q, qd| c.step(t, q, qd).unwrap().tau.clone());
+    }
+    eprintln!("linear axis: pose error ≤ {worst_pose:e}, elbow off its analytic solution by ≤ {worst_elbow:e}");
+    assert!(worst_pose < 1e-9, "pose error {worst_pose:e}");
+    assert!(worst_elbow < 1e-9, "elbow {worst_elbow:e}");
+    assert!(q[0].abs() > 1e-4, "the rail moved: q_rail = {}", q[0]);
 }
