@@ -10,8 +10,20 @@
 //! (`LWA4_BENCH_CLOCK=thread` to measure thread CPU time instead of wall time.)
 //!
 //! Target (issue 11): ≤ 3 µs for the pose + level + objective step; today's thesis step no
-//! slower than before (it is not touched: `Controller` is unchanged). Figures: see the
-//! report of the branch (measured under load).
+//! slower than before (`Controller` is unchanged by the task stack).
+//!
+//! Measured (criterion median, `LWA4_BENCH_CLOCK=thread`, 2026-12-15, two interleaved runs,
+//! the 2-core machine heavily loaded: load average 24):
+//!
+//! | case | µs | target |
+//! |---|---|---|
+//! | today_thesis_3d_singularity | 1.10–1.13 | no slower than before (benches/control.rs: 1.27 idle) |
+//! | stack_thesis_3d_singularity | 2.09–2.18 | — |
+//! | stack_pose6_elbow_singularity | 5.08–5.09 | ≤ 3: **not met** |
+//!
+//! The stack pays for an eigen-decomposition (cyclic Jacobi) of each level's Gram matrix
+//! `J̃ J̃ᵀ` (6×6 for the pose), which gives the rank, σ_min and damping of every level, and
+//! for the per-level `n×n` projector updates.
 
 mod common;
 
