@@ -97,8 +97,8 @@ impl Task {
     }
 
     /// Writes the task's rows at `(t, q, q̇)`; the position and velocity stages of `ws` must
-    /// hold `(q, q̇)`. Allocation-free.
-    pub fn evaluate(&mut self, ws: &Workspace, t: f64, q: &[f64], qd: &[f64], rows: TaskRows<'_>) {
+    /// hold `(q, q̇)` and the task must be prepared (the stack does both). Allocation-free.
+    pub(crate) fn evaluate(&mut self, ws: &Workspace, t: f64, q: &[f64], qd: &[f64], rows: TaskRows<'_>) {
         match self {
             Task::Position(p) => p.evaluate(ws, t, qd, rows),
             Task::Orientation(o) => o.evaluate(ws, t, qd, rows),
