@@ -141,7 +141,7 @@ fn composite_pass(robot: &Robot, ws: &mut Workspace) {
     composite[0] = SpatialInertia::default();
 }
 
-/// `M_rc = S_rᵀ F_c` for `c ≥ r` (Featherstone 2008, eq. 6.19 for a chain), row by row, a
+/// `M_rc = S_rᵀ F_c` for `c ≥ r` (Featherstone 2008, §6.2, for a chain; thesis eq. 4.21), row by row, a
 /// vector of [`LANES`] columns at a time, into both triangles of `ws.mass`.
 #[inline(always)]
 fn mass_rows(robot: &Robot, ws: &mut Workspace) {
