@@ -127,6 +127,15 @@ pub enum SimError {
         /// Which quantity.
         what: String,
     },
+    /// A sweep file or a sweep's output directory is not usable (a bad axis, path or value,
+    /// a directory holding another sweep).
+    #[error("invalid sweep: {what}: {reason}")]
+    Sweep {
+        /// The part of the sweep at fault (`axes[1] (controller.gains.kn)`, `samples`, a directory).
+        what: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
     /// The adaptive integrator could not meet its tolerance with a step above the minimum.
     #[error(
         "adaptive step fell to {h:e} s at t = {t:.4} s without meeting the tolerance (loosen sim.tolerance or use a fixed step)"

@@ -27,6 +27,7 @@
 //! | recorded time series | [`series`] | — |
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |
+//! | sweeps: parameter studies and Monte Carlo as data, their table and figures | [`sweep`] | — |
 //!
 //! This crate is the library only: the `lwa4` command line that wraps it (`lwa4 list`,
 //! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`) is the crate
@@ -50,6 +51,7 @@ pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod series;
+pub mod sweep;
 
 pub use error::{Result, SimError};
 pub use metrics::Metrics;

@@ -43,13 +43,13 @@
 //! With the cargo feature `live`, `live::LiveView` streams the same topics to the Foxglove
 //! app over the SDK's websocket server while a simulation runs.
 
-mod font;
+pub(crate) mod font;
 mod geometry;
 mod info;
 #[cfg(feature = "live")]
 pub mod live;
 mod mcap;
-mod plots;
+pub(crate) mod plots;
 mod scene;
 
 use crate::error::{Result, SimError};

@@ -368,12 +368,12 @@ pub fn plot_comparison_with(
     draw_sized(path, options.size, |root| draw_time_plot(root, &figure))
 }
 
-type DrawResult = Result<(), Box<dyn Error>>;
+pub(crate) type DrawResult = Result<(), Box<dyn Error>>;
 
 /// Draws `body` on a white canvas of `size` px in memory and writes it to `path` as an RGB
 /// PNG (best deflate compression with adaptive filters: the figures are mostly flat colour,
 /// a third of the size plotters' own fast encoder writes).
-fn draw_sized(
+pub(crate) fn draw_sized(
     path: &Path,
     size: (u32, u32),
     body: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
@@ -403,7 +403,7 @@ fn draw_sized(
 }
 
 /// A robust axis range from finite values: padded by 5 %, a band around a constant.
-fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+pub(crate) fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -426,7 +426,7 @@ fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 
 /// Tick label formatter for an axis spanning `span`: enough decimals to tell ticks apart,
 /// scientific notation for very small or very large magnitudes.
-fn tick_format(span: f64, magnitude: f64) -> impl Fn(&f64) -> String {
+pub(crate) fn tick_format(span: f64, magnitude: f64) -> impl Fn(&f64) -> String {
     let step = span / 8.0;
     let scientific = magnitude >= 1e5 || (magnitude > 0.0 && magnitude < 1e-3) || step < 1e-4;
     let decimals = if step > 0.0 { (-step.log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
@@ -561,7 +561,7 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
 /// Draws `text` centred at the top of `area` and returns the area below it. A title wider
 /// than `width − 40` px is set smaller (down to 80 % of `max_size`), then wrapped onto up to three lines
 /// (breaking first at " — "), and as a last resort cut with "…".
-fn draw_title<'a>(
+pub(crate) fn draw_title<'a>(
     area: &DrawingArea<BitMapBackend<'a>, Shift>,
     text: &str,
     max_size: u32,
