@@ -125,6 +125,27 @@ pub enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Run a sweep file (a base scenario and its axes, .json or .toml) on every core:
+    /// DIR/runs.csv (inputs, metrics and error of every run) and summary plots.
+    Sweep {
+        /// The sweep file.
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Complete the sweep an interrupted run left in DIR.
+        #[arg(long)]
+        resume: bool,
+        /// Most runs per chunk written at once (what an interruption can lose per worker).
+        #[arg(long, value_name = "N", default_value_t = 16)]
+        chunk: usize,
+        /// Do not draw the summary plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Print the built-in LWA4 as URDF.
     Urdf,
 }

@@ -8,6 +8,7 @@
 //! lwa4 show free_motion --dt 0.02   ... with overrides applied, as `run` would run it
 //! lwa4 reproduce                    all eight, and docs/reproduction.md with its figures
 //! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
+//! lwa4 sweep study.json --out DIR   a parameter study / Monte Carlo on every core, resumable
 //! ```
 //!
 //! | concern | module |
@@ -15,6 +16,7 @@
 //! | subcommands and flags (clap) | [`args`] |
 //! | enum flags by their serde names (`--integrator rk4`, `--model full`) | [`names`] |
 //! | the progress bar of a long run (indicatif) | [`progress`] |
+//! | `lwa4 sweep`: rayon, progress with rate and ETA, Ctrl-C and `--resume` | [`sweep`] |
 //! | running a subcommand, one-line errors | this module, [`main`] |
 //!
 //! The simulation is `lwa4-sim`'s and the report `lwa4-report`'s; the override flags
@@ -31,6 +33,7 @@
 pub mod args;
 pub mod names;
 pub mod progress;
+pub mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -178,6 +181,15 @@ fn run(command: Command) -> Result<(), CliError> {
                 out.display(),
                 started.elapsed().as_secs_f64()
             );
+        }
+        Command::Sweep { file, out, jobs, resume, chunk, no_plots } => {
+            match sweep::sweep(&file, &out, jobs, resume, chunk, !no_plots)? {
+                sweep::SweepEnd::Complete(msg) => say!("{msg}"),
+                sweep::SweepEnd::Interrupted(msg) => {
+                    eprintln!("{msg}");
+                    std::process::exit(130);
+                }
+            }
         }
         Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
     }
