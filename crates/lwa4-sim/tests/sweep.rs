@@ -275,3 +275,17 @@ fn two_grid_axes_draw_a_heat_map() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn axes_named_alike_draw_alike_whatever_field_they_set() {
+    let axis = |path: &str| {
+        json!({ "base": "obstacle_one", "samples": 4, "axes": [
+        { "path": path, "name": "u", "dist": { "type": "uniform", "low": 0.5, "high": 1.5 } } ] })
+    };
+    let a = sweep(axis("plant.mass_scale")).unwrap();
+    let b = sweep(axis("controller.objective.spheres.0.motion.position.2")).unwrap();
+    for i in 0..4 {
+        assert_eq!(a.inputs(i).unwrap(), b.inputs(i).unwrap());
+    }
+    assert_eq!(b.scenario(2).unwrap().obstacle_scene().unwrap().spheres.len(), 1);
+}

@@ -311,7 +311,7 @@ impl Sweep {
     fn draw(&self, k: usize, sample: usize) -> Value {
         let axis = &self.spec.axes[k];
         let dist = axis.dist.as_ref().expect("a random axis");
-        dist.draw(&mut sample::Stream::new(self.spec.seed, sample as u64, sample::path_hash(&axis.path)))
+        dist.draw(&mut sample::Stream::new(self.spec.seed, sample as u64, sample::path_hash(axis.column())))
     }
 
     /// The value of every axis in run `index` (< [`Sweep::len`]).

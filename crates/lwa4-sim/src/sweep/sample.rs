@@ -2,7 +2,8 @@
 //!
 //! Every draw starts a fresh SplitMix64 stream (Steele, Lea & Flood, *Fast splittable
 //! pseudorandom number generators*, OOPSLA 2014) from a key mixed from the sweep's seed,
-//! the sample number and a hash of the axis's path. So a run's values are a function of
+//! the sample number and a hash of the axis's column name (its `name`, or else its path:
+//! two sweeps that name an axis alike draw alike, whatever field it sets). So a run's values are a function of
 //! the sweep and its index alone: not of the order runs are executed in, the number of
 //! workers, the machine they run on (for the same `libm`: `ln`, `exp`, `cos` are the
 //! platform's), or the other axes. Keyed by the sample number rather than the run index,
@@ -24,7 +25,7 @@ fn mix(mut z: u64) -> u64 {
 /// SplitMix64's increment (the odd integer nearest 2⁶⁴/φ).
 const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
-/// FNV-1a, 64 bit: the stable hash of an axis path.
+/// FNV-1a, 64 bit: the stable hash of an axis's column name.
 pub fn path_hash(path: &str) -> u64 {
     path.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3))
 }

@@ -66,7 +66,8 @@ pub struct AxisSpec {
     /// `plant.mass_scale`, `sim.dt`, `robot`). A missing last key (an optional field) is
     /// added.
     pub path: String,
-    /// Column name in the table (default: the path).
+    /// Column name in the table (default: the path). A random axis's draws are keyed by
+    /// it: axes of the same name in two sweeps draw the same values.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Grid axis: the values, any JSON values (numbers, names, arrays, objects).
