@@ -172,9 +172,10 @@ pub fn sim_err_at(e: SimError, i: usize) -> PyErr {
 
 fn sim_class(e: &SimError, msg: String) -> PyErr {
     match e {
-        SimError::InvalidScenario { .. } | SimError::UnknownScenario { .. } | SimError::Parse { .. } => {
-            ScenarioError::new_err(msg)
-        }
+        SimError::InvalidScenario { .. }
+        | SimError::UnknownScenario { .. }
+        | SimError::Parse { .. }
+        | SimError::Sweep { .. } => ScenarioError::new_err(msg),
         SimError::Io { .. } => PyOSError::new_err(msg),
         SimError::Kin(k) | SimError::Dynamics { source: k, .. } => kin_class(k, msg),
         SimError::Ctrl(c) | SimError::Control { source: c, .. } => ctrl_class(c, msg),

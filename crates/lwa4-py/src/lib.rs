@@ -17,6 +17,7 @@
 //! | `controller.rs` | `lwa4.Controller` and the trajectories (`ReferenceTrajectory`, ...) |
 //! | `objectives.rs` | `lwa4.objectives.*` (thesis §5.5) and `lwa4.Sphere` |
 //! | `sim.rs` | `lwa4.Scenario`, `lwa4.Run`, `lwa4.run`, `lwa4.run_many` |
+//! | `sweep.rs` | `lwa4.Sweep`: a sweep and the rows of any of its indices (`lwa4.sweep` in `python/lwa4/sweep.py` runs it locally or on Ray) |
 //!
 //! The objective classes are exported here and re-exported by `python/lwa4/objectives.py`
 //! as the public `lwa4.objectives` (their `__module__`).
@@ -30,6 +31,7 @@ pub mod error;
 pub mod objectives;
 pub mod robot;
 pub mod sim;
+pub mod sweep;
 
 use pyo3::prelude::*;
 
@@ -57,6 +59,9 @@ pub mod lwa4_module {
 
     #[pymodule_export]
     use crate::sim::{PyRun, PyScenario, run, run_many, scenario, scenarios};
+
+    #[pymodule_export]
+    use crate::sweep::PySweep;
 
     /// The thesis start configuration q0 = (0, −25, 0, −35, 0, 0, 0)° in rad.
     #[pymodule_export]

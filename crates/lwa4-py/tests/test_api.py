@@ -16,7 +16,7 @@ Q0 = np.array(lwa4.LWA4_Q0)
 
 def test_docstring_examples_run():
     """The ``>>>`` examples in the module and class docstrings are correct."""
-    for obj in (lwa4, lwa4.Robot, lwa4.Controller, lwa4.Sphere, lwa4.Scenario, lwa4.objectives, lwa4.run):
+    for obj in (lwa4, lwa4.Robot, lwa4.Controller, lwa4.Sphere, lwa4.Scenario, lwa4.objectives, lwa4.run, lwa4.Sweep, lwa4.sweep):
         finder = doctest.DocTestFinder(recurse=False)
         runner = doctest.DocTestRunner()
         tests = finder.find(obj, obj.__name__, globs={"lwa4": lwa4})
@@ -38,6 +38,7 @@ PUBLIC_CLASSES = [
     lwa4.Sphere,
     lwa4.Scenario,
     lwa4.Run,
+    lwa4.Sweep,
     lwa4.objectives.Objective,
     lwa4.objectives.JointMotion,
     lwa4.objectives.Singularity,
@@ -58,7 +59,7 @@ def test_every_public_method_is_documented(cls):
 
 
 def test_every_public_function_is_documented():
-    for fn in (lwa4.run, lwa4.run_many, lwa4.scenario, lwa4.scenarios):
+    for fn in (lwa4.run, lwa4.run_many, lwa4.scenario, lwa4.scenarios, lwa4.sweep, lwa4.sweep_batch):
         assert fn.__doc__, fn.__name__
     assert lwa4.objectives.Singularity.__module__ == "lwa4.objectives"
     assert lwa4.Controller.__module__ == "lwa4"

@@ -26,6 +26,15 @@ Closed-loop simulations of the thesis experiments (``lwa4.scenarios()``):
 >>> run.q.shape, run.metrics["max_abs_error_m"]["norm"] < 1e-3
 ((21, 7), True)
 
+Parameter studies and Monte Carlo runs (``lwa4.Sweep``: a base scenario and its axes),
+as a pandas DataFrame, on this machine's cores or a Ray cluster (``backend="ray"``):
+
+>>> t = lwa4.sweep({"base": "singularity", "axes": [
+...     {"path": "controller.objective.k", "values": [10, 50]},
+...     {"path": "sim.duration", "values": [0.05]}]})
+>>> len(t), bool(t["error"].isna().all())
+(2, True)
+
 Errors: every error lwa4 raises on purpose is a ``lwa4.Error`` (a ``ValueError``):
 ``DimensionError``, ``NonFiniteError``, ``InputError``, ``UrdfError``,
 ``UnknownLinkError``, ``ModelError``, ``InertiaError``, ``ParameterError``,
@@ -34,6 +43,7 @@ raises ``FileNotFoundError`` (an ``OSError``).
 """
 
 from lwa4 import objectives as objectives
+from lwa4._sweep import sweep as sweep, sweep_batch as sweep_batch
 from lwa4._lwa4 import (
     LWA4_Q0 as LWA4_Q0,
     LWA4_TOOL as LWA4_TOOL,
@@ -57,6 +67,7 @@ from lwa4._lwa4 import (
     SimulationError as SimulationError,
     SingularError as SingularError,
     Sphere as Sphere,
+    Sweep as Sweep,
     Trajectory as Trajectory,
     UnknownLinkError as UnknownLinkError,
     UrdfError as UrdfError,
@@ -92,6 +103,7 @@ __all__ = [
     "SimulationError",
     "SingularError",
     "Sphere",
+    "Sweep",
     "Trajectory",
     "UnknownLinkError",
     "UrdfError",
@@ -101,4 +113,6 @@ __all__ = [
     "run_many",
     "scenario",
     "scenarios",
+    "sweep",
+    "sweep_batch",
 ]
