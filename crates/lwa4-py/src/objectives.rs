@@ -118,6 +118,12 @@ impl PySphere {
         to_py(py, &self.spec, "sphere")
     }
 
+    /// Pickles as ``Sphere.from_dict(self.to_dict())``.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let ctor = py.get_type::<PySphere>().getattr("from_dict")?;
+        pyo3::types::PyTuple::new(py, [ctor, pyo3::types::PyTuple::new(py, [self.to_dict(py)?])?.into_any()])
+    }
+
     /// Radius, m.
     #[getter]
     fn radius(&self) -> f64 {
@@ -214,6 +220,13 @@ impl PyObjective {
     /// The objective as scenario data (``{"type": "singularity", "k": 50.0}``, ...).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.spec, "objective")
+    }
+
+    /// Pickles as ``Objective.from_dict(self.to_dict())`` (its class and parameters, the
+    /// floats exactly).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let ctor = py.get_type::<PyObjective>().getattr("from_dict")?;
+        pyo3::types::PyTuple::new(py, [ctor, pyo3::types::PyTuple::new(py, [self.to_dict(py)?])?.into_any()])
     }
 
     /// The objective of a ``to_dict()`` form, as the matching class.

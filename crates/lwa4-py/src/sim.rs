@@ -299,6 +299,12 @@ impl PyScenario {
         self.clone()
     }
 
+    /// Pickles as ``Scenario.from_json(self.to_json())`` (every float exactly).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let ctor = py.get_type::<PyScenario>().getattr("from_json")?;
+        pyo3::types::PyTuple::new(py, [ctor, pyo3::types::PyTuple::new(py, [self.to_json()?])?.into_any()])
+    }
+
     fn __repr__(&self) -> String {
         let s = &self.inner;
         let obj = s.controller.objective.as_ref().map_or("None".to_string(), enum_name);
