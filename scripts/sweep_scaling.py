@@ -7,6 +7,19 @@ Each configuration runs the same sweep (free_motion, `--runs` runs of `--duratio
 K_N over a grid); the repeats are interleaved so that a change of machine load hits every
 configuration alike, and the best of the repeats is reported. The load average is printed:
 on a shared machine the figures are lower bounds of what the code can do.
+
+Measured 2026-12-15, 2 cores shared with six other engineers' builds (load average 16):
+
+    48 runs of 0.5 s:   rayon 1: 165 runs/s   rayon 2: 170 runs/s   ray 1: 319 runs/s   ray 2: 312 runs/s
+    200 runs of 2 ms:   rayon 1: 11980/s      rayon 2: 8090/s       ray 1: 4170/s       ray 2: 3480/s
+                        Ray overhead per run (default batching) +0.16 ms at 1 and at 2 workers
+
+At that load the figures measure the scheduler more than the code: the kernel's autogroup
+(/proc/sys/kernel/sched_autogroup_enabled = 1) gives each session an equal CPU share, and
+Ray's workers run in sessions of their own, so against 16 runnable threads they get more of
+the two cores than the driver's rayon threads do (hence "Ray faster than rayon", and 2
+workers no faster than 1). The 2-ms runs bound Ray's own cost: 0.16 ms per run, below 0.1 %
+of a 20-s thesis run (0.3-0.6 s here). Re-measure on an idle machine for scaling figures.
 """
 
 from __future__ import annotations
