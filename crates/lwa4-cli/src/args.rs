@@ -127,4 +127,28 @@ pub enum Command {
     },
     /// Print the built-in LWA4 as URDF.
     Urdf,
+    /// Load a URDF file and say what the loader made of it: the chain found, its joints,
+    /// limits and <dynamics>, the links merged into each body, the joints locked and the
+    /// subtrees dropped (with their mass), warnings.
+    UrdfInfo {
+        /// The URDF file.
+        file: PathBuf,
+        /// Base link of the chain (default: the root link).
+        #[arg(long)]
+        base: Option<String>,
+        /// Tip link of the chain (default: the only leaf below the base).
+        #[arg(long)]
+        tip: Option<String>,
+        /// Lock a joint at a position (rad or m): NAME=VALUE, repeatable (default: every
+        /// joint off the chain at 0; a chain joint listed becomes fixed).
+        #[arg(long, value_name = "NAME=VALUE")]
+        lock: Vec<String>,
+        /// Leave out subtrees hanging off the chain through moving joints instead of
+        /// locking and merging them.
+        #[arg(long)]
+        drop_locked: bool,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }

@@ -8,6 +8,7 @@
 //! lwa4 show free_motion --dt 0.02   ... with overrides applied, as `run` would run it
 //! lwa4 reproduce                    all eight, and docs/reproduction.md with its figures
 //! lwa4 urdf > lwa4.urdf             the built-in arm as URDF
+//! lwa4 urdf-info arm.urdf --tip t   what the URDF loader makes of a file (--json)
 //! ```
 //!
 //! | concern | module |
@@ -180,6 +181,29 @@ fn run(command: Command) -> Result<(), CliError> {
             );
         }
         Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
+        Command::UrdfInfo { file, base, tip, lock, drop_locked, json } => {
+            let mut locked = Vec::with_capacity(lock.len());
+            for l in &lock {
+                let parsed = l.split_once('=').and_then(|(k, v)| Some((k.trim().to_string(), v.trim().parse().ok()?)));
+                match parsed {
+                    Some(kv) => locked.push(kv),
+                    None => {
+                        return Err(
+                            SimError::invalid("--lock", format!("expected NAME=VALUE (a number), got '{l}'")).into()
+                        );
+                    }
+                }
+            }
+            let opts = lwa4_kin::UrdfOptions { base, tip, locked, drop_locked, ..Default::default() };
+            let (_, report) = lwa4_kin::Robot::from_urdf_file_with_report(&file, &opts).map_err(SimError::from)?;
+            if json {
+                let text = serde_json::to_string_pretty(&report)
+                    .map_err(|e| SimError::Parse { what: "urdf report (to JSON)".into(), reason: e.to_string() })?;
+                say!("{text}");
+            } else {
+                emit(&report.text());
+            }
+        }
     }
     Ok(())
 }

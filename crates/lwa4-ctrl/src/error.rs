@@ -73,8 +73,8 @@ pub enum CtrlError {
         /// Every valid name.
         expected: Vec<&'static str>,
     },
-    /// The robot's geometry does not allow the requested construction (e.g. a link segment
-    /// whose endpoints are not fixed in one body).
+    /// The robot's geometry does not allow the requested construction (e.g. a robot with
+    /// no link of non-zero length at q = 0).
     #[error("geometry: {0}")]
     Geometry(String),
 }

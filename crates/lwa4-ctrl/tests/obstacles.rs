@@ -303,9 +303,11 @@ fn with_spheres_shares_the_segments() {
 }
 
 #[test]
-fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
+fn a_segment_across_a_prismatic_joint_rides_on_the_distal_link() {
     // O4→O5 of this arm has length a5 = 0.1 at q = 0 but joint 5 slides along z4: no single
-    // body carries the segment.
+    // body carries the segment at every q, so it is taken rigid with link 5 in its q = 0
+    // shape (marked not rigid): its distal end stays on O5, its proximal end slides with
+    // the joint, d5·z4 away from O4.
     use lwa4_kin::DhRow;
     use std::f64::consts::FRAC_PI_2;
     // Deliberate repetition: its own DH arm (one prismatic joint, 5), not the one in objectives.rs.
@@ -322,9 +324,23 @@ fn a_segment_across_a_prismatic_joint_is_a_geometry_error() {
         Vec3::new(0.0, 0.0, 0.1),
     )
     .unwrap();
-    assert!(matches!(link_segments(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
-    let mut o = Obstacles::new(vec![], 0.0, 1.0, EscapeLaw::Thesis).unwrap();
-    assert!(matches!(o.prepare(&robot), Err(lwa4_ctrl::CtrlError::Geometry(_))));
+    let segs = link_segments(&robot).unwrap();
+    let s = segs.iter().find(|s| s.from_frame == 4).unwrap();
+    assert_eq!((s.link, s.to_frame, s.rigid), (5, Some(5), false), "{}", s.label());
+    assert!(segs.iter().filter(|x| x.from_frame != 4).all(|x| x.rigid));
+    let mut ws = Workspace::new(&robot);
+    let q = [0.3, -0.5, 0.2, -0.8, 0.07, 0.4, 0.1];
+    let poses = lwa4_kin::link_poses(&robot, &mut ws, &q).unwrap().to_vec();
+    let (wa, wb) = s.world_endpoints(&ws);
+    let o = |k: usize| poses[k].translation.vector;
+    let z4 = poses[4].rotation * Vec3::z();
+    assert!((wb - o(5)).norm() < 1e-12, "{wb} vs {}", o(5));
+    assert!((wa - (o(4) + z4 * 0.07)).norm() < 1e-12, "{wa}");
+    // The objective builds on it.
+    let mut o =
+        Obstacles::new(vec![Sphere::fixed(Vec3::new(0.2, 0.1, 0.5), 0.0).unwrap()], 0.0, 1.0, EscapeLaw::Thesis)
+            .unwrap();
+    o.prepare(&robot).unwrap();
 }
 
 #[test]

@@ -72,8 +72,11 @@ impl Inertia {
 
     /// Checks that the parameters are physical. A massless body with zero inertia is
     /// accepted (URDF links without `<inertial>`); otherwise the mass must be positive and
-    /// finite, and the inertia symmetric and positive definite. `link` names the body in
-    /// the error.
+    /// finite, and the inertia tensor symmetric, positive semi-definite and its principal
+    /// moments `λ₁ ≤ λ₂ ≤ λ₃` must satisfy the triangle inequality `λ₁ + λ₂ ≥ λ₃` (a real
+    /// body's moments do: `λ₁ + λ₂ − λ₃ = 2 Σ m r_z² ≥ 0` about the third principal axis),
+    /// both within round-off, [`Inertia::tolerance`]. A point mass (zero tensor) is physical
+    /// and accepted. `link` names the body in the error.
     pub fn validate(&self, link: &str) -> Result<()> {
         let err = |reason: String| KinError::InvalidInertia { link: link.to_string(), reason };
         if !self.mass.is_finite() || self.com.iter().any(|v| !v.is_finite()) {
@@ -92,10 +95,44 @@ impl Inertia {
         if asym > 1e-9 * (1.0 + self.inertia.abs().max()) {
             return Err(err("inertia tensor is not symmetric".into()));
         }
-        let eig = self.inertia.symmetric_eigenvalues();
-        let min = eig.min();
-        if min <= 0.0 {
-            return Err(err(format!("inertia tensor is not positive definite (smallest eigenvalue {min:e})")));
+        self.check_principal_moments().map_err(err)
+    }
+
+    /// The round-off tolerance of [`Inertia::validate`], kg·m²:
+    /// `τ = ε (tr I + m ℓ²)` with `ε = 10⁻⁶` and `ℓ = 1 mm` — one part in a million of the
+    /// tensor's trace, with a floor of a millionth of the inertia of the mass spread over
+    /// a millimetre, so that a tensor which is zero up to noise (iCub's legs list moments
+    /// of 10⁻¹⁸ kg·m² with 10⁻²¹ noise) counts as the point mass it is.
+    pub fn tolerance(&self) -> Real {
+        const EPS: Real = 1e-6;
+        const L: Real = 1e-3;
+        EPS * (self.inertia.trace().abs() + self.mass.abs() * L * L)
+    }
+
+    /// The principal moments `λ₁ ≤ λ₂ ≤ λ₃` (eigenvalues of the symmetric tensor).
+    pub fn principal_moments(&self) -> [Real; 3] {
+        let sym = (self.inertia + self.inertia.transpose()) * 0.5;
+        let e = sym.symmetric_eigenvalues();
+        let mut v = [e[0], e[1], e[2]];
+        v.sort_by(|a, b| a.total_cmp(b));
+        v
+    }
+
+    /// Positive semi-definite and the triangle inequality, within [`Inertia::tolerance`];
+    /// the reason when not.
+    pub(crate) fn check_principal_moments(&self) -> std::result::Result<(), String> {
+        let [l1, l2, l3] = self.principal_moments();
+        let tol = self.tolerance();
+        if l1 < -tol {
+            return Err(format!(
+                "inertia tensor is not positive semi-definite (smallest principal moment {l1:e} kg·m², tolerance {tol:e})"
+            ));
+        }
+        if l1 + l2 < l3 - tol {
+            return Err(format!(
+                "inertia tensor violates the triangle inequality: principal moments {l1:e} + {l2:e} < {l3:e} kg·m² \
+                 (tolerance {tol:e}); no rigid body has these moments"
+            ));
         }
         Ok(())
     }
@@ -165,7 +202,18 @@ mod tests {
     fn rejects_unphysical() {
         assert!(Inertia::new(-1.0, Vec3::zeros(), Mat3::identity()).is_err());
         assert!(Inertia::new(1.0, Vec3::zeros(), -Mat3::identity()).is_err());
-        assert!(Inertia::new(1.0, Vec3::zeros(), Mat3::zeros()).is_err());
+        // A point mass is physical; a tensor off the triangle inequality is not.
+        assert!(Inertia::new(1.0, Vec3::zeros(), Mat3::zeros()).is_ok());
+        let e = Inertia::new(1.0, Vec3::zeros(), Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 2.1))).unwrap_err();
+        assert!(e.to_string().contains("triangle inequality"), "{e}");
+        assert!(Inertia::new(1.0, Vec3::zeros(), Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 2.0))).is_ok());
+        // Within round-off of the limits: accepted; beyond: refused.
+        let tiny = Mat3::from_diagonal(&Vec3::new(-1e-9, 1.0, 1.0));
+        assert!(Inertia::new(1.0, Vec3::zeros(), tiny).is_ok());
+        let neg = Mat3::from_diagonal(&Vec3::new(-1e-5, 1.0, 1.0));
+        let e = Inertia::new(1.0, Vec3::zeros(), neg).unwrap_err();
+        assert!(e.to_string().contains("positive semi-definite"), "{e}");
+        assert!(Inertia::new(1.0, Vec3::zeros(), Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 2.0 + 1e-7))).is_ok());
         assert!(Inertia::new(f64::NAN, Vec3::zeros(), Mat3::identity()).is_err());
         let mut m = Mat3::identity();
         m[(0, 1)] = 0.5;

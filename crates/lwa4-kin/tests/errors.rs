@@ -366,13 +366,14 @@ fn from_parts_errors() {
 fn setter_errors() {
     let mut r = Robot::lwa4();
     let name = |e: &KinError| e.to_string();
-    // Inertias: negative or zero mass with inertia, non-PD, asymmetric, non-finite; the
-    // message names the link.
+    // Inertias: negative or zero mass with inertia, not positive semi-definite, off the
+    // triangle inequality, asymmetric, non-finite; the message names the link. (A thin rod,
+    // diag(1, 1, 0), and a point mass are physical.)
     let bad = [
         Inertia { mass: -1.0, com: Vec3::zeros(), inertia: Mat3::identity() },
         Inertia { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::identity() },
         Inertia { mass: 1.0, com: Vec3::zeros(), inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -0.1)) },
-        Inertia { mass: 1.0, com: Vec3::zeros(), inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.0)) },
+        Inertia { mass: 1.0, com: Vec3::zeros(), inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 2.5)) },
         Inertia { mass: 1.0, com: Vec3::zeros(), inertia: Mat3::new(1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0) },
         Inertia { mass: 1.0, com: Vec3::new(f64::NAN, 0.0, 0.0), inertia: Mat3::identity() },
         Inertia { mass: f64::INFINITY, com: Vec3::zeros(), inertia: Mat3::identity() },
@@ -384,6 +385,9 @@ fn setter_errors() {
         assert!(name(&e).contains("link_3"));
     }
     assert!(matches!(r.set_inertia(0, Inertia::zero()), Err(KinError::InvalidModel(_))));
+    let rod = Inertia { mass: 1.0, com: Vec3::zeros(), inertia: Mat3::from_diagonal(&Vec3::new(1.0, 1.0, 0.0)) };
+    r.clone().set_inertia(3, rod).unwrap();
+    r.clone().set_inertia(3, Inertia { inertia: Mat3::zeros(), ..rod }).unwrap();
     // Limits.
     for l in [
         JointLimits { lower: 1.0, upper: -1.0, ..JointLimits::UNLIMITED },
@@ -532,12 +536,20 @@ fn unsupported_joint_types_are_named() {
         let e = load(&xml).unwrap_err();
         assert_eq!(e, KinError::UnsupportedJoint { joint: "odd".into(), kind: kind.into() }, "{kind}");
         assert!(e.to_string().contains("'odd'") && e.to_string().contains(kind));
-        // Off the chain, such a joint is simply left out.
+        // Off the chain, such a joint is locked at its origin: `d` rides on `b`.
         let xml = urdf(
             &["a", "b", "c", "d"],
             &[("j1", "revolute", "a", "b"), ("j2", "revolute", "b", "c"), ("odd", kind, "b", "d")],
         );
-        assert_eq!(load_with(&xml, None, Some("c")).unwrap().dof(), 2);
+        let r = load_with(&xml, None, Some("c")).unwrap();
+        assert_eq!((r.dof(), r.total_mass()), (2, 3.0));
+        // It has no position to lock at.
+        let opts = UrdfOptions { tip: Some("c".into()), locked: vec![("odd".into(), 0.1)], ..Default::default() };
+        let e = Robot::from_urdf_str(&xml, &opts).unwrap_err();
+        assert!(
+            matches!(&e, KinError::InvalidParameter { what: "locked joint", reason } if reason.contains("'odd'")),
+            "{e}"
+        );
     }
     let mimic = "<joint name=\"m\" type=\"revolute\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"0 0 1\"/>\
                  <limit effort=\"1\" velocity=\"1\"/><mimic joint=\"j1\" multiplier=\"2\"/></joint>";
@@ -572,8 +584,8 @@ fn zero_and_non_finite_axes_and_origins() {
 fn unphysical_inertials_name_the_link() {
     let bad = [
         ("-1", "0.1", "0.1", "0.1", "0", "positive"),
-        ("1", "0.1", "0.1", "-0.1", "0", "positive definite"),
-        ("1", "0.1", "0.1", "0.1", "0.5", "positive definite"),
+        ("1", "0.1", "0.1", "-0.1", "0", "positive semi-definite"),
+        ("1", "0.1", "0.1", "0.1", "0.5", "positive semi-definite"),
         ("nan", "0.1", "0.1", "0.1", "0", "finite"),
         ("1", "inf", "0.1", "0.1", "0", "finite"),
     ];
@@ -588,7 +600,7 @@ fn unphysical_inertials_name_the_link() {
             matches!(&e, KinError::InvalidInertia { link, reason } if link == "heavy" && reason.contains(why)),
             "{m} {ixx}: {e}"
         );
-        // Merged through a fixed joint, or on a branch that is left out: still checked, still named.
+        // Merged through a fixed joint, or on a branch locked and merged: still checked, still named.
         let xml = urdf_with(&["a", "b"], &[("j1", "revolute", "a", "b"), ("j2", "fixed", "b", "heavy")], &[&l]);
         assert!(matches!(load(&xml), Err(KinError::InvalidInertia { link, .. }) if link == "heavy"));
         let xml = urdf_with(

@@ -282,6 +282,7 @@ fn base_and_tip_select_a_sub_chain() {
         base: Some("arm_3_link".into()),
         tip: Some("arm_6_link".into()),
         tool_offset: Vec3::new(0.01, 0.02, 0.03),
+        ..Default::default()
     };
     let sub = Robot::from_urdf_file(lwa4d_path(), &opts).unwrap();
     assert_eq!(sub.dof(), 3);
@@ -357,4 +358,239 @@ fn tip_on_the_last_moving_link_round_trips() {
     let back = reload(&r);
     let mut rng = Gen::new(5);
     assert_same_robot(&r, &back, &mut rng, 5, 1e-12, true, "tip = last link");
+}
+
+// ---------------------------------------------------------------------------------------
+// Reduction: point masses, what is checked, locked subtrees, the report
+// ---------------------------------------------------------------------------------------
+
+fn inertial(m: f64, d: [f64; 3]) -> String {
+    format!(
+        "<inertial><origin xyz=\"0.01 0.02 0.03\"/><mass value=\"{m}\"/><inertia ixx=\"{}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/></inertial>",
+        d[0], d[1], d[2]
+    )
+}
+
+fn jnt(name: &str, kind: &str, parent: &str, child: &str, xyz: &str, axis: &str) -> String {
+    format!(
+        "<joint name=\"{name}\" type=\"{kind}\"><parent link=\"{parent}\"/><child link=\"{child}\"/>\
+         <origin xyz=\"{xyz}\" rpy=\"0.1 0.2 0.3\"/><axis xyz=\"{axis}\"/><limit lower=\"-1\" upper=\"1\" effort=\"5\" velocity=\"2\"/></joint>"
+    )
+}
+
+/// An arm `base → l1 → l2 → tool` (revolute, prismatic, fixed tool with a point mass), a
+/// finger on `l2` through a prismatic joint with a nested revolute tip, a head on `l1`, and
+/// on the base a wheel with an indefinite tensor (not checked: it rides on the world).
+fn tree_arm() -> String {
+    let good = [0.01, 0.012, 0.015];
+    [
+        "<robot name=\"tree\">".to_string(),
+        "<link name=\"base\"/>".into(),
+        format!("<link name=\"l1\">{}</link>", inertial(2.0, good)),
+        format!("<link name=\"l2\">{}</link>", inertial(1.5, good)),
+        format!("<link name=\"tool\">{}</link>", inertial(0.1, [0.0; 3])),
+        format!("<link name=\"finger\">{}</link>", inertial(0.2, good)),
+        format!("<link name=\"fingertip\">{}</link>", inertial(0.05, [0.0; 3])),
+        format!("<link name=\"head\">{}</link>", inertial(0.7, good)),
+        format!("<link name=\"wheel\">{}</link>", inertial(1e-6, [-3.5e-8, 3.5e-8, 9e-8])),
+        jnt("j1", "revolute", "base", "l1", "0 0 0.3", "0 0 1"),
+        jnt("j2", "prismatic", "l1", "l2", "0.1 0 0.2", "0 1 0"),
+        jnt("tool_joint", "fixed", "l2", "tool", "0 0 0.1", "1 0 0"),
+        jnt("finger_joint", "prismatic", "l2", "finger", "0.02 0 0.05", "1 0 0"),
+        jnt("tip_joint", "revolute", "finger", "fingertip", "0 0 0.03", "0 1 0"),
+        jnt("head_joint", "continuous", "l1", "head", "0 0.1 0.4", "0 0 1"),
+        jnt("wheel_joint", "continuous", "base", "wheel", "0.2 0 0", "0 1 0"),
+        "</robot>".into(),
+    ]
+    .concat()
+}
+
+/// The same arm with the locked joints written as fixed joints at their locked positions
+/// (`rotate`: the head's angle and the finger's slide folded into the origins by hand).
+fn tree_arm_fixed(head: f64, finger: f64) -> String {
+    let x = tree_arm();
+    // Prismatic finger along x of its joint frame: the slide adds to the origin only if
+    // the joint frame is not rotated; here rpy ≠ 0, so the shift is R·(finger, 0, 0).
+    let r = lwa4_kin::math::rpy_to_mat(0.1, 0.2, 0.3);
+    let s = r * Vec3::new(finger, 0.0, 0.0);
+    let finger_fixed = format!(
+        "<joint name=\"finger_joint\" type=\"fixed\"><parent link=\"l2\"/><child link=\"finger\"/>\
+         <origin xyz=\"{:?} {:?} {:?}\" rpy=\"0.1 0.2 0.3\"/></joint>",
+        0.02 + s.x,
+        s.y,
+        0.05 + s.z
+    );
+    // Continuous head about z of its joint frame: rpy then Rz(head).
+    let rh = r * lwa4_kin::math::axis_angle(&Vec3::z(), head);
+    let (roll, pitch, yaw) = lwa4_kin::math::mat_to_rpy(&rh);
+    let head_fixed = format!(
+        "<joint name=\"head_joint\" type=\"fixed\"><parent link=\"l1\"/><child link=\"head\"/>\
+         <origin xyz=\"0 0.1 0.4\" rpy=\"{roll:?} {pitch:?} {yaw:?}\"/></joint>"
+    );
+    let tip_fixed = "<joint name=\"tip_joint\" type=\"fixed\"><parent link=\"finger\"/><child link=\"fingertip\"/>\
+                     <origin xyz=\"0 0 0.03\" rpy=\"0.1 0.2 0.3\"/></joint>";
+    x.replace(&jnt("finger_joint", "prismatic", "l2", "finger", "0.02 0 0.05", "1 0 0"), &finger_fixed)
+        .replace(&jnt("head_joint", "continuous", "l1", "head", "0 0.1 0.4", "0 0 1"), &head_fixed)
+        .replace(&jnt("tip_joint", "revolute", "finger", "fingertip", "0 0 0.03", "0 1 0"), tip_fixed)
+}
+
+/// Locked subtrees are merged as if their joints were fixed at the locked positions (at 0
+/// by default, at the user's positions when given), point masses are accepted, the base's
+/// wheel is not checked, and the report lists it all with the masses.
+#[test]
+fn locked_subtrees_are_merged_as_fixed_joints() {
+    let xml = tree_arm();
+    let opts = UrdfOptions { tip: Some("tool".into()), ..Default::default() };
+    let (r, rep) = Robot::from_urdf_str_with_report(&xml, &opts).unwrap();
+    assert_eq!(r.joint_names(), ["j1", "j2"]);
+    assert!((r.total_mass() - (2.0 + 1.5 + 0.1 + 0.2 + 0.05 + 0.7)).abs() < 1e-12);
+    let fixed = Robot::from_urdf_str(&tree_arm_fixed(0.0, 0.0), &opts).unwrap();
+    let mut rng = Gen::new(3);
+    assert_same_robot(&r, &fixed, &mut rng, 5, 1e-12, true, "locked at 0");
+    // At given positions.
+    let at = vec![("head_joint".to_string(), 0.7), ("finger_joint".to_string(), 0.015)];
+    let opts_at = UrdfOptions { tip: Some("tool".into()), locked: at, ..Default::default() };
+    let (r_at, rep_at) = Robot::from_urdf_str_with_report(&xml, &opts_at).unwrap();
+    let fixed_at = Robot::from_urdf_str(&tree_arm_fixed(0.7, 0.015), &opts).unwrap();
+    assert_same_robot(&r_at, &fixed_at, &mut rng, 5, 1e-12, true, "locked at given positions");
+    assert!(rep_at.locked.iter().any(|l| l.name == "head_joint" && l.position == 0.7));
+    // The report.
+    assert_eq!((rep.base.as_str(), rep.tip.as_str(), rep.robot.as_str()), ("base", "tool", "tree"));
+    let locked: Vec<(&str, &str, f64)> =
+        rep.locked.iter().map(|l| (l.name.as_str(), l.from_link.as_str(), l.mass)).collect();
+    let want = [("head_joint", "l1", 0.7), ("finger_joint", "l2", 0.25), ("tip_joint", "l2", 0.05)];
+    for (name, from, m) in want {
+        assert!(
+            locked.iter().any(|&(n, f, mm)| n == name && f == from && (mm - m).abs() < 1e-12),
+            "{name}: {locked:?}"
+        );
+    }
+    assert_eq!(rep.locked.len(), 3, "the wheel rides on the base: not locked onto the chain");
+    assert_eq!((rep.base_links, rep.outside_links), (2, 0));
+    assert!((rep.base_mass - 1e-6).abs() < 1e-18);
+    assert!((rep.moving_mass - r.total_mass()).abs() < 1e-12);
+    assert!(rep.dropped.is_empty());
+    let l2: Vec<&str> = rep.links[1].merged.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(l2, ["l2", "tool", "finger", "fingertip"]);
+    assert_eq!(rep.joints[1].urdf_type, "prismatic");
+    assert_eq!((rep.joints[0].lower, rep.joints[0].velocity, rep.joints[0].effort), (Some(-1.0), Some(2.0), Some(5.0)));
+    assert!(rep.text().contains("locked: head_joint (continuous) at 0 on l1"), "{}", rep.text());
+}
+
+/// `drop_locked` leaves the subtrees out and reports them with their mass; the model is the
+/// one without them.
+#[test]
+fn drop_locked_leaves_subtrees_out() {
+    let xml = tree_arm();
+    let opts = UrdfOptions { tip: Some("tool".into()), drop_locked: true, ..Default::default() };
+    let (r, rep) = Robot::from_urdf_str_with_report(&xml, &opts).unwrap();
+    assert!((r.total_mass() - 3.6).abs() < 1e-12);
+    let dropped: Vec<(&str, f64)> = rep.dropped.iter().map(|d| (d.joint.as_str(), d.mass)).collect();
+    assert_eq!(dropped.len(), 2, "{dropped:?}");
+    assert!(dropped.iter().any(|&(j, m)| j == "head_joint" && (m - 0.7).abs() < 1e-12));
+    assert!(dropped.iter().any(|&(j, m)| j == "finger_joint" && (m - 0.25).abs() < 1e-12));
+    assert!(rep.locked.is_empty());
+    assert!(rep.text().contains("dropped: finger below finger_joint on l2"), "{}", rep.text());
+}
+
+/// A joint of the chain listed in `locked` becomes fixed at that position: the chain has one
+/// joint less and the same kinematics as the full chain with that joint held.
+#[test]
+fn locking_a_chain_joint_fixes_it() {
+    let xml = tree_arm();
+    let full = Robot::from_urdf_str(&xml, &UrdfOptions { tip: Some("tool".into()), ..Default::default() }).unwrap();
+    let opts = UrdfOptions { tip: Some("tool".into()), locked: vec![("j2".into(), 0.05)], ..Default::default() };
+    let (r, rep) = Robot::from_urdf_str_with_report(&xml, &opts).unwrap();
+    assert_eq!(r.joint_names(), ["j1"]);
+    assert!(rep.locked.iter().any(|l| l.name == "j2" && l.on_chain && l.position == 0.05));
+    let (mut wf, mut wr) = (Workspace::new(&full), Workspace::new(&r));
+    for q1 in [-0.4, 0.3, 1.1] {
+        let pf = tool_position(&full, &mut wf, &[q1, 0.05]).unwrap();
+        let pr = tool_position(&r, &mut wr, &[q1]).unwrap();
+        assert!((pf - pr).norm() < 1e-14, "{pf} vs {pr}");
+        let gf = gravity(&full, &mut wf, &[q1, 0.05]).unwrap()[0];
+        let gr = gravity(&r, &mut wr, &[q1]).unwrap()[0];
+        assert!((gf - gr).abs() < 1e-12, "{gf} vs {gr}");
+    }
+    for (bad, why) in [("nope", "not a joint"), ("j1", "finite")] {
+        let q = if bad == "j1" { f64::NAN } else { 0.0 };
+        let o = UrdfOptions { tip: Some("tool".into()), locked: vec![(bad.into(), q)], ..Default::default() };
+        let e = Robot::from_urdf_str(&xml, &o).unwrap_err();
+        assert!(
+            matches!(&e, KinError::InvalidParameter { what: "locked joint", reason } if reason.contains(why)),
+            "{e}"
+        );
+    }
+}
+
+/// Only the links that enter the dynamics are checked: an indefinite tensor on the base is
+/// fine; on the chain (or merged into it) it is an error naming the link; a merged body
+/// that violates the triangle inequality names the chain link and its merged links, while
+/// one link violating it alone inside a valid body is a warning.
+#[test]
+fn inertia_checks_apply_where_they_matter() {
+    let opts = UrdfOptions { tip: Some("tool".into()), ..Default::default() };
+    let bad_finger = tree_arm().replace(
+        &format!("<link name=\"finger\">{}</link>", inertial(0.2, [0.01, 0.012, 0.015])),
+        &format!("<link name=\"finger\">{}</link>", inertial(0.2, [-0.01, 0.012, 0.015])),
+    );
+    let e = Robot::from_urdf_str(&bad_finger, &opts).unwrap_err();
+    assert!(
+        matches!(&e, KinError::InvalidInertia { link, reason } if link == "finger" && reason.contains("positive semi-definite")),
+        "{e}"
+    );
+    // l2 alone off the triangle inequality (0.001 + 0.001 < 0.01), with a tool point mass: an error on the body.
+    let thin = tree_arm().replace(
+        &format!("<link name=\"l2\">{}</link>", inertial(1.5, [0.01, 0.012, 0.015])),
+        &format!("<link name=\"l2\">{}</link>", inertial(1.5, [0.001, 0.001, 0.01])),
+    );
+    let o = UrdfOptions { tip: Some("tool".into()), drop_locked: true, ..Default::default() };
+    let e = Robot::from_urdf_str(&thin, &o).unwrap_err();
+    assert!(
+        matches!(&e, KinError::InvalidInertia { link, reason } if link == "l2" && reason.contains("triangle") && reason.contains("tool")),
+        "{e}"
+    );
+    // Merged with the finger locked 0.05 m away, the body is physical: a warning only.
+    let (_, rep) = Robot::from_urdf_str_with_report(&thin, &opts).unwrap();
+    assert!(rep.warnings.iter().any(|w| w.starts_with("link 'l2'") && w.contains("triangle")), "{:?}", rep.warnings);
+}
+
+/// Xacro is named as such; an empty `<texture/>` does not stop a file.
+#[test]
+fn xacro_is_refused_and_empty_textures_are_ignored() {
+    let xacro =
+        tree_arm().replace("<link name=\"base\"/>", "<xacro:property name=\"l\" value=\"1\"/><link name=\"base\"/>");
+    let e = Robot::from_urdf_str(&xacro, &UrdfOptions::default()).unwrap_err();
+    assert!(
+        matches!(&e, KinError::UrdfParse(m) if m.contains("xacro") && m.contains("xacro file.xacro > file.urdf")),
+        "{e}"
+    );
+    let subst = tree_arm().replace("0 0 0.3", "0 0 ${h}");
+    let e = Robot::from_urdf_str(&subst, &UrdfOptions::default()).unwrap_err();
+    assert!(matches!(&e, KinError::UrdfParse(m) if m.contains("${h") && m.contains("expand")), "{e}");
+    let textured = tree_arm().replace(
+        "<link name=\"base\"/>",
+        "<material name=\"m\"><texture /></material><link name=\"base\"><visual><geometry><box size=\"1 1 1\"/></geometry>\
+         <material name=\"m\"><color rgba=\"1 0 0 1\"/><texture/></material></visual></link>",
+    );
+    let opts = UrdfOptions { tip: Some("tool".into()), ..Default::default() };
+    assert_eq!(Robot::from_urdf_str(&textured, &opts).unwrap().dof(), 2);
+}
+
+/// `<dynamics damping friction>` are read into the report (0 when absent); bad values are errors.
+#[test]
+fn dynamics_are_read() {
+    let xml = tree_arm().replace(
+        "<limit lower=\"-1\" upper=\"1\" effort=\"5\" velocity=\"2\"/></joint>",
+        "<limit lower=\"-1\" upper=\"1\" effort=\"5\" velocity=\"2\"/><dynamics damping=\"2.5\" friction=\"0.7\"/></joint>",
+    );
+    let opts = UrdfOptions { tip: Some("tool".into()), ..Default::default() };
+    let (_, rep) = Robot::from_urdf_str_with_report(&xml, &opts).unwrap();
+    assert!(rep.joints.iter().all(|j| j.dynamics && j.damping == 2.5 && j.friction == 0.7));
+    assert!(rep.has_friction());
+    let (_, plain) = Robot::from_urdf_str_with_report(&tree_arm(), &opts).unwrap();
+    assert!(!plain.has_friction() && plain.joints.iter().all(|j| !j.dynamics));
+    let bad = xml.replacen("damping=\"2.5\"", "damping=\"-1\"", 1);
+    let e = Robot::from_urdf_str(&bad, &opts).unwrap_err();
+    assert!(matches!(&e, KinError::MalformedUrdf { reason, .. } if reason.contains("damping")), "{e}");
 }

@@ -42,7 +42,7 @@ pub mod lwa4_module {
     use pyo3::prelude::*;
 
     #[pymodule_export]
-    use crate::robot::PyRobot;
+    use crate::robot::{PyRobot, urdf_info};
 
     #[pymodule_export]
     use crate::controller::{

@@ -176,12 +176,44 @@ fn urdf_options(
     base: Option<String>,
     tip: Option<String>,
     tool_offset: Option<&Bound<'_, PyAny>>,
+    locked: Option<std::collections::BTreeMap<String, f64>>,
+    drop_locked: bool,
 ) -> PyResult<UrdfOptions> {
     let tool_offset = match tool_offset {
         Some(t) => vec3(t, "tool_offset")?,
         None => Vec3::zeros(),
     };
-    Ok(UrdfOptions { base, tip, tool_offset })
+    let locked = locked.unwrap_or_default().into_iter().collect();
+    Ok(UrdfOptions { base, tip, tool_offset, locked, drop_locked })
+}
+
+/// Reads and loads a URDF file with its report (the `from_urdf*` and `urdf_info` calls).
+fn load_urdf_file(path: &std::path::Path, opts: &UrdfOptions) -> PyResult<(Robot, lwa4_kin::UrdfReport)> {
+    let shown = path.display().to_string();
+    let xml = std::fs::read_to_string(path).map_err(|e| error::io(&shown, &e))?;
+    Robot::from_urdf_str_with_report(&xml, opts).map_err(kin_err)
+}
+
+/// What the URDF loader makes of a file, as a dict (the report ``lwa4 urdf-info FILE
+/// --json`` prints): ``robot``, ``base``, ``tip``, ``joints`` (name, type, limits,
+/// ``<dynamics>`` damping and friction), ``links`` (each chain body's mass and the URDF
+/// links merged into it), ``locked`` (joints locked, with the mass they carry),
+/// ``dropped`` (subtrees left out, with their mass), ``moving_mass``, ``base_mass``,
+/// ``outside_mass``, ``geometry`` and ``warnings``. Arguments as ``Robot.from_urdf``.
+#[pyfunction]
+#[pyo3(signature = (path, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
+pub fn urdf_info<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    base: Option<String>,
+    tip: Option<String>,
+    tool_offset: Option<&Bound<'py, PyAny>>,
+    locked: Option<std::collections::BTreeMap<String, f64>>,
+    drop_locked: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
+    let (_, report) = load_urdf_file(&path, &opts)?;
+    crate::conversion::to_py(py, &report, "urdf report")
 }
 
 #[pymethods]
@@ -199,37 +231,63 @@ impl PyRobot {
     /// Loads the serial chain of a URDF file.
     ///
     /// ``base``/``tip``: link names bounding the chain (default: the root link, and the
-    /// only leaf below it; a branching URDF needs ``tip``). Fixed joints are merged. The
-    /// tool point is the origin of the tip link plus ``tool_offset`` (3,), given in the
-    /// tip link's frame (default: zero).
+    /// only leaf below it; a branching URDF needs ``tip``). Fixed joints are merged;
+    /// subtrees hanging off the chain through moving joints (fingers, a head) are locked
+    /// at 0, or at the positions of ``locked`` (a dict joint name → rad or m; a chain
+    /// joint listed there becomes fixed), and merged, as Pinocchio's ``buildReducedModel``
+    /// does; ``drop_locked=True`` leaves them out instead. The tool point is the origin
+    /// of the tip link plus ``tool_offset`` (3,), given in the tip link's frame (default:
+    /// zero). ``lwa4.urdf_info`` says what was merged, locked and dropped.
     ///
     /// Raises ``FileNotFoundError`` (or another ``OSError``) if the file cannot be read,
-    /// ``lwa4.UrdfError`` if it is not a URDF lwa4 can model, ``lwa4.UnknownLinkError``
-    /// for an unknown ``base`` or ``tip``.
+    /// ``lwa4.UrdfError`` if it is not a URDF lwa4 can model (xacro included: expand it
+    /// first), ``lwa4.UnknownLinkError`` for an unknown ``base`` or ``tip``,
+    /// ``lwa4.InertiaError`` for an unphysical link that enters the dynamics,
+    /// ``lwa4.ParameterError`` for a bad ``locked`` entry.
     #[staticmethod]
-    #[pyo3(signature = (path, base=None, tip=None, tool_offset=None))]
+    #[pyo3(signature = (path, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
     fn from_urdf(
         path: std::path::PathBuf,
         base: Option<String>,
         tip: Option<String>,
         tool_offset: Option<&Bound<'_, PyAny>>,
+        locked: Option<std::collections::BTreeMap<String, f64>>,
+        drop_locked: bool,
     ) -> PyResult<Self> {
-        let opts = urdf_options(base, tip, tool_offset)?;
-        let shown = path.display().to_string();
-        let xml = std::fs::read_to_string(&path).map_err(|e| error::io(&shown, &e))?;
-        Robot::from_urdf_str(&xml, &opts).map(PyRobot::new).map_err(kin_err)
+        let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
+        load_urdf_file(&path, &opts).map(|(r, _)| PyRobot::new(r))
+    }
+
+    /// ``from_urdf`` with the loader's report: ``(robot, report)``, the report the dict
+    /// ``lwa4.urdf_info`` returns.
+    #[staticmethod]
+    #[pyo3(signature = (path, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
+    fn from_urdf_with_report<'py>(
+        py: Python<'py>,
+        path: std::path::PathBuf,
+        base: Option<String>,
+        tip: Option<String>,
+        tool_offset: Option<&Bound<'py, PyAny>>,
+        locked: Option<std::collections::BTreeMap<String, f64>>,
+        drop_locked: bool,
+    ) -> PyResult<(Self, Bound<'py, PyAny>)> {
+        let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
+        let (r, report) = load_urdf_file(&path, &opts)?;
+        Ok((PyRobot::new(r), crate::conversion::to_py(py, &report, "urdf report")?))
     }
 
     /// Loads the serial chain of URDF text (see ``from_urdf``).
     #[staticmethod]
-    #[pyo3(signature = (xml, base=None, tip=None, tool_offset=None))]
+    #[pyo3(signature = (xml, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
     fn from_urdf_string(
         xml: &str,
         base: Option<String>,
         tip: Option<String>,
         tool_offset: Option<&Bound<'_, PyAny>>,
+        locked: Option<std::collections::BTreeMap<String, f64>>,
+        drop_locked: bool,
     ) -> PyResult<Self> {
-        let opts = urdf_options(base, tip, tool_offset)?;
+        let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
         Robot::from_urdf_str(xml, &opts).map(PyRobot::new).map_err(kin_err)
     }
 

@@ -70,6 +70,17 @@ impl Friction {
         0.05
     }
 
+    /// The friction a URDF declares (`<dynamics damping friction>` of the chain's joints,
+    /// read by the loader into its report): viscous `b_i` = damping, Coulomb `f_c,i` =
+    /// friction, default smoothing; `None` when every coefficient is zero.
+    pub fn from_urdf(report: &lwa4_kin::UrdfReport) -> Option<Friction> {
+        report.has_friction().then(|| Friction {
+            viscous: report.joints.iter().map(|j| j.damping).collect(),
+            coulomb: report.joints.iter().map(|j| j.friction).collect(),
+            smoothing: Friction::default_smoothing(),
+        })
+    }
+
     /// Checks lengths (`n` or empty), signs and finiteness.
     pub fn validate(&self, n: usize) -> Result<()> {
         for (what, v) in [("plant.friction.viscous", &self.viscous), ("plant.friction.coulomb", &self.coulomb)] {

@@ -23,11 +23,12 @@
 //! # Ok::<(), lwa4_sim::SimError>(())
 //! ```
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use lwa4_ctrl::{EscapeLaw, MotionSpec, ObjectiveSpec, SceneSpec, SphereSpec};
 use lwa4_kin::math::Vec3;
-use lwa4_kin::{LWA4_Q0, Robot, UrdfOptions};
+use lwa4_kin::{LWA4_Q0, Robot, UrdfOptions, UrdfReport};
 use serde::{Deserialize, Serialize};
 
 pub use lwa4_ctrl::ControllerSpec;
@@ -70,17 +71,38 @@ pub enum RobotSpec {
         /// Tool point in the tip link's frame, m.
         #[serde(default)]
         tool_offset: [f64; 3],
+        /// Joints locked at a position (rad or m), by name (default: every joint off the
+        /// chain at 0; a chain joint listed here becomes fixed). See
+        /// [`lwa4_kin::UrdfOptions::locked`].
+        #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+        locked: BTreeMap<String, f64>,
+        /// Leave out the subtrees hanging off the chain through moving joints instead of
+        /// locking and merging them (default false).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        drop_locked: bool,
     },
 }
 
 impl RobotSpec {
     /// Builds the robot model.
     pub fn build(&self) -> Result<Robot> {
+        self.build_with_report().map(|(r, _)| r)
+    }
+
+    /// Builds the robot model, with the URDF loader's report for a URDF robot.
+    pub fn build_with_report(&self) -> Result<(Robot, Option<UrdfReport>)> {
         match self {
-            RobotSpec::Lwa4 => Ok(Robot::lwa4()),
-            RobotSpec::Urdf { path, base, tip, tool_offset } => {
-                let opts = UrdfOptions { base: base.clone(), tip: tip.clone(), tool_offset: Vec3::from(*tool_offset) };
-                Ok(Robot::from_urdf_file(path, &opts)?)
+            RobotSpec::Lwa4 => Ok((Robot::lwa4(), None)),
+            RobotSpec::Urdf { path, base, tip, tool_offset, locked, drop_locked } => {
+                let opts = UrdfOptions {
+                    base: base.clone(),
+                    tip: tip.clone(),
+                    tool_offset: Vec3::from(*tool_offset),
+                    locked: locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                    drop_locked: *drop_locked,
+                };
+                let (robot, report) = Robot::from_urdf_file_with_report(path, &opts)?;
+                Ok((robot, Some(report)))
             }
         }
     }
@@ -218,7 +240,10 @@ pub struct PlantSpec {
     /// the controller knows the plant exactly).
     #[serde(default = "PlantSpec::one")]
     pub mass_scale: f64,
-    /// Joint friction `F(q̇)` the controller does not model.
+    /// Joint friction `F(q̇)` the controller does not model. Unset for a URDF robot
+    /// whose joints declare `<dynamics damping friction>`: those, as viscous `b_i` and
+    /// Coulomb `f_c,i` coefficients with the default smoothing ([`Friction::from_urdf`]);
+    /// set (an empty `{}` for none), it replaces them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<Friction>,
     /// Disturbance torque `ξ_d(t)`.

@@ -12,10 +12,14 @@
 //! `a` and also in link `b` when every joint `a+1 … b` turns about an axis through `O_a`
 //! (a rotation leaves points on its axis in place). The segment is attributed to the
 //! distal link `b` when that holds, else to link `a` when every joint `a+1 … b` passes
-//! through `O_b`; otherwise construction fails with [`CtrlError::Geometry`] (e.g. a
-//! non-zero segment across a prismatic joint, which no single body carries). For the LWA4
-//! this gives links 1, 3, 5, 7 (e.g. O2 lies on the axis of joint 3, so a point of O2→O3
-//! has the same Jacobian on link 2 or 3; the tests check it).
+//! through `O_b`. Otherwise no single body carries the segment at every `q` (a segment
+//! across a prismatic joint, as TIAGo's base → torso across its lift joint, or across
+//! revolute joints whose axes miss both ends): it is taken rigid with the distal link `b`
+//! in its `q = 0` shape, the body that carries the geometry beyond the joint, and marked
+//! [`LinkSegment::rigid`]` = false` — its proximal end then moves with link `b` (slides
+//! with the lift) instead of staying on `O_a`. For the LWA4 this gives links 1, 3, 5, 7
+//! (e.g. O2 lies on the axis of joint 3, so a point of O2→O3 has the same Jacobian on
+//! link 2 or 3; the tests check it), all rigid.
 
 use lwa4_kin::math::Vec3;
 use lwa4_kin::{Robot, Workspace};
@@ -40,6 +44,10 @@ pub struct LinkSegment {
     pub b_body: Vec3,
     /// Length, m.
     pub length: f64,
+    /// True when both ends stay on their link frame origins at every `q` (the segment
+    /// `O_a → O_b` is fixed in one body); false for a segment taken rigid with the distal
+    /// link in its `q = 0` shape (see the module docs).
+    pub rigid: bool,
 }
 
 impl LinkSegment {
@@ -90,15 +98,12 @@ pub fn link_segments(robot: &Robot) -> Result<Vec<LinkSegment>> {
             continue;
         }
         let b_link = k.min(n);
-        let link = if on_axes(robot, &ws, &pa, s, b_link) {
-            b_link
+        let (link, rigid) = if on_axes(robot, &ws, &pa, s, b_link) {
+            (b_link, true)
         } else if on_axes(robot, &ws, &pb, s, b_link) {
-            s
+            (s, true)
         } else {
-            return Err(CtrlError::Geometry(format!(
-                "the segment from link frame {s} to {} is not fixed in one body (neither end lies on the joint axes between them)",
-                if k <= n { format!("link frame {k}") } else { "the tool point".into() }
-            )));
+            (b_link, false)
         };
         let (r, p) = (ws.rot[link], ws.pos[link]);
         let to_body = |x: &Vec3| r.transpose() * (x - p);
@@ -109,6 +114,7 @@ pub fn link_segments(robot: &Robot) -> Result<Vec<LinkSegment>> {
             a_body: to_body(&pa),
             b_body: to_body(&pb),
             length,
+            rigid,
         });
         s = k;
     }

@@ -83,8 +83,15 @@ impl Gen {
     /// frame origin, principal moments in [0.002, 0.05] kg·m² about random axes.
     pub fn inertia(&mut self) -> Inertia {
         let r = self.rotation();
-        let d = Mat3::from_diagonal(&self.vec3(0.002, 0.05));
+        let d = Mat3::from_diagonal(&self.principal_moments());
         Inertia { mass: self.range(0.2, 4.0), com: self.vec3(-0.2, 0.2), inertia: r * d * r.transpose() }
+    }
+
+    /// Principal moments of a physical body, kg·m²: `(b + c, a + c, a + b)` from second
+    /// moments `a, b, c ∈ [0.001, 0.025]` (`Σ m x²`, ...), so the triangle inequality holds.
+    pub fn principal_moments(&mut self) -> Vec3 {
+        let s = self.vec3(0.001, 0.025);
+        Vec3::new(s.y + s.z, s.x + s.z, s.x + s.y)
     }
 
     /// Joint positions of a robot: rad for revolute joints, m for prismatic ones.
@@ -532,8 +539,9 @@ impl UrdfTree {
 
     /// The reference model of the chain `base → tip`, tool point `tool_offset` in the tip frame.
     ///
-    /// Bodies: every link whose path from `base` runs only through fixed joints and joints of
-    /// the chain (others are not part of the robot), excluding links above the chain.
+    /// Bodies: every link below `base` (links above the chain are not part of the robot);
+    /// a moving joint off the chain is locked at 0, so its subtree rides on the body it
+    /// hangs from.
     pub fn reference(&self, base: usize, tip: usize, tool_offset: Vec3) -> RefModel {
         let tree = self.clone();
         let path = tree.path(base, tip);
@@ -555,15 +563,11 @@ impl UrdfTree {
                     break;
                 };
                 let ji = tree.joints.iter().position(|x| x.name == j.name).unwrap();
+                // A moving joint off the chain is locked at 0 (the loader's default, and
+                // Pinocchio's reduced model): its subtree rides on the body above it.
                 if j.kind != UKind::Fixed {
-                    match chain.iter().position(|&c| c == ji) {
-                        Some(c) => {
-                            moved_by.get_or_insert(c + 1);
-                        }
-                        None => {
-                            ok = false;
-                            break;
-                        }
+                    if let Some(c) = chain.iter().position(|&c| c == ji) {
+                        moved_by.get_or_insert(c + 1);
                     }
                 }
                 cur = j.parent;
@@ -625,7 +629,7 @@ impl UrdfTree {
 }
 
 fn random_inertial(rng: &mut Gen) -> UInertial {
-    let d = rng.vec3(0.002, 0.05);
+    let d = rng.principal_moments();
     let r = rng.rotation();
     let m = r * Mat3::from_diagonal(&d) * r.transpose();
     UInertial {
@@ -663,8 +667,8 @@ fn random_joint(rng: &mut Gen, name: String, kind: UKind, parent: usize, child: 
 /// A random URDF tree with a serial chain of `n` moving joints from `base` to `tip`:
 /// revolute, continuous and prismatic joints with arbitrary axes and origins, fixed joints in
 /// the middle and (optionally) at the end of the chain, massive side links attached by fixed
-/// joints (merged), a side branch through a moving joint (left out: so the default tip is
-/// ambiguous and the tip is given), links without `<inertial>`, and massive links above the
+/// joints (merged), a side branch through a moving joint (locked at 0 and merged; it makes
+/// the default tip ambiguous, so the tip is given), links without `<inertial>`, and massive links above the
 /// first moving joint. Returns the tree and the names of base and tip.
 pub fn random_urdf(rng: &mut Gen, n: usize, p_prismatic: f64, fixed_end: bool) -> (UrdfTree, String, String) {
     let mut links = vec![ULink { name: "base_link".into(), inertial: None }];
@@ -705,7 +709,7 @@ pub fn random_urdf(rng: &mut Gen, n: usize, p_prismatic: f64, fixed_end: bool) -
         }
         parent = l;
     }
-    // A side branch through a moving joint in the middle: not part of the robot.
+    // A side branch through a moving joint in the middle: locked at 0, merged.
     let mid = links.iter().position(|l| l.name == format!("link_{}", n.div_ceil(2))).unwrap();
     let branch = add_link(&mut links, "branch".into(), Some(random_inertial(rng)));
     joints.push(random_joint(rng, "branch_joint".into(), UKind::Revolute, mid, branch));
@@ -734,7 +738,7 @@ pub fn random_urdf_robot(rng: &mut Gen, n: usize, p_prismatic: f64, fixed_end: b
     let (tree, base, tip) = random_urdf(rng, n, p_prismatic, fixed_end);
     let tool = rng.vec3(-0.1, 0.1);
     let xml = tree.to_urdf();
-    let opts = UrdfOptions { base: None, tip: Some(tip.clone()), tool_offset: tool };
+    let opts = UrdfOptions { base: None, tip: Some(tip.clone()), tool_offset: tool, ..Default::default() };
     let robot = Robot::from_urdf_str(&xml, &opts).unwrap_or_else(|e| panic!("{e}\n{xml}"));
     let reference = tree.reference(tree.link(&base), tree.link(&tip), tool);
     (robot, reference, xml)

@@ -65,6 +65,7 @@ from lwa4._lwa4 import (
     run_many as run_many,
     scenario as scenario,
     scenarios as scenarios,
+    urdf_info as urdf_info,
 )
 
 # Deliberate repetition: type checkers read ``__all__`` only as a literal list, so it
@@ -101,4 +102,5 @@ __all__ = [
     "run_many",
     "scenario",
     "scenarios",
+    "urdf_info",
 ]

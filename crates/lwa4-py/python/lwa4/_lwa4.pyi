@@ -64,6 +64,7 @@ __all__ = [
     "run_many",
     "scenario",
     "scenarios",
+    "urdf_info",
 ]
 
 __version__: str
@@ -119,13 +120,26 @@ class Robot:
         base: str | None = None,
         tip: str | None = None,
         tool_offset: npt.ArrayLike | None = None,
+        locked: dict[str, float] | None = None,
+        drop_locked: bool = False,
     ) -> Robot: ...
+    @staticmethod
+    def from_urdf_with_report(
+        path: str | os.PathLike[str],
+        base: str | None = None,
+        tip: str | None = None,
+        tool_offset: npt.ArrayLike | None = None,
+        locked: dict[str, float] | None = None,
+        drop_locked: bool = False,
+    ) -> tuple[Robot, dict[str, Any]]: ...
     @staticmethod
     def from_urdf_string(
         xml: str,
         base: str | None = None,
         tip: str | None = None,
         tool_offset: npt.ArrayLike | None = None,
+        locked: dict[str, float] | None = None,
+        drop_locked: bool = False,
     ) -> Robot: ...
     @staticmethod
     def from_dh(
@@ -635,6 +649,14 @@ class Run:
     def plot(self, dir: _Path) -> list[pathlib.Path]: ...
     def save(self, dir: _Path, mcap: bool = True, plots: bool = True) -> dict[str, Any]: ...
 
+def urdf_info(
+    path: str | os.PathLike[str],
+    base: str | None = None,
+    tip: str | None = None,
+    tool_offset: npt.ArrayLike | None = None,
+    locked: dict[str, float] | None = None,
+    drop_locked: bool = False,
+) -> dict[str, Any]: ...
 def scenarios() -> list[str]: ...
 def scenario(name: _ScenarioLike) -> Scenario: ...
 def run(scenario: _ScenarioLike, **overrides: Any) -> Run: ...

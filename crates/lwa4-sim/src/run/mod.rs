@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use crate::error::{Result, SimError};
 use crate::metrics::StageTimes;
-use crate::plant::Plant;
+use crate::plant::{Friction, Plant};
 use crate::record::RunInfo;
 use crate::scenario::{ControlMode, Scenario};
 use crate::series::Series;
@@ -110,7 +110,9 @@ impl Simulation {
     /// allocates the recording.
     pub fn new(scenario: &Scenario) -> Result<Simulation> {
         scenario.validate()?;
-        Simulation::build(scenario, scenario.robot.build()?)
+        let (robot, report) = scenario.robot.build_with_report()?;
+        let urdf_friction = report.as_ref().and_then(Friction::from_urdf);
+        Simulation::build(scenario, robot, urdf_friction)
     }
 
     /// [`Simulation::new`] with a robot model given directly instead of built from
@@ -120,12 +122,13 @@ impl Simulation {
     /// runs it.
     pub fn with_robot(scenario: &Scenario, robot: lwa4_kin::Robot) -> Result<Simulation> {
         scenario.validate()?;
-        Simulation::build(scenario, robot)
+        Simulation::build(scenario, robot, None)
     }
 
     /// Builds a run of the validated `scenario` with `robot` (each public constructor
-    /// validates once, then calls this).
-    fn build(scenario: &Scenario, robot: lwa4_kin::Robot) -> Result<Simulation> {
+    /// validates once, then calls this); `urdf_friction` is the plant's friction when the
+    /// scenario sets none (a URDF's `<dynamics>`).
+    fn build(scenario: &Scenario, robot: lwa4_kin::Robot, urdf_friction: Option<Friction>) -> Result<Simulation> {
         let started = Instant::now();
         let n = robot.dof();
         let q0 = scenario.start_configuration(&robot);
@@ -149,7 +152,7 @@ impl Simulation {
         };
         let plant = Plant::with_method(
             plant_robot,
-            scenario.plant.friction.clone(),
+            scenario.plant.friction.clone().or(urdf_friction),
             scenario.plant.disturbance.clone(),
             scenario.plant.dynamics,
         )?;
