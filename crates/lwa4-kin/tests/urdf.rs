@@ -594,3 +594,26 @@ fn dynamics_are_read() {
     let e = Robot::from_urdf_str(&bad, &opts).unwrap_err();
     assert!(matches!(&e, KinError::MalformedUrdf { reason, .. } if reason.contains("damping")), "{e}");
 }
+
+/// The shipped Panda with collision primitives: the fingers (prismatic) are locked and
+/// merged into link 7 with the hand, the report lists each body's `<collision>` cylinders
+/// and spheres (clearances keep using the link segments), and the moving mass is every
+/// link's below the base.
+#[test]
+fn panda_collision_model_reports_its_primitives() {
+    let path = repo_file("models/panda/panda_collision.urdf");
+    let opts = UrdfOptions { tip: Some("panda_hand_tcp".into()), ..Default::default() };
+    let (r, rep) = Robot::from_urdf_file_with_report(&path, &opts).unwrap();
+    assert_eq!(r.dof(), 7);
+    let locked: Vec<&str> = rep.locked.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(locked.len(), 2, "{locked:?}");
+    assert!(locked.iter().all(|n| n.starts_with("panda_finger_joint")));
+    assert!(rep.links[6].merged.iter().any(|m| m.name == "panda_leftfinger"));
+    assert_eq!(rep.geometry.len(), 7, "{:?}", rep.geometry);
+    assert!(rep.geometry.iter().all(|g| g.contains("cylinder") && g.contains("sphere")), "{:?}", rep.geometry);
+    let text = rep.text();
+    assert!(text.contains("collision geometry (listed, not used): panda_link1: cylinder"), "{text}");
+    let urdf = urdf_rs::read_file(&path).unwrap();
+    let all: f64 = urdf.links.iter().filter(|l| l.name != "panda_link0").map(|l| l.inertial.mass.value).sum();
+    assert!((r.total_mass() - all).abs() < 1e-12 && (rep.moving_mass - all).abs() < 1e-12);
+}

@@ -269,7 +269,7 @@ def test_bad_parameters(r):
     c = r.copy()
     with pytest.raises(lwa4.InertiaError, match="mass must be positive"):
         c.set_inertia(2, -1.0, [0, 0, 0], np.eye(3))
-    with pytest.raises(lwa4.InertiaError, match="positive definite"):
+    with pytest.raises(lwa4.InertiaError, match="positive semi-definite"):
         c.set_inertia(2, 1.0, [0, 0, 0], -np.eye(3))
     with pytest.raises(lwa4.InertiaError, match="symmetric"):
         c.set_inertia("link_2", 1.0, [0, 0, 0], [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]])

@@ -27,6 +27,11 @@
 //! must satisfy roughly `h < 2.5 I v_s / f_c` (the stability limit of RK3 on the real axis
 //! is ≈ 2.51). [`Friction::validate`] rejects `v_s ≤ 0`.
 //!
+//! A URDF robot's plant takes the `<dynamics damping friction>` of its joints as `b_i` and
+//! `f_c,i` ([`Friction::from_urdf`]) unless the scenario sets `plant.friction` (an empty
+//! `{}` for none); the controller does not know them. The same step rule applies (a viscous
+//! `b` adds a stiffness `b / I`).
+//!
 //! # Disturbance
 //!
 //! `ξ_d(t)` (N·m per joint): constant, a sinusoid `a sin(2π f t + φ)`, or samples linearly
@@ -338,6 +343,24 @@ impl Plant {
 mod tests {
     use super::*;
     use lwa4_kin::LWA4_Q0;
+
+    /// A URDF's `<dynamics>` become viscous and Coulomb coefficients, joint by joint; none
+    /// declared (or all zero), no friction.
+    #[test]
+    fn friction_from_a_urdf_report() {
+        let xml = r#"<robot name="r"><link name="a"/>
+          <link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+          <link name="c"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+          <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit effort="1" velocity="1"/><dynamics damping="2" friction="0.5"/></joint>
+          <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 1 0"/><limit effort="1" velocity="1"/></joint>
+        </robot>"#;
+        let (_, report) = Robot::from_urdf_str_with_report(xml, &lwa4_kin::UrdfOptions::default()).unwrap();
+        let f = Friction::from_urdf(&report).unwrap();
+        assert_eq!((f.viscous, f.coulomb, f.smoothing), (vec![2.0, 0.0], vec![0.5, 0.0], 0.05));
+        let plain = xml.replace("<dynamics damping=\"2\" friction=\"0.5\"/>", "");
+        let (_, report) = Robot::from_urdf_str_with_report(&plain, &lwa4_kin::UrdfOptions::default()).unwrap();
+        assert!(Friction::from_urdf(&report).is_none());
+    }
 
     #[test]
     fn disturbance_samples_interpolate_and_hold() {

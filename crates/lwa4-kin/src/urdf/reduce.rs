@@ -325,6 +325,9 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
     // Body inertias, from the links riding on each body, in URDF order.
     let mut bodies: Vec<Inertia> = vec![Inertia::zero(); n];
     let mut merged: Vec<Vec<MergedLink>> = vec![vec![]; n];
+    // `<collision>` geometry of each body, listed in the report (clearances use the
+    // segments between link frames).
+    let mut shapes: Vec<Vec<String>> = vec![vec![]; n];
     for l in &urdf.links {
         let name = l.name.as_str();
         let Some(p) = placed.get(name) else {
@@ -342,6 +345,7 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
             report.warnings.push(format!("link '{name}': {why}; checked again on the chain body it is merged into"));
         }
         bodies[p.body - 1] = bodies[p.body - 1].combined(&li.transformed(&p.pose));
+        shapes[p.body - 1].extend(l.collision.iter().map(|c| shape_name(&c.geometry)));
         merged[p.body - 1].push(MergedLink { name: name.to_string(), mass: li.mass, via: p.via.clone() });
     }
     for (i, link) in locked_roots {
@@ -404,6 +408,9 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
             damping,
             friction,
         });
+        if !shapes[k - 1].is_empty() {
+            report.geometry.push(format!("{child}: {}", shapes[k - 1].join(", ")));
+        }
         report.links.push(ChainLink {
             name: child.to_string(),
             mass: body.mass,
@@ -426,6 +433,19 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
     )?;
     robot.name = report.robot.clone();
     Ok((robot, report))
+}
+
+/// A `<collision>` geometry in a few words (`cylinder r 0.06 l 0.3`, `mesh arm.stl`).
+fn shape_name(g: &urdf_rs::Geometry) -> String {
+    match g {
+        urdf_rs::Geometry::Box { size } => format!("box {} {} {}", size[0], size[1], size[2]),
+        urdf_rs::Geometry::Cylinder { radius, length } => format!("cylinder r {radius} l {length}"),
+        urdf_rs::Geometry::Capsule { radius, length } => format!("capsule r {radius} l {length}"),
+        urdf_rs::Geometry::Sphere { radius } => format!("sphere r {radius}"),
+        urdf_rs::Geometry::Mesh { filename, .. } => {
+            format!("mesh {}", filename.rsplit('/').next().unwrap_or(filename))
+        }
+    }
 }
 
 fn inertia_reason(e: &KinError) -> String {

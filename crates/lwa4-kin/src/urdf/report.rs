@@ -121,8 +121,9 @@ pub struct UrdfReport {
     pub outside_links: usize,
     /// Their mass, kg.
     pub outside_mass: f64,
-    /// Link geometry used for clearances (filled by the geometry reader; empty: the
-    /// segments between link frames).
+    /// The `<collision>` geometry of each chain body (`"link: cylinder r 0.06 l 0.3,
+    /// sphere r 0.05"`), listed only: clearances use the segments between link frames
+    /// (capsules of the scene's link radius) and no mesh is read.
     pub geometry: Vec<String>,
     /// Things the user should know (a link violating the triangle inequality on its own,
     /// a locked mimic joint, ...).
@@ -204,11 +205,12 @@ impl UrdfReport {
                 d.link, d.joint, d.from_link, d.mass, d.reason
             );
         }
-        if self.geometry.is_empty() {
-            let _ = writeln!(s, "geometry: segments between the link frames (capsules of the scene's link radius)");
-        }
+        let _ = writeln!(
+            s,
+            "geometry for clearances: the segments between the link frames (capsules of the scene's link radius)"
+        );
         for g in &self.geometry {
-            let _ = writeln!(s, "geometry: {g}");
+            let _ = writeln!(s, "collision geometry (listed, not used): {g}");
         }
         for w in &self.warnings {
             let _ = writeln!(s, "warning: {w}");
