@@ -95,6 +95,33 @@ fn urdf_prints_the_built_in_arm() {
     assert!((p - nalgebra::Vector3::new(0.478922, 0.0, 0.793743)).norm() < 1e-6);
 }
 
+/// `urdf-info` on the shipped Panda: the chain, the locked fingers with their mass, the
+/// collision primitives listed; `--json` is the report; a lock moves a joint into it; bad
+/// input is one line and exit 2.
+#[test]
+fn urdf_info_reports_what_the_loader_made_of_a_file() {
+    let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/models/panda/panda_collision.urdf");
+    let o = lwa4(&["urdf-info", panda, "--tip", "panda_hand_tcp"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.starts_with("robot panda: chain panda_link0 -> panda_hand_tcp, 7 joints"), "{text}");
+    assert!(text.contains("locked: panda_finger_joint1 (prismatic) at 0 on panda_link7"), "{text}");
+    assert!(text.contains("collision geometry (listed, not used): panda_link1: cylinder"), "{text}");
+    let o = lwa4(&["urdf-info", panda, "--tip", "panda_hand_tcp", "--json", "--lock", "panda_joint7=0.5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["joints"].as_array().unwrap().len(), 6);
+    let locked: Vec<&str> = v["locked"].as_array().unwrap().iter().map(|l| l["name"].as_str().unwrap()).collect();
+    assert!(locked.contains(&"panda_joint7") && locked.contains(&"panda_finger_joint2"), "{locked:?}");
+    assert_one_line_error(&lwa4(&["urdf-info", "/no/such.urdf"]), "cannot read /no/such.urdf");
+    assert_one_line_error(&lwa4(&["urdf-info", panda]), "choose a tip");
+    assert_one_line_error(&lwa4(&["urdf-info", panda, "--tip", "panda_hand", "--lock", "x"]), "NAME=VALUE");
+    assert_one_line_error(
+        &lwa4(&["urdf-info", panda, "--tip", "panda_hand", "--lock", "nope=1"]),
+        "'nope' is not a joint",
+    );
+}
+
 #[test]
 fn run_writes_metrics_scenario_mcap_and_plots() {
     let dir = tmp("run");

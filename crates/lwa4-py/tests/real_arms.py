@@ -328,7 +328,7 @@ def summary(file: str, base: str | None, tip: str) -> dict:
         "dof": pair.robot.dof,
         "types": "".join({"revolute": "R", "continuous": "R", "prismatic": "P"}[j["urdf_type"]] for j in rep["joints"]),
         "locked": len(rep["locked"]),
-        "locked_mass": sum(j["mass"] for j in rep["locked"] if j["from_link"] != rep["base"]),
+        "locked_mass": sum(m["mass"] for link in rep["links"] for m in link["merged"] if m["via"].startswith("locked")),
         "merged": sum(len(link["merged"]) - 1 for link in rep["links"]),
         "moving_mass": rep["moving_mass"],
         "friction": any(j["damping"] or j["friction"] for j in rep["joints"]),
@@ -392,11 +392,15 @@ def markdown() -> str:
         "  dynamics (fd);",
         "- **closed loop**: 0.3 s of the thesis's controller (reference trajectory from a q0",
         "  0.3 rad off zero on each joint, joint-motion minimisation, full-model computed torque,",
-        "  damped pseudo-inverse, RK3 at 1 ms), with the URDF's `<dynamics>` friction in the plant",
-        "  (*fr.*) unknown to the controller: the largest tracking error |e| and the smallest",
-        "  manipulability. Chains of fewer than 3 joints cannot track a 3-D path: no loop.",
+        "  damped pseudo-inverse, RK3 at 1 ms) on a plant that is the controller's model: the",
+        "  largest tracking error |e| (the damped pseudo-inverse gives up some tracking where the",
+        "  arm is near a singularity, small w) and the smallest manipulability w;",
+        "- **with friction**: for files with `<dynamics damping friction>` (*fr.*), the same run",
+        "  with that friction in the plant, unknown to the controller (adaptive Bogacki–Shampine",
+        "  3(2): light wrist links with Coulomb friction are stiff; at RK3 1 ms xArm7, iCub and",
+        "  TIAGo diverge). Chains of fewer than 3 joints cannot track a 3-D path: no loop.",
         "",
-        "| file | base → tip | DOF | joints | locked (kg) | merged | mass (kg) | FK | J | RNEA | M | g | fd | fr. | max \\|e\\| (mm) | min w |",
+        "| file | base → tip | DOF | joints | locked (kg) | merged | mass (kg) | FK | J | RNEA | M | g | fd | max \\|e\\| (mm) | min w | fr.: max \\|e\\| (mm) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     worst: dict[str, float] = {}
@@ -405,14 +409,13 @@ def markdown() -> str:
         e = s["errs"]
         for k, v in e.items():
             worst[k] = max(worst.get(k, 0.0), v)
-        loop = (
-            f"{s['e_max_mm']:.3f} | {s['w_min']:.3g}" if "e_max_mm" in s else "– | –"
-        )
+        loop = f"{s['e_max_mm']:.3f} | {s['w_min']:.3g}" if "e_max_mm" in s else "– | –"
+        fr = f"{s['e_fr_mm']:.3f}" if "e_fr_mm" in s else ""
+        errs = " | ".join(f"{e[k]:.0e}" for k in ("fk", "J", "rnea", "M", "g", "fd"))
         lines.append(
-            f"| {Path(file).name} | {s['base']} → {tip} | {s['dof']} | {s['types']} | {s['locked']} ({s['locked_mass']:.3f}) "
-            f"| {s['merged']} | {s['moving_mass']:.3f} | "
-            + " | ".join(f"{e[k]:.0e}" for k in ("fk", "J", "rnea", "M", "g", "fd"))
-            + f" | {'yes' if s['friction'] else ''} | {loop} |"
+            f"| {Path(file).name} | {s['base']} → {tip} | {s['dof']} | {s['types']} "
+            f"| {s['locked']} ({s['locked_mass']:.3f}) | {s['merged']} | {s['moving_mass']:.3f} "
+            f"| {errs} | {loop} | {fr} |"
         )
         print(f"{arm_id((file, base, tip))}: {s['seconds']:.2f} s", file=sys.stderr)
     lines += [
@@ -432,7 +435,46 @@ def markdown() -> str:
             msg = str(err)
         chain = f" ({base or 'root'} → {tip})" if tip else ""
         lines.append(f"- `{file}`{chain}: {msg}")
+    loaded, refused = every_chain()
+    lines += [
+        "",
+        "## Every chain of every file",
+        "",
+        f"Beyond the arms: every chain from a file's root to each of its leaf links that has a moving",
+        f"joint (legs, fingers, heads, wheels included): {loaded} load; these are refused, with",
+        "lwa4's reason (a mimic joint on the chain is not modelled; the others are unphysical",
+        "inertials on the chain):",
+        "",
+    ]
+    for (name, why), count in sorted(refused.items()):
+        lines.append(f"- `{name}`, {count} chain{'s' if count > 1 else ''}: {why}")
     return "\n".join(lines) + "\n"
+
+
+def every_chain() -> tuple[int, dict[tuple[str, str], int]]:
+    """Loads the chain from the root to every leaf of every URDF of the wheel: how many
+    load, and the refusals by (file, reason)."""
+    import re
+    import xml.etree.ElementTree as ET
+
+    loaded, refused = 0, {}
+    for f in sorted(robots_dir().rglob("*.urdf")):
+        root = ET.parse(f).getroot()
+        parents = {j.find("parent").get("link") for j in root.findall("joint")}
+        for leaf in (lk.get("name") for lk in root.findall("link") if lk.get("name") not in parents):
+            try:
+                lwa4.Robot.from_urdf(f, tip=leaf)
+                loaded += 1
+            except lwa4.Error as err:
+                msg = str(err)
+                if "has no revolute" in msg or "no links" in msg:
+                    continue
+                # One line per kind of reason: numbers and mimic joint names folded.
+                key = re.sub(r"joint '[^']*' has type 'mimic'", "a mimic joint on the chain", msg)
+                key = re.sub(r"\(smallest principal moment.*", "", key).strip()
+                key = re.sub(r": principal moments .*", "", key).strip()
+                refused[(f.name, key)] = refused.get((f.name, key), 0) + 1
+    return loaded, refused
 
 
 if __name__ == "__main__":
