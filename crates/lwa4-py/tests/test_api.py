@@ -103,7 +103,7 @@ def test_setters_take_effect_and_copies_are_independent():
 
 def test_set_inertia_round_trips_and_changes_the_dynamics():
     r = lwa4.Robot.lwa4()
-    inertia = np.array([[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.01]])
+    inertia = np.array([[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.025]])  # a physical body
     before = r.mass_matrix(Q0)
     r.set_inertia(3, 2.5, [0.01, -0.02, 0.1], inertia)
     mass, com, got = r.inertia("link_3")
