@@ -76,6 +76,7 @@ from lwa4._lwa4 import (
     run_many as run_many,
     scenario as scenario,
     scenarios as scenarios,
+    urdf_info as urdf_info,
 )
 
 # Deliberate repetition: type checkers read ``__all__`` only as a literal list, so it
@@ -115,4 +116,5 @@ __all__ = [
     "scenarios",
     "sweep",
     "sweep_batch",
+    "urdf_info",
 ]
