@@ -51,6 +51,7 @@ pub mod robot;
 pub mod spatial;
 pub mod urdf;
 pub mod workspace;
+pub mod xml_guard;
 
 pub use aba::{aba_from_state, forward_dynamics, forward_dynamics_from_state};
 pub use crba::{crba, crba_from_state};

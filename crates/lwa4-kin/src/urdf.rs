@@ -89,6 +89,8 @@ impl Robot {
 
     /// Loads a robot from URDF text (see the [module docs](crate::urdf)).
     pub fn from_urdf_str(xml: &str, options: &UrdfOptions) -> Result<Robot> {
+        // The parser below recurses per element: bound the nesting first (xml_guard.rs).
+        crate::xml_guard::check_depth(xml)?;
         let urdf = urdf_rs::read_from_string(xml).map_err(|e| KinError::UrdfParse(e.to_string()))?;
         crate::error::check_finite("tool offset", options.tool_offset.as_slice())?;
         build(&urdf, options)
