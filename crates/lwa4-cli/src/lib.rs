@@ -24,7 +24,12 @@
 //! root `cargo run --release -- list` and `cargo install --path .` work. With the `live`
 //! feature, `lwa4 run NAME --live` streams the run to the Foxglove app.
 //!
-//! Errors are one line on stderr and exit code 2, never a backtrace.
+//! Errors are one line on stderr and exit code 2, never a backtrace. Ctrl-C during `lwa4
+//! run` stops the run (or its saving) within a step: one line, exit code 130, and the
+//! output directory as it was — the files of a run are written into a temporary sibling
+//! directory that replaces `--out` as a whole (`lwa4_sim::atomic`). A write error on
+//! stdout (`> /dev/full`) is an error too; only a closed pipe (`| head -1`) ends a
+//! command quietly.
 
 #![warn(missing_docs)]
 
@@ -34,6 +39,8 @@ pub mod progress;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 #[cfg(feature = "live")]
 use std::time::Duration;
 use std::time::Instant;
@@ -54,17 +61,28 @@ pub enum CliError {
     /// The reproduction report failed.
     #[error(transparent)]
     Report(#[from] ReportError),
+    /// Writing to standard output failed (not a closed pipe: that is [`CliError::BrokenPipe`]).
+    #[error("cannot write to standard output: {0}")]
+    Stdout(std::io::Error),
+    /// Standard output is a pipe whose reader has gone (`lwa4 urdf | head -1`): not an
+    /// error, the command stops quietly.
+    #[error("standard output closed")]
+    BrokenPipe,
 }
 
 /// Runs `s` at real-time speed, publishing every recorded sample to the Foxglove app.
 #[cfg(feature = "live")]
-fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
+fn run_live(s: &Scenario, port: u16, stop: &AtomicBool) -> Result<lwa4_sim::RunResult, SimError> {
     let mut sim = lwa4_sim::Simulation::new(s)?;
     let mut view = lwa4_sim::record::live::LiveView::start("127.0.0.1", port, sim.info())?;
     eprintln!("live view: connect the Foxglove app to ws://127.0.0.1:{} (Ctrl-C stops)", view.port());
     let started = Instant::now();
     let mut published = 0;
     loop {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            view.stop();
+            return Err(SimError::Interrupted { t: sim.time() });
+        }
         let more = sim.step()?;
         while published < sim.series().len() {
             // Real time: wait until the wall clock reaches the sample's time.
@@ -82,15 +100,32 @@ fn run_live(s: &Scenario, port: u16) -> Result<lwa4_sim::RunResult, SimError> {
     Ok(sim.finish())
 }
 
-/// Writes `text` to stdout; a closed pipe (`lwa4 urdf | head`) is not an error.
-fn emit(text: &str) {
+/// A flag that SIGINT (Ctrl-C) sets, for the run loop to stop at; a second SIGINT exits
+/// with code 130 at once. Without a handler (it could not be installed) the flag is never
+/// set and SIGINT ends the process as usual.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    // The conditional exit first: it sees the flag as the previous SIGINT left it.
+    let _ = signal_hook::flag::register_conditional_shutdown(signal_hook::consts::SIGINT, 130, Arc::clone(&flag))
+        .and_then(|_| signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&flag)));
+    flag
+}
+
+/// Writes `text` to stdout. Every write error is an error ([`CliError::Stdout`]: a full
+/// disk, `> /dev/full`, a closed terminal), except a closed pipe (`lwa4 urdf | head`),
+/// which ends the command quietly ([`CliError::BrokenPipe`], exit code 0): the reader has
+/// what it wanted.
+fn emit(text: &str) -> Result<(), CliError> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+    out.write_all(text.as_bytes()).and_then(|_| out.flush()).map_err(|e| match e.kind() {
+        std::io::ErrorKind::BrokenPipe => CliError::BrokenPipe,
+        _ => CliError::Stdout(e),
+    })
 }
 
 macro_rules! say {
-    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*))) };
+    ($($arg:tt)*) => { emit(&format!("{}\n", format_args!($($arg)*)))? };
 }
 
 /// `name_or_path` with `overrides` applied, and one `warning:` line on stderr per old
@@ -127,18 +162,22 @@ fn run(command: Command) -> Result<(), CliError> {
         } => {
             // Validated once, when the simulation starts.
             let s = resolve(&scenario, &overrides.overrides())?;
+            // Ctrl-C stops the run (or its saving) at the next step: exit code 130, one
+            // line, the output directory as it was (a second Ctrl-C exits at once).
+            let stop = interrupt_flag();
             #[cfg(feature = "live")]
-            let result = if live { run_live(&s, port)? } else { run_with_bar(&s)? };
+            let result = if live { run_live(&s, port, &stop)? } else { run_with_bar(&s, &stop)? };
             #[cfg(not(feature = "live"))]
-            let result = run_with_bar(&s)?;
+            let result = run_with_bar(&s, &stop)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
-            let saved = lwa4_sim::save(&result, &s, &dir, &SaveOptions { mcap: !no_mcap, plots: !no_plots })?;
+            let options = SaveOptions { mcap: !no_mcap, plots: !no_plots };
+            let saved = lwa4_sim::save_until(&result, &s, &dir, &options, &stop)?;
             if json {
                 let text = serde_json::to_string_pretty(&result.metrics)
                     .map_err(|e| SimError::Parse { what: "metrics (to JSON)".into(), reason: e.to_string() })?;
                 say!("{text}");
             } else {
-                emit(&result.metrics.table());
+                emit(&result.metrics.table())?;
                 say!(
                     "  wrote {} ({} plots{})",
                     saved.dir.display(),
@@ -179,13 +218,20 @@ fn run(command: Command) -> Result<(), CliError> {
                 started.elapsed().as_secs_f64()
             );
         }
-        Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf()),
+        Command::Urdf => emit(&lwa4_kin::Robot::lwa4().to_urdf())?,
     }
     Ok(())
 }
 
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// `error: {message}` as one line on stderr; a failing stderr is ignored (`eprintln!`
+/// would panic, and there is nowhere left to report to).
+fn error_line(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "error: {}", one_line(message));
 }
 
 /// Parses the command line (`std::env::args`), runs the subcommand and returns the exit
@@ -220,12 +266,17 @@ pub fn main() -> ExitCode {
             .map(|s| s.to_string())
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_default();
-        eprintln!("error: internal error (please report): {}", one_line(&msg));
+        error_line(&format!("internal error (please report): {msg}"));
     }));
     match std::panic::catch_unwind(|| run(cli.command)) {
-        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Ok(())) | Ok(Err(CliError::BrokenPipe)) => ExitCode::SUCCESS,
+        // Ctrl-C: 130 = 128 + SIGINT, as a shell reports a process the signal ended.
+        Ok(Err(e @ CliError::Sim(SimError::Interrupted { .. }))) => {
+            error_line(&format!("{e}; nothing was written"));
+            ExitCode::from(130)
+        }
         Ok(Err(e)) => {
-            eprintln!("error: {}", one_line(&e.to_string()));
+            error_line(&e.to_string());
             ExitCode::from(2)
         }
         Err(_) => ExitCode::from(2),

@@ -2,6 +2,7 @@
 //! terminal, so quick runs and pipes see nothing.
 
 use std::io::IsTerminal;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -41,10 +42,11 @@ impl Progress {
     }
 }
 
-/// Runs `s` with a progress bar.
-pub fn run_with_bar(s: &Scenario) -> Result<RunResult, SimError> {
+/// Runs `s` with a progress bar; stops with [`SimError::Interrupted`] once `stop` is set
+/// (by the Ctrl-C handler).
+pub fn run_with_bar(s: &Scenario, stop: &AtomicBool) -> Result<RunResult, SimError> {
     let mut progress = Progress::new(&s.name);
-    let result = lwa4_sim::run_with_progress(s, &mut |f| progress.update(f));
+    let result = lwa4_sim::run_until(s, &mut |f| progress.update(f), stop);
     progress.finish();
     result
 }

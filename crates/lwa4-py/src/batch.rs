@@ -9,13 +9,55 @@
 //! results bit for bit.
 //!
 //! Errors: every row runs (an error does not stop the others); the error of the lowest
-//! failing row is raised, its message prefixed `row {i}: `.
+//! failing row is raised, its message prefixed `row {i}: `. An output (or input copy)
+//! above [`MAX_BUFFER_BYTES`], or one the system cannot give, raises `MemoryError`; a
+//! batch of [`INTERRUPTIBLE_ROWS`] rows or more stops on Ctrl-C with `KeyboardInterrupt`.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use lwa4_kin::{KinError, Robot, Workspace};
+use pyo3::exceptions::PyMemoryError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use crate::error;
+use crate::interrupt::interruptible;
+
+/// Batches of at least this many rows check for Ctrl-C ([`interruptible`]).
+pub const INTERRUPTIBLE_ROWS: usize = 10_000;
+
+/// The largest buffer one call allocates for its input copies or its output: 8 GiB
+/// (10⁹ floats, e.g. 2.4·10⁷ rows of a 6×7 Jacobian). A larger one raises `MemoryError`
+/// before anything is allocated (the machine could not hold it, or would swap); a
+/// smaller one that the system refuses raises `MemoryError` too, never an abort.
+pub const MAX_BUFFER_BYTES: usize = 8 << 30;
+
+/// A zeroed buffer of `len` floats (`None`: the size overflowed), or `MemoryError`
+/// naming `what` and the size when it is above [`MAX_BUFFER_BYTES`] or cannot be had.
+pub fn zeros(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
+    let mut v = reserve(len, what)?;
+    v.resize(v.capacity(), 0.0);
+    Ok(v)
+}
+
+/// An empty buffer with room for exactly `len` floats ([`zeros`], same errors).
+pub fn reserve(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
+    let bytes = len.and_then(|n| n.checked_mul(8));
+    let too_big = || match bytes {
+        Some(b) => {
+            format!("{what} needs {b} bytes, more than the limit of {MAX_BUFFER_BYTES} (8 GiB): split the batch")
+        }
+        None => format!("{what} is too large to address"),
+    };
+    match (len, bytes) {
+        (Some(n), Some(b)) if b <= MAX_BUFFER_BYTES => {
+            let mut v = Vec::new();
+            v.try_reserve_exact(n).map_err(|_| PyMemoryError::new_err(format!("{what}: cannot allocate {b} bytes")))?;
+            Ok(v)
+        }
+        _ => Err(PyMemoryError::new_err(too_big())),
+    }
+}
 
 /// Rows per rayon task at least: one row costs ~0.1–2 µs, so smaller tasks would cost
 /// more in scheduling than they compute.
@@ -65,18 +107,29 @@ where
     E: Send,
 {
     let out_width = out_width.max(1);
-    let mut out = vec![0.0; n_rows * out_width];
-    let failure = py.detach(|| {
+    let mut out = zeros(n_rows.checked_mul(out_width), "the batch output")?;
+    let mut compute = |stop: &AtomicBool| {
         out.par_chunks_mut(out_width)
             .enumerate()
             .with_min_len(MIN_ROWS_PER_TASK)
             .map_init(&init, |ws, (i, o)| {
+                // Interrupted (Ctrl-C): the remaining rows are skipped, the result dropped.
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(());
+                }
                 let row = inputs.map(|(data, w)| &data[i * w..(i + 1) * w]);
                 f(ws, row, o).map_err(|e| (i, e))
             })
             .filter_map(Result::err)
             .min_by_key(|(i, _)| *i)
-    });
+    };
+    // A large batch runs where Ctrl-C can stop it (a helper thread costs ~30 µs, so small
+    // ones run on this thread).
+    let failure = if n_rows >= INTERRUPTIBLE_ROWS {
+        interruptible(py, compute)?
+    } else {
+        py.detach(|| compute(&AtomicBool::new(false)))
+    };
     match failure {
         Some((i, e)) => Err(err(e, i)),
         None => Ok(out),

@@ -17,7 +17,11 @@
 //! | `ParameterError` | a parameter out of its domain (zero direction, bad limits, an unknown name, ...) | `InvalidParameter` |
 //! | `SingularError` | a quantity undefined at this configuration | `Singular` |
 //! | `ScenarioError` | a scenario that cannot run: bad field, unknown name or override, unparsable text | — |
-//! | `SimulationError` | a run that failed on its way: divergence, adaptive step too small | — |
+//! | `SimulationError` | a run that failed on its way: divergence, adaptive step too small, a step that no longer advances `t`, the step-count limit | — |
+//!
+//! Two standard exceptions besides: `MemoryError` when an output sized from the input
+//! cannot be allocated (a batch of 10⁸ rows, the recording of a very long run), and
+//! `KeyboardInterrupt` when Ctrl-C stops a long call.
 //!
 //! `lwa4_ctrl::CtrlError` and `lwa4_sim::SimError` map onto the same classes
 //! ([`ctrl_err`], [`sim_err`]): a wrong length is a `DimensionError`, NaN a
@@ -33,8 +37,8 @@ use lwa4_kin::KinError;
 use lwa4_sim::SimError;
 use pyo3::create_exception;
 use pyo3::exceptions::{
-    PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyNotADirectoryError, PyOSError, PyPermissionError,
-    PyValueError,
+    PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyKeyboardInterrupt, PyMemoryError,
+    PyNotADirectoryError, PyOSError, PyPermissionError, PyValueError,
 };
 use pyo3::prelude::*;
 
@@ -179,7 +183,12 @@ fn sim_class(e: &SimError, msg: String) -> PyErr {
         SimError::Kin(k) | SimError::Dynamics { source: k, .. } => kin_class(k, msg),
         SimError::Ctrl(c) | SimError::Control { source: c, .. } => ctrl_class(c, msg),
         SimError::Write { path, source } => io(&path.display().to_string(), source),
-        SimError::Diverged { .. } | SimError::StepTooSmall { .. } => SimulationError::new_err(msg),
+        SimError::Diverged { .. }
+        | SimError::StepTooSmall { .. }
+        | SimError::Stalled { .. }
+        | SimError::TooManySteps { .. } => SimulationError::new_err(msg),
+        SimError::OutOfMemory { .. } => PyMemoryError::new_err(msg),
+        SimError::Interrupted { .. } => PyKeyboardInterrupt::new_err(msg),
         _ => Error::new_err(msg),
     }
 }

@@ -12,7 +12,8 @@
 //! | `lib.rs` | the module and its one export list |
 //! | `error.rs` | the exception hierarchy under `lwa4.Error`, the only place mapping Rust errors |
 //! | `conversion/` | Python ↔ Rust: arrays (dtype, shape and NaN checks, outputs), scalars and gains, enums by their serde names, scenario data |
-//! | `batch.rs` | `(N, n)` batch calls: GIL released, rows spread over cores by rayon |
+//! | `batch.rs` | `(N, n)` batch calls: GIL released, rows spread over cores by rayon, fallible buffers |
+//! | `interrupt.rs` | Ctrl-C in a long call: `KeyboardInterrupt` within 50 ms |
 //! | `robot.rs` | `lwa4.Robot` (kinematics, dynamics, measures) |
 //! | `controller.rs` | `lwa4.Controller` and the trajectories (`ReferenceTrajectory`, ...) |
 //! | `objectives.rs` | `lwa4.objectives.*` (thesis §5.5) and `lwa4.Sphere` |
@@ -27,6 +28,7 @@ pub mod batch;
 pub mod controller;
 pub mod conversion;
 pub mod error;
+pub mod interrupt;
 pub mod objectives;
 pub mod robot;
 pub mod sim;

@@ -27,6 +27,7 @@ use crate::conversion::{
     to_py, vec_out,
 };
 use crate::error::{self, ctrl_err, sim_err, sim_err_at};
+use crate::interrupt::interruptible;
 use crate::objectives::{objective_arg, objective_object};
 use crate::robot::PyRobot;
 
@@ -228,7 +229,8 @@ impl PyScenario {
             _ => self.inner.to_json().map(|j| j + "\n"),
         }
         .map_err(sim_err)?;
-        std::fs::write(&path, text).map_err(|e| error::io(&path.display().to_string(), &e))
+        // Under a temporary name, then renamed: `path` is never a half-written file.
+        lwa4_sim::atomic::write_file(&path, text.as_bytes()).map_err(sim_err)
     }
 
     /// The scenario from JSON text.
@@ -759,7 +761,8 @@ impl PyRun {
     #[pyo3(signature = (dir, mcap=true, plots=true))]
     fn save<'py>(&self, py: Python<'py>, dir: PathBuf, mcap: bool, plots: bool) -> PyResult<Bound<'py, PyDict>> {
         let (r, s) = (&self.result, &self.scenario);
-        let saved = py.detach(|| lwa4_sim::save(r, s, &dir, &SaveOptions { mcap, plots })).map_err(sim_err)?;
+        let saved = interruptible(py, |stop| lwa4_sim::save_until(r, s, &dir, &SaveOptions { mcap, plots }, stop))?
+            .map_err(sim_err)?;
         let d = PyDict::new(py);
         d.set_item("dir", pathlib(py, &saved.dir)?)?;
         d.set_item("metrics", pathlib(py, &saved.metrics)?)?;
@@ -815,7 +818,8 @@ pub fn scenario(name: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
 #[pyo3(signature = (scenario, **overrides))]
 pub fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
     let s = with_overrides(&scenario_arg(scenario)?, overrides)?;
-    let result = py.detach(|| lwa4_sim::run(&s)).map_err(sim_err)?;
+    // Ctrl-C raises KeyboardInterrupt within 50 ms (interrupt.rs).
+    let result = interruptible(py, |stop| lwa4_sim::run_until(&s, &mut |_| {}, stop))?.map_err(sim_err)?;
     PyRun::new(py, result, s)
 }
 
@@ -838,7 +842,8 @@ pub fn run_many(
     for item in items {
         list.push(with_overrides(&scenario_arg(&item?)?, overrides)?);
     }
-    let results: Vec<_> = py.detach(|| list.par_iter().map(lwa4_sim::run).collect());
+    let results: Vec<_> =
+        interruptible(py, |stop| list.par_iter().map(|s| lwa4_sim::run_until(s, &mut |_| {}, stop)).collect())?;
     let mut out = Vec::with_capacity(results.len());
     for (i, (r, s)) in results.into_iter().zip(list).enumerate() {
         out.push(PyRun::new(py, r.map_err(|e| sim_err_at(e, i))?, s)?);

@@ -784,7 +784,8 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
     {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-    std::fs::write(report, &md).map_err(io_error(report))?;
+    // Under a temporary name, then renamed: the report is never half written.
+    lwa4_sim::atomic::write_file(report, md.as_bytes())?;
     Ok(md)
 }
 

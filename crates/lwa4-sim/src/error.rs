@@ -137,6 +137,41 @@ pub enum SimError {
         /// The rejected step, s.
         h: f64,
     },
+    /// A step no longer advances the time (`t + h == t`: the step is below one unit in the
+    /// last place of `t`).
+    #[error("the step {h:e} s no longer advances t = {t} s (below its rounding; raise sim.max_step or sim.dt)")]
+    Stalled {
+        /// Simulation time, s.
+        t: f64,
+        /// The step, s.
+        h: f64,
+    },
+    /// The run reached [`SimSpec::MAX_STEPS`](crate::SimSpec::MAX_STEPS) steps before its end
+    /// (an adaptive step kept small by its error control).
+    #[error(
+        "the run reached {steps} steps at t = {t:.4} s, the limit of one run (loosen sim.tolerance or shorten sim.duration)"
+    )]
+    TooManySteps {
+        /// Simulation time, s.
+        t: f64,
+        /// Steps taken.
+        steps: usize,
+    },
+    /// A buffer sized from the input could not be allocated (the recording of a very long
+    /// run, ...): the allocation failed instead of aborting the process.
+    #[error("out of memory: {what} needs {bytes} bytes")]
+    OutOfMemory {
+        /// What was being allocated.
+        what: String,
+        /// The size asked for, bytes.
+        bytes: u128,
+    },
+    /// The run was stopped from outside (Ctrl-C, SIGINT, a cancel flag) before its end.
+    #[error("interrupted at t = {t:.4} s")]
+    Interrupted {
+        /// Simulation time when it stopped, s.
+        t: f64,
+    },
 }
 
 /// Result alias of this crate.

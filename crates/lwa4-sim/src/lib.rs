@@ -27,6 +27,7 @@
 //! | recorded time series | [`series`] | — |
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |
+//! | files and directories replaced whole (temporary name, rename) | [`atomic`] | — |
 //!
 //! This crate is the library only: the `lwa4` command line that wraps it (`lwa4 list`,
 //! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`) is the crate
@@ -40,6 +41,7 @@
 
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod error;
 pub mod integrator;
 pub mod metrics;
@@ -53,7 +55,7 @@ pub mod series;
 
 pub use error::{Result, SimError};
 pub use metrics::Metrics;
-pub use output::{SaveOptions, Saved, save};
+pub use output::{SaveOptions, Saved, save, save_until};
 pub use overrides::Overrides;
-pub use run::{RunResult, Simulation, run, run_with_progress};
+pub use run::{RunResult, Simulation, run, run_until, run_with_progress};
 pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};

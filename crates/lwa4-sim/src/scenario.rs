@@ -162,6 +162,21 @@ impl SimSpec {
     /// The thesis's step: 10 ms (§6.1, "fixed-step sample time of 0.1 kHz").
     pub const THESIS_DT: f64 = 0.01;
 
+    /// The most integration steps, or control updates, one run may take: 10⁸ (about a
+    /// minute of wall time per 10⁶ steps on one core, so a run at the cap takes hours, and
+    /// the thesis's runs take 2·10⁴). The one step-count rule: [`Scenario::validate`]
+    /// rejects a `duration / dt`, a `bs23` `duration / max_step` and a zero-order hold's
+    /// `duration / period` above it, and a run that still reaches it (an adaptive step
+    /// shrunk by its error control) stops with [`SimError::TooManySteps`].
+    pub const MAX_STEPS: f64 = 1e8;
+
+    /// The most recorded samples one run may hold: 10⁷ (`duration / record_interval`). A
+    /// sample of the LWA4 is 97 values (0.8 kB), so the cap is ~8 GB; the recording is
+    /// reserved up front and fallibly ([`crate::series::Series::try_with_capacity`]): a
+    /// machine or a memory limit that cannot give it gets [`SimError::OutOfMemory`], not
+    /// an abort.
+    pub const MAX_SAMPLES: f64 = 1e7;
+
     fn default_dt() -> f64 {
         1e-3
     }
@@ -441,13 +456,19 @@ impl Scenario {
         pos("sim.dt", sim.dt)?;
         pos("sim.duration", sim.duration)?;
         pos("sim.record_interval", sim.record_interval)?;
-        if sim.duration / sim.dt > 1e8 {
-            return Err(SimError::invalid(
-                "sim.dt",
-                format!("{} s over {} s is more than 10⁸ steps", sim.dt, sim.duration),
-            ));
-        }
-        if sim.duration / sim.record_interval > 1e7 {
+        // One step-count rule (SimSpec::MAX_STEPS) for every way of making a run long: the
+        // fixed step, the adaptive step's bound and the control period.
+        let steps = |field: &str, what: &str, h: f64| -> Result<()> {
+            if sim.duration / h > SimSpec::MAX_STEPS {
+                return Err(SimError::invalid(
+                    field,
+                    format!("{h} s over {} s is more than 10⁸ {what} (the limit of one run)", sim.duration),
+                ));
+            }
+            Ok(())
+        };
+        steps("sim.dt", "steps", sim.dt)?;
+        if sim.duration / sim.record_interval > SimSpec::MAX_SAMPLES {
             return Err(SimError::invalid("sim.record_interval", "more than 10⁷ recorded samples"));
         }
         if sim.integrator != IntegratorKind::Bs23 && sim.record_interval < sim.dt * (1.0 - 1e-9) {
@@ -458,11 +479,15 @@ impl Scenario {
         }
         if let Some(m) = sim.max_step {
             pos("sim.max_step", m)?;
+            if sim.integrator == IntegratorKind::Bs23 {
+                steps("sim.max_step", "steps", m)?;
+            }
         }
         pos("sim.tolerance.atol", sim.tolerance.atol)?;
         pos("sim.tolerance.rtol", sim.tolerance.rtol)?;
         if let ControlMode::Zoh { period } = sim.control {
             pos("sim.control.period", period)?;
+            steps("sim.control.period", "control updates", period)?;
             if sim.integrator != IntegratorKind::Bs23 {
                 let k = period / sim.dt;
                 if k < 1.0 - 1e-9 || (k - k.round()).abs() > 1e-6 * k.max(1.0) {

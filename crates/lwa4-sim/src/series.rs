@@ -7,6 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::SimError;
+
 /// `len` samples of a `width`-wide signal, row-major.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Trace {
@@ -118,6 +120,43 @@ impl Series {
             obstacles: Trace::with_capacity(3 * obstacles, capacity),
             obstacle_radii: Vec::new(),
         }
+    }
+
+    /// [`Series::with_capacity`] that fails with [`SimError::OutOfMemory`] instead of
+    /// aborting the process when the memory for `capacity` samples cannot be had (a very
+    /// long run, a memory limit): the one allocation of a run sized by its input.
+    pub fn try_with_capacity(
+        dof: usize,
+        obstacles: usize,
+        clearance_labels: Vec<String>,
+        capacity: usize,
+    ) -> Result<Series, SimError> {
+        let mut s = Series::with_capacity(dof, obstacles, clearance_labels, 0);
+        let widths = [1, dof, dof, dof, 3, 3, 3, dof, 1, 1, 1, s.clearance.width, s.frames.width, s.obstacles.width];
+        let per_sample: usize = widths.iter().sum();
+        let bytes = per_sample as u128 * capacity as u128 * 8;
+        let oom = || SimError::OutOfMemory { what: format!("the recording of {capacity} samples"), bytes };
+        let vecs: [&mut Vec<f64>; 14] = [
+            &mut s.t,
+            &mut s.q.data,
+            &mut s.qd.data,
+            &mut s.tau.data,
+            &mut s.x.data,
+            &mut s.x_d.data,
+            &mut s.e.data,
+            &mut s.e_n.data,
+            &mut s.manipulability,
+            &mut s.impact_index,
+            &mut s.objective,
+            &mut s.clearance.data,
+            &mut s.frames.data,
+            &mut s.obstacles.data,
+        ];
+        for (v, w) in vecs.into_iter().zip(widths) {
+            let len = w.checked_mul(capacity).ok_or_else(oom)?;
+            v.try_reserve_exact(len).map_err(|_| oom())?;
+        }
+        Ok(s)
     }
 
     /// Number of samples.

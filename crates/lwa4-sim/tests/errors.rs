@@ -119,3 +119,71 @@ fn divergence_is_an_error_not_a_nan_run() {
         other => panic!("expected divergence, got {other}"),
     }
 }
+
+/// One step-count rule (SimSpec::MAX_STEPS = 10⁸) bounds every way of making a run
+/// endless: a `bs23` max_step below one ulp of t, a max_step of 10⁻¹¹ s (2·10¹² steps), a
+/// zero-order hold of 10⁻¹¹ s; each is rejected before the run, at once.
+#[test]
+fn runs_that_would_never_end_are_rejected_by_the_step_count_rule() {
+    use lwa4_sim::{IntegratorKind, SimSpec};
+    let started = std::time::Instant::now();
+    let field = |s: &Scenario| match err(s) {
+        SimError::InvalidScenario { field, reason } => {
+            assert!(reason.contains("10⁸"), "{reason}");
+            field
+        }
+        other => panic!("expected InvalidScenario, got {other}"),
+    };
+    for max_step in [1e-300, 1e-11] {
+        let mut s = Scenario::builtin("free_motion").unwrap();
+        s.sim.integrator = IntegratorKind::Bs23;
+        s.sim.max_step = Some(max_step);
+        assert_eq!(field(&s), "sim.max_step");
+    }
+    let mut s = Scenario::builtin("free_motion").unwrap();
+    s.sim.integrator = IntegratorKind::Bs23;
+    s.sim.control = ControlMode::Zoh { period: 1e-11 };
+    assert_eq!(field(&s), "sim.control.period");
+    let mut s = Scenario::builtin("free_motion").unwrap();
+    s.sim.duration = 1e9;
+    assert_eq!(field(&s), "sim.dt");
+    assert!(started.elapsed().as_secs_f64() < 5.0);
+    // At the limit itself the settings are valid (20 s / 2·10⁻⁷ s = 10⁸ steps).
+    let mut s = Scenario::builtin("free_motion").unwrap();
+    s.sim.integrator = IntegratorKind::Bs23;
+    s.sim.max_step = Some(s.sim.duration / SimSpec::MAX_STEPS);
+    s.sim.control = ControlMode::Zoh { period: s.sim.duration / SimSpec::MAX_STEPS };
+    s.validate().unwrap();
+}
+
+/// The recording a run reserves up front is a fallible allocation: a size no machine has
+/// is `OutOfMemory`, not an abort (a real memory limit: tests/cli_robust.rs).
+#[test]
+fn a_recording_too_large_to_allocate_is_an_out_of_memory_error() {
+    use lwa4_sim::series::Series;
+    for capacity in [usize::MAX / 8, 1 << 50] {
+        match Series::try_with_capacity(7, 2, vec!["a".into(); 4], capacity) {
+            Err(SimError::OutOfMemory { bytes, .. }) => assert!(bytes >= capacity as u128 * 8),
+            other => panic!("expected OutOfMemory, got {:?}", other.map(|s| s.len())),
+        }
+    }
+    let s = Series::try_with_capacity(7, 0, vec![], 100).unwrap();
+    assert!(s.t.capacity() >= 100 && s.frames.data.capacity() >= 5600);
+}
+
+/// Scenario text nested far deeper than any scenario is a parse error, not a stack
+/// overflow: serde_json stops at depth 128, the TOML parser at its own limit.
+#[test]
+fn deeply_nested_scenario_text_is_a_parse_error() {
+    for depth in [200, 100_000] {
+        let json = format!(r#"{{"name": "x", "description": {}1{}}}"#, "[".repeat(depth), "]".repeat(depth));
+        let e = Scenario::from_json(&json).unwrap_err();
+        assert!(matches!(e, SimError::Parse { .. }), "{e}");
+        let toml = format!("name = \"x\"\ndescription = {}1{}\n", "[".repeat(depth), "]".repeat(depth));
+        let e = Scenario::from_toml(&toml).unwrap_err();
+        assert!(matches!(e, SimError::Parse { .. }), "{e}");
+        let toml = format!("name = \"x\"\ndescription = {}1{}\n", "{a = ".repeat(depth), "}".repeat(depth));
+        let e = Scenario::from_toml(&toml).unwrap_err();
+        assert!(matches!(e, SimError::Parse { .. }), "{e}");
+    }
+}

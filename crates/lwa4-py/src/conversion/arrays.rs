@@ -150,11 +150,12 @@ pub fn rows(
         return Err(error::dimension(format!("{what}: expected shape {expected}{like}, got {}", shape_str(shape))));
     }
     let rows = shape[0];
-    let data: Vec<f64> = if a.is_c_contiguous() {
-        a.as_slice().map(<[f64]>::to_vec).unwrap_or_else(|_| a.as_array().iter().copied().collect())
-    } else {
-        a.as_array().iter().copied().collect()
-    };
+    // Fallible: a broadcast view of 56 bytes can stand for 10⁸ rows (MemoryError, not an abort).
+    let mut data = crate::batch::reserve(rows.checked_mul(n), &format!("the copy of {what}"))?;
+    match a.as_slice() {
+        Ok(s) if a.is_c_contiguous() => data.extend_from_slice(s),
+        _ => data.extend(a.as_array().iter().copied()),
+    }
     if let Some(i) = data.iter().position(|x| !x.is_finite()) {
         return Err(error::non_finite(format!("{what}[{}, {}] is not finite ({})", i / n, i % n, data[i])));
     }

@@ -13,7 +13,7 @@ use std::path::Path;
 use foxglove::{Context, McapWriteOptions};
 
 use super::scene::{SceneLogger, TRACE_MESSAGES, Topics, time_ns};
-use super::{RunInfo, check};
+use super::{RunInfo, Shape, check};
 use crate::error::{Result, SimError};
 use crate::series::Series;
 
@@ -45,9 +45,16 @@ pub struct McapSummary {
 /// [`SimError::Mcap`] when the writer fails.
 pub fn write_mcap(series: &Series, info: &RunInfo, path: &Path) -> Result<McapSummary> {
     let shape = check(series, info)?;
+    // Written under a temporary name and renamed: `path` is never a truncated recording.
+    crate::atomic::with_temp_file(path, |tmp| write_mcap_to(series, info, &shape, path, tmp))
+}
+
+/// [`write_mcap`] into the file `tmp` (errors name `path`).
+fn write_mcap_to(series: &Series, info: &RunInfo, shape: &Shape, path: &Path, tmp: &Path) -> Result<McapSummary> {
+    let shape = *shape;
     let io = |source| SimError::Write { path: path.to_path_buf(), source };
     let mcap = |source| SimError::Mcap { path: path.to_path_buf(), source };
-    let file = File::create(path).map_err(io)?;
+    let file = File::create(tmp).map_err(io)?;
 
     let ctx = Context::new();
     let options = McapWriteOptions::default().compression(None);

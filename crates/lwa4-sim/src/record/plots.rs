@@ -10,6 +10,7 @@
 
 use std::error::Error;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -222,6 +223,25 @@ pub fn write_plots_with(
     dir: &Path,
     options: &PlotOptions,
 ) -> Result<Vec<PathBuf>, SimError> {
+    write_plots_until(series, info, dir, options, &AtomicBool::new(false))
+}
+
+/// [`write_plots_with`] that stops with [`SimError::Interrupted`] before the next figure
+/// once `stop` is set (Ctrl-C during `lwa4 run`'s saving: [`crate::save_until`]).
+pub(crate) fn write_plots_until(
+    series: &Series,
+    info: &RunInfo,
+    dir: &Path,
+    options: &PlotOptions,
+    stop: &AtomicBool,
+) -> Result<Vec<PathBuf>, SimError> {
+    let stopped = || {
+        if stop.load(Ordering::Relaxed) {
+            Err(SimError::Interrupted { t: series.t.last().copied().unwrap_or(0.0) })
+        } else {
+            Ok(())
+        }
+    };
     options.check()?;
     let shape = check(series, info)?;
     ensure_fonts()?;
@@ -313,12 +333,14 @@ pub fn write_plots_with(
     let mut written = Vec::new();
     for (name, figure) in figures {
         if options.wants(name) && figure.has_finite() {
+            stopped()?;
             let path = dir.join(format!("{name}.png"));
             draw_sized(&path, options.size, |root| draw_time_plot(root, &figure))?;
             written.push(path);
         }
     }
     if options.wants("snapshots") && shape.len > 0 && (shape.frames > 0 || !series.x.is_empty()) {
+        stopped()?;
         let path = dir.join("snapshots.png");
         if draw_snapshots_file(&path, series, info, &shape, options.snapshot_size)? {
             written.push(path);
@@ -386,7 +408,14 @@ fn draw_sized(
         body(&root).map_err(plot_error)?;
         root.present().map_err(|e| plot_error(e.into()))?;
     }
-    let file = std::fs::File::create(path).map_err(|source| SimError::Write { path: path.to_path_buf(), source })?;
+    // Encoded under a temporary name and renamed: `path` is never a truncated PNG.
+    crate::atomic::with_temp_file(path, |tmp| encode_png(path, tmp, size, &pixels))
+}
+
+/// Encodes the RGB `pixels` of `size` as a PNG into the file `tmp` (errors name `path`).
+fn encode_png(path: &Path, tmp: &Path, size: (u32, u32), pixels: &[u8]) -> Result<(), SimError> {
+    let plot_error = |e: Box<dyn Error>| SimError::Plot { path: path.to_path_buf(), message: e.to_string() };
+    let file = std::fs::File::create(tmp).map_err(|source| SimError::Write { path: path.to_path_buf(), source })?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
@@ -397,7 +426,7 @@ fn draw_sized(
         other => plot_error(other.into()),
     };
     let mut writer = encoder.write_header().map_err(encode_error)?;
-    writer.write_image_data(&pixels).map_err(encode_error)?;
+    writer.write_image_data(pixels).map_err(encode_error)?;
     writer.finish().map_err(encode_error)?;
     Ok(())
 }

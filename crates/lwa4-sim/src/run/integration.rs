@@ -55,6 +55,8 @@ pub(super) struct Integration {
     max_step: f64,
     /// None: continuous control.
     hold: Option<ZeroOrderHold>,
+    /// The step-count limit ([`SimSpec::MAX_STEPS`]; lower in tests).
+    pub(super) max_steps: f64,
     /// Wall time of the Runge–Kutta arithmetic (the steps minus the stages inside them), s.
     pub(super) integrate_time: f64,
 }
@@ -83,6 +85,7 @@ impl Integration {
             tolerance: sim.tolerance,
             max_step: sim.max_step.unwrap_or(sim.record_interval),
             hold,
+            max_steps: SimSpec::MAX_STEPS,
             integrate_time: 0.0,
         }
     }
@@ -126,6 +129,9 @@ impl Integration {
         if remaining <= eps {
             return Ok(None);
         }
+        if self.steps as f64 >= self.max_steps {
+            return Err(SimError::TooManySteps { t, steps: self.steps });
+        }
         let mut clock = self.sys.timers.is_some().then(Instant::now);
         let stage_before = self.sys.timers.map_or(0.0, |tm| tm.kinematics + tm.dynamics + tm.control);
         let h = match self.kind {
@@ -163,6 +169,9 @@ impl Integration {
         let min_step = 1e-12 * self.duration.max(1.0);
         loop {
             let h = self.h.min(limit);
+            if t + h == t {
+                return Err(SimError::Stalled { t, h });
+            }
             let err = self
                 .stepper
                 .attempt(&mut self.sys, t, &self.y, h, &self.tolerance)?

@@ -38,6 +38,7 @@ mod closed_loop;
 mod integration;
 mod recorder;
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::error::{Result, SimError};
@@ -79,6 +80,22 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
 /// [`run()`], calling `progress(t / duration)` about a hundred times.
 pub fn run_with_progress(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult> {
     Simulation::new(scenario)?.run_to_end(progress)
+}
+
+/// [`run_with_progress`] that stops with [`SimError::Interrupted`] once `stop` is set
+/// (from a Ctrl-C handler or another thread; checked before every step, so within one
+/// step's time, ~30 µs for the LWA4).
+///
+/// ```
+/// use std::sync::atomic::AtomicBool;
+/// let s = lwa4_sim::Scenario::builtin("free_motion")?;
+/// let stop = AtomicBool::new(true);
+/// let e = lwa4_sim::run_until(&s, &mut |_| {}, &stop).unwrap_err();
+/// assert!(matches!(e, lwa4_sim::SimError::Interrupted { .. }));
+/// # Ok::<(), lwa4_sim::SimError>(())
+/// ```
+pub fn run_until(scenario: &Scenario, progress: &mut dyn FnMut(f64), stop: &AtomicBool) -> Result<RunResult> {
+    Simulation::new(scenario)?.run_to_end_until(progress, stop)
 }
 
 /// The wall time since `timer` (None: timers off, 0), restarting it.
@@ -216,9 +233,21 @@ impl Simulation {
 
     /// Runs to the end, calling `progress(t / duration)` about a hundred times, and returns
     /// the result.
-    pub fn run_to_end(mut self, progress: &mut dyn FnMut(f64)) -> Result<RunResult> {
+    pub fn run_to_end(self, progress: &mut dyn FnMut(f64)) -> Result<RunResult> {
+        self.run_to_end_until(progress, &AtomicBool::new(false))
+    }
+
+    /// [`Simulation::run_to_end`] that stops with [`SimError::Interrupted`] once `stop` is
+    /// set ([`run_until`]).
+    pub fn run_to_end_until(mut self, progress: &mut dyn FnMut(f64), stop: &AtomicBool) -> Result<RunResult> {
         let mut next_report = 0.0;
-        while self.step()? {
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                return Err(SimError::Interrupted { t: self.integration.t });
+            }
+            if !self.step()? {
+                break;
+            }
             let f = self.integration.t / self.integration.duration;
             if f >= next_report {
                 progress(f);
@@ -244,5 +273,45 @@ impl Simulation {
         metrics.stage_times_s =
             int.sys.timers.map(|tm| StageTimes { integrate: int.integrate_time, record: record_time, ..tm });
         RunResult { series, metrics, info }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `bs23` step below half an ulp of `t` does not advance time: the loop stops with
+    /// `Stalled` instead of spinning. (From t = 0 a step of 10⁻³⁰⁰ still advances, for
+    /// ~10¹⁵ steps; validation rejects it, as `duration / max_step > MAX_STEPS`. Here the
+    /// validation is skipped and the run starts at t = 1 s, where 10⁻³⁰⁰ is lost.)
+    #[test]
+    fn a_step_that_does_not_advance_time_is_an_error() {
+        let mut s = Scenario::builtin("free_motion").unwrap();
+        s.sim.integrator = crate::IntegratorKind::Bs23;
+        s.sim.max_step = Some(1e-300);
+        assert!(matches!(s.validate(), Err(SimError::InvalidScenario { ref field, .. }) if field == "sim.max_step"));
+        let mut sim = Simulation::build(&s, s.robot.build().unwrap()).unwrap();
+        sim.integration.t = 1.0;
+        let started = Instant::now();
+        match sim.run_to_end(&mut |_| {}) {
+            Err(SimError::Stalled { t, h }) => assert!(t == 1.0 && h == 1e-300, "t {t} h {h}"),
+            other => panic!("expected Stalled, got {other:?}"),
+        }
+        assert!(started.elapsed().as_secs_f64() < 10.0);
+    }
+
+    /// A run that reaches the step-count limit stops with `TooManySteps` (the limit is
+    /// lowered here; the real one is SimSpec::MAX_STEPS = 10⁸).
+    #[test]
+    fn the_step_count_limit_stops_a_run() {
+        let mut s = Scenario::builtin("free_motion").unwrap();
+        s.sim.integrator = crate::IntegratorKind::Bs23;
+        s.sim.max_step = Some(1e-11);
+        let mut sim = Simulation::build(&s, s.robot.build().unwrap()).unwrap();
+        sim.integration.max_steps = 50.0;
+        match sim.run_to_end(&mut |_| {}) {
+            Err(SimError::TooManySteps { steps, .. }) => assert_eq!(steps, 50),
+            other => panic!("expected TooManySteps, got {other:?}"),
+        }
     }
 }

@@ -143,7 +143,9 @@ impl Recorder {
 
         let sim = &scenario.sim;
         let capacity = (sim.duration / sim.record_interval + 1e-9).floor() as usize + 2;
-        let mut series = Series::with_capacity(n, spheres, pair_labels.clone(), capacity);
+        // Fallible: a run of 10⁷ samples asks ~10 GB, which a smaller machine or a memory
+        // limit refuses with an error, not an abort.
+        let mut series = Series::try_with_capacity(n, spheres, pair_labels.clone(), capacity)?;
         series.obstacle_radii =
             scene.as_ref().map_or_else(Vec::new, |s| s.spheres().iter().map(|s| s.radius()).collect());
         let joint_names = robot.joint_names();
