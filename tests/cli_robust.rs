@@ -248,3 +248,20 @@ fn two_concurrent_runs_into_one_directory_leave_one_whole_set() {
         assert_no_leftovers(&parent);
     }
 }
+
+/// A run whose recording (10⁷ samples, 7.8 GB) a memory limit refuses: one line, exit 2,
+/// no abort (the limit is set with `ulimit -v` in the shell that starts it).
+#[test]
+fn a_recording_the_memory_limit_refuses_is_an_error_not_an_abort() {
+    let dir = tmp("oom");
+    let path = dir.join("big.json");
+    std::fs::write(&path, r#"{"name": "big", "sim": {"duration": 1e9, "dt": 10, "record_interval": 100}}"#).unwrap();
+    let script = format!(
+        "ulimit -v 2000000 && exec '{}' run '{}' --out '{}'",
+        env!("CARGO_BIN_EXE_lwa4"),
+        path.display(),
+        dir.join("o").display()
+    );
+    let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+    assert_one_line(&o, 2, "out of memory: the recording of 10000002 samples needs");
+}

@@ -40,23 +40,25 @@ pub fn zeros(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
+/// `MemoryError` naming `what` when `len` floats (`None`: the size overflowed) are more
+/// than [`MAX_BUFFER_BYTES`]; returns the size in bytes.
+pub fn check_size(len: Option<usize>, what: &str) -> PyResult<usize> {
+    match len.and_then(|n| n.checked_mul(8)) {
+        Some(b) if b <= MAX_BUFFER_BYTES => Ok(b),
+        Some(b) => Err(PyMemoryError::new_err(format!(
+            "{what} needs {b} bytes, more than the limit of {MAX_BUFFER_BYTES} (8 GiB): split the batch"
+        ))),
+        None => Err(PyMemoryError::new_err(format!("{what} is too large to address"))),
+    }
+}
+
 /// An empty buffer with room for exactly `len` floats ([`zeros`], same errors).
 pub fn reserve(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
-    let bytes = len.and_then(|n| n.checked_mul(8));
-    let too_big = || match bytes {
-        Some(b) => {
-            format!("{what} needs {b} bytes, more than the limit of {MAX_BUFFER_BYTES} (8 GiB): split the batch")
-        }
-        None => format!("{what} is too large to address"),
-    };
-    match (len, bytes) {
-        (Some(n), Some(b)) if b <= MAX_BUFFER_BYTES => {
-            let mut v = Vec::new();
-            v.try_reserve_exact(n).map_err(|_| PyMemoryError::new_err(format!("{what}: cannot allocate {b} bytes")))?;
-            Ok(v)
-        }
-        _ => Err(PyMemoryError::new_err(too_big())),
-    }
+    let bytes = check_size(len, what)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(bytes / 8)
+        .map_err(|_| PyMemoryError::new_err(format!("{what}: cannot allocate {bytes} bytes")))?;
+    Ok(v)
 }
 
 /// Rows per rayon task at least: one row costs ~0.1–2 µs, so smaller tasks would cost

@@ -506,7 +506,7 @@ impl PyController {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Array<'py>> {
         let n = self.dof;
-        let (rows_n, [q, qd]) = rows_all([(q, "q"), (qd, "qd")], n)?;
+        let (rows_n, [q, qd]) = rows_all([(q, "q"), (qd, "qd")], n, n)?;
         let ts = any_vector(t, "t")?;
         if ts.len() != rows_n {
             return Err(error::dimension(format!(

@@ -117,8 +117,8 @@ impl PyRobot {
         row_shape: &[usize],
         f: impl Fn(&Robot, &mut Workspace, [&[f64]; K], &mut [f64]) -> Result<(), KinError> + Sync + Send,
     ) -> PyResult<Array<'py>> {
-        let (rows_n, data) = rows_all(inputs, self.dof)?;
         let out_width = row_shape.iter().product();
+        let (rows_n, data) = rows_all(inputs, self.dof, out_width)?;
         let out = batch::run(py, &self.model(), rows_n, data.each_ref().map(|d| (&d[..], self.dof)), out_width, f)?;
         let mut shape = [rows_n; 4];
         shape[1..=row_shape.len()].copy_from_slice(row_shape);

@@ -133,11 +133,15 @@ pub fn mat3(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Mat3> {
 ///
 /// `rows_like` gives the `N` of an earlier argument of the same call, which this one must
 /// match.
+///
+/// `out_width`: the values per row of the call's output; a batch whose output would pass
+/// [`crate::batch::MAX_BUFFER_BYTES`] raises `MemoryError` before anything is copied.
 pub fn rows(
     ob: &Bound<'_, PyAny>,
     what: &str,
     n: usize,
     rows_like: Option<(&str, usize)>,
+    out_width: usize,
 ) -> PyResult<(usize, Vec<f64>)> {
     let a = float_array(ob, what)?;
     let shape = a.shape();
@@ -150,6 +154,7 @@ pub fn rows(
         return Err(error::dimension(format!("{what}: expected shape {expected}{like}, got {}", shape_str(shape))));
     }
     let rows = shape[0];
+    crate::batch::check_size(rows.checked_mul(out_width.max(1)), "the batch output")?;
     // Fallible: a broadcast view of 56 bytes can stand for 10⁸ rows (MemoryError, not an abort).
     let mut data = crate::batch::reserve(rows.checked_mul(n), &format!("the copy of {what}"))?;
     match a.as_slice() {
@@ -163,14 +168,19 @@ pub fn rows(
 }
 
 /// Reads the `K` `(N, n)` inputs of one batch call, in order, by [`rows`]: the first
-/// sets `N` and every later one must have as many rows (its message names the first).
+/// sets `N` and every later one must have as many rows (its message names the first);
+/// `out_width` values per row of output (checked against the buffer limit first).
 /// Returns `(N, data)`.
-pub fn rows_all<const K: usize>(inputs: [(&Bound<'_, PyAny>, &str); K], n: usize) -> PyResult<(usize, [Vec<f64>; K])> {
+pub fn rows_all<const K: usize>(
+    inputs: [(&Bound<'_, PyAny>, &str); K],
+    n: usize,
+    out_width: usize,
+) -> PyResult<(usize, [Vec<f64>; K])> {
     let mut out: [Vec<f64>; K] = std::array::from_fn(|_| Vec::new());
     let mut rows_n = 0;
     for (k, (ob, what)) in inputs.iter().enumerate() {
         let like = if k == 0 { None } else { Some((inputs[0].1, rows_n)) };
-        let (m, data) = rows(ob, what, n, like)?;
+        let (m, data) = rows(ob, what, n, like, out_width)?;
         rows_n = m;
         out[k] = data;
     }
