@@ -162,9 +162,9 @@ impl SimSpec {
     /// The thesis's step: 10 ms (§6.1, "fixed-step sample time of 0.1 kHz").
     pub const THESIS_DT: f64 = 0.01;
 
-    /// The most integration steps, or control updates, one run may take: 10⁸ (about a
-    /// minute of wall time per 10⁶ steps on one core, so a run at the cap takes hours, and
-    /// the thesis's runs take 2·10⁴). The one step-count rule: [`Scenario::validate`]
+    /// The most integration steps, or control updates, one run may take: 10⁸ (an LWA4
+    /// step costs ~30 µs, so a run at the cap takes about an hour; the thesis's runs take
+    /// 2·10⁴). The one step-count rule: [`Scenario::validate`]
     /// rejects a `duration / dt`, a `bs23` `duration / max_step` and a zero-order hold's
     /// `duration / period` above it, and a run that still reaches it (an adaptive step
     /// shrunk by its error control) stops with [`SimError::TooManySteps`].
