@@ -183,7 +183,7 @@ fn ctrl_c_mid_run_leaves_the_old_set_or_the_new_set_whole() {
     for delay_ms in [100, 400, 800, 1300, 2500] {
         let started = Instant::now();
         let mut child = lwa4()
-            .args(["run", "free_motion", "--duration", "2", "--out", o])
+            .args(["run", "free_motion", "--duration", "20", "--out", o])
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
