@@ -8,25 +8,13 @@
 
 use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use lwa4_sim::SimError;
 use lwa4_sim::sweep::Sweep;
 use lwa4_sim::sweep::exec::{ExecOptions, run_to_dir};
-
-/// A flag that SIGINT (Ctrl-C) sets; a second SIGINT exits with code 130 at once.
-/// Without a handler (it could not be installed) the flag is never set and SIGINT ends
-/// the process as usual, which still leaves only whole chunks.
-fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    // The conditional exit first: it sees the flag as the previous SIGINT left it.
-    let _ = signal_hook::flag::register_conditional_shutdown(signal_hook::consts::SIGINT, 130, Arc::clone(&flag))
-        .and_then(|_| signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&flag)));
-    flag
-}
 
 /// How the sweep ended.
 pub enum SweepEnd {
@@ -67,7 +55,8 @@ pub fn sweep(
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message(sweep.spec().name.clone());
-    let stop = interrupt_flag();
+    // Without a handler SIGINT ends the process as usual, which still leaves only whole chunks.
+    let stop = crate::interrupt_flag();
     let started = Instant::now();
     let options = ExecOptions { chunk, resume, plots };
     let outcome = pool.install(|| run_to_dir(&sweep, out, &options, &|done, _| bar.set_position(done as u64), &stop));

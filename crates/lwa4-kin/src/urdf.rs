@@ -108,6 +108,8 @@ impl Robot {
     /// Loads a robot from URDF text, with the loader's [`UrdfReport`] (what was merged,
     /// locked, dropped, read; see the [module docs](crate::urdf)).
     pub fn from_urdf_str_with_report(xml: &str, options: &UrdfOptions) -> Result<(Robot, UrdfReport)> {
+        // The parser below recurses per element: bound the nesting first (xml_guard.rs).
+        crate::xml_guard::check_depth(xml)?;
         text::check_not_xacro(xml)?;
         let xml = text::without_empty_textures(xml);
         let urdf = urdf_rs::read_from_string(&xml).map_err(|e| KinError::UrdfParse(e.to_string()))?;

@@ -28,6 +28,7 @@
 //! | MCAP recordings and PNG plots | [`record`] | Figs. 6.4–6.34 |
 //! | writing a run to a directory | [`output`] | — |
 //! | sweeps: parameter studies and Monte Carlo as data, their table and figures | [`sweep`] | — |
+//! | files and directories replaced whole (temporary name, rename) | [`atomic`] | — |
 //!
 //! This crate is the library only: the `lwa4` command line that wraps it (`lwa4 list`,
 //! `lwa4 run NAME|FILE`, `lwa4 show NAME`, `lwa4 reproduce`, `lwa4 urdf`) is the crate
@@ -41,6 +42,7 @@
 
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod error;
 pub mod integrator;
 pub mod metrics;
@@ -55,7 +57,7 @@ pub mod sweep;
 
 pub use error::{Result, SimError};
 pub use metrics::Metrics;
-pub use output::{SaveOptions, Saved, save};
+pub use output::{SaveOptions, Saved, save, save_until};
 pub use overrides::Overrides;
-pub use run::{RunResult, Simulation, run, run_with_progress};
+pub use run::{RunResult, Simulation, run, run_until, run_with_progress};
 pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};
