@@ -293,7 +293,7 @@ mod tests {
         s.sim.integrator = crate::IntegratorKind::Bs23;
         s.sim.max_step = Some(1e-300);
         assert!(matches!(s.validate(), Err(SimError::InvalidScenario { ref field, .. }) if field == "sim.max_step"));
-        let mut sim = Simulation::build(&s, s.robot.build().unwrap()).unwrap();
+        let mut sim = Simulation::build(&s, s.robot.build().unwrap(), None).unwrap();
         sim.integration.t = 1.0;
         let started = Instant::now();
         match sim.run_to_end(&mut |_| {}) {
@@ -310,7 +310,7 @@ mod tests {
         let mut s = Scenario::builtin("free_motion").unwrap();
         s.sim.integrator = crate::IntegratorKind::Bs23;
         s.sim.max_step = Some(1e-11);
-        let mut sim = Simulation::build(&s, s.robot.build().unwrap()).unwrap();
+        let mut sim = Simulation::build(&s, s.robot.build().unwrap(), None).unwrap();
         sim.integration.max_steps = 50.0;
         match sim.run_to_end(&mut |_| {}) {
             Err(SimError::TooManySteps { steps, .. }) => assert_eq!(steps, 50),
