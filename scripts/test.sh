@@ -4,6 +4,7 @@
 #      reference shelf some machines have next to the checkout; git grep over the tracked
 #      files), skipped with a message outside a git checkout (a source tarball);
 #   1. Rust: cargo fmt --check, clippy (warnings are errors), cargo test, whole workspace;
+#      the bounded fuzz job (crates/lwa4-fuzz, 1.2·10⁵ inputs, docs/robustness.md);
 #      then the optional `live` feature of lwa4-sim and lwa4-cli (clippy, and the
 #      websocket test);
 #   2. Python: a virtualenv `.venv` at the repository root (created if missing) with what
@@ -49,6 +50,12 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test --workspace"
 cargo test --workspace
+
+# Deterministic (seeded) fuzzing of the URDF and scenario parsers, the run path and every
+# kinematics/dynamics entry point: 0 panics, 0 non-finite results, 0 hangs (about a minute;
+# the longer command is in docs/robustness.md).
+step "lwa4-fuzz --seed 1 (urdf 2·10⁴, scenario 300, arrays 10⁵ inputs)"
+cargo run --quiet -p lwa4-fuzz -- --seed 1 --urdf 20000 --scenario 300 --arrays 100000
 
 # The `live` feature (Foxglove websocket server, tokio) is off by default; build and test it
 # here so it cannot rot unseen (≈ 2 min on a cold cache).

@@ -35,7 +35,7 @@ use lwa4_kin::{Robot, Workspace};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{CtrlError, Result, check_finite, check_vec};
+use crate::error::{CtrlError, Result, check_finite, check_result, check_vec};
 use crate::main_task::{task_acceleration, task_command};
 use crate::objective::{Objective, ObjectiveState};
 use crate::obstacle::{ObstacleScene, Sphere};
@@ -457,6 +457,9 @@ impl Controller {
             }
         }
         out.tau.gemv(1.0, &ws.mass, &out.qdd_ref, 1.0);
+        // One pass over the result (the API boundary): finite q, q̇ so large that a product
+        // overflowed give NonFiniteResult, not an inf torque.
+        check_result("controller torque", out.tau.as_slice())?;
         Ok(&self.out)
     }
 }

@@ -45,6 +45,17 @@ pub enum CtrlError {
         /// The offending value.
         value: f64,
     },
+    /// A result came out NaN or infinite from finite inputs (a product overflowed: the
+    /// inputs are too large); `what` names the result.
+    #[error("{what}[{index}] overflowed to {value}: the inputs are too large for f64 arithmetic")]
+    NonFiniteResult {
+        /// Which result.
+        what: &'static str,
+        /// Index of the first offending element.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
     /// `J Jᵀ` is (numerically) singular, so the exact pseudo-inverse `Jᵀ(J Jᵀ)⁻¹` (thesis
     /// eq. 5.7) does not exist. Recover by choosing the damped or SVD policy
     /// ([`crate::PinvPolicy`]), which stay bounded at singularities.
@@ -130,4 +141,29 @@ pub(crate) fn unit(what: &'static str, u: &lwa4_kin::math::Vec3) -> Result<lwa4_
         return Err(CtrlError::InvalidParameter { what, reason: "direction must be non-zero".into() });
     }
     Ok(u / n)
+}
+
+/// Checks that every entry of `v` is finite (else [`CtrlError::NonFinite`]) and at most
+/// `max` in magnitude (else [`CtrlError::InvalidParameter`] naming `unit` and the bound of
+/// [`lwa4_kin::bounds`] it comes from): the range check of a parameter whose products with
+/// time or velocity could overflow.
+pub(crate) fn check_bounded(what: &'static str, v: &[f64], max: f64, bound: &str) -> Result<()> {
+    check_finite(what, v)?;
+    match lwa4_kin::bounds::first_beyond(v, max) {
+        Some((i, x)) => Err(CtrlError::InvalidParameter {
+            what,
+            reason: format!("component {i} is {x:e}, beyond ±{max:e} (lwa4_kin::bounds::{bound})"),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that every element of the result `v` is finite, else [`CtrlError::NonFiniteResult`].
+#[inline]
+pub(crate) fn check_result(what: &'static str, v: &[f64]) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    Err(CtrlError::NonFiniteResult { what, index, value: v[index] })
 }

@@ -365,3 +365,30 @@ fn evaluate_checks_its_buffers() {
         Err(lwa4_ctrl::CtrlError::DimensionMismatch { .. })
     ));
 }
+
+/// An obstacle speed or position beyond lwa4_kin::bounds is rejected (issue 10: a sphere
+/// velocity or angular velocity of 1e308 gave inf positions).
+#[test]
+fn obstacle_motions_beyond_the_bounds_are_rejected() {
+    use lwa4_ctrl::{CtrlError, ObstacleMotion};
+    let c = Vec3::new(0.5, 0.0, 0.5);
+    let linear = ObstacleMotion::Linear { start: c, velocity: Vec3::new(1e308, 0.0, 0.0) };
+    let e = Sphere::new(0.05, linear).unwrap_err();
+    assert!(matches!(e, CtrlError::InvalidParameter { what: "obstacle velocity", .. }), "{e}");
+    assert!(e.to_string().contains("MAX_SPEED"), "{e}");
+    let circular =
+        ObstacleMotion::Circular { center: Vec3::zeros(), axis: Vec3::z(), start: c, angular_velocity: 1e308 };
+    let e = Sphere::new(0.05, circular).unwrap_err();
+    assert!(matches!(e, CtrlError::InvalidParameter { what: "obstacle angular velocity", .. }), "{e}");
+    assert!(Sphere::fixed(Vec3::new(1e300, 0.0, 0.0), 0.1).is_err());
+    // At the bounds the state is finite over any simulated time.
+    let fast = ObstacleMotion::Circular {
+        center: Vec3::zeros(),
+        axis: Vec3::z(),
+        start: Vec3::new(lwa4_kin::bounds::MAX_LENGTH, 0.0, 0.0),
+        angular_velocity: lwa4_kin::bounds::MAX_SPEED,
+    };
+    let s = Sphere::new(0.0, fast).unwrap();
+    let (p, v) = s.state(lwa4_kin::bounds::MAX_TIME);
+    assert!(p.iter().chain(v.iter()).all(|x| x.is_finite()));
+}

@@ -194,3 +194,25 @@ fn spline_errors() {
         Err(CtrlError::NonFinite { .. })
     ));
 }
+
+/// Samples closer than MIN_SAMPLE_INTERVAL, times beyond MAX_TIME or points beyond
+/// MAX_LENGTH would give an infinite velocity or acceleration: rejected at construction
+/// (issue 10: samples 1e-300 s apart).
+#[test]
+fn samples_that_would_overflow_are_rejected() {
+    let pts = [Vec3::zeros(), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+    let e = SampledTrajectory::new(&[0.0, 1e-300, 2e-300], &pts).unwrap_err();
+    assert!(matches!(e, CtrlError::InvalidParameter { what: "sample times", .. }), "{e}");
+    assert!(e.to_string().contains("MIN_SAMPLE_INTERVAL"), "{e}");
+    assert!(SampledTrajectory::new(&[0.0, 1e300], &pts[..2]).is_err());
+    assert!(SampledTrajectory::new(&[0.0, 1.0], &[Vec3::zeros(), Vec3::new(1e300, 0.0, 0.0)]).is_err());
+    // At the shortest interval and the largest lengths the spline is finite everywhere.
+    let step = lwa4_ctrl::trajectory::MIN_SAMPLE_INTERVAL;
+    let far = lwa4_kin::bounds::MAX_LENGTH;
+    let s = SampledTrajectory::new(&[0.0, step, 2.0 * step], &[Vec3::zeros(), Vec3::new(far, 0.0, 0.0), Vec3::zeros()])
+        .unwrap();
+    for k in 0..=20 {
+        let sp = s.sample(k as f64 * step / 10.0);
+        assert!(sp.x.iter().chain(&sp.x_dot).chain(&sp.x_ddot).all(|v| v.is_finite()), "{sp:?}");
+    }
+}

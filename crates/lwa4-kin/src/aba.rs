@@ -63,7 +63,7 @@
 use nalgebra::DVector;
 
 use crate::dynamics::forward_dynamics_inputs;
-use crate::error::{KinError, Result, check_len};
+use crate::error::{KinError, Result, check_len, check_result};
 use crate::math::{Mat3, Vec3};
 use crate::robot::Robot;
 use crate::spatial::Motion;
@@ -411,7 +411,9 @@ pub fn forward_dynamics<'w>(
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
     forward_dynamics_inputs(robot, ws, Some(q), qd, tau)?;
-    aba_passes(robot, ws, qd, tau)
+    aba_passes(robot, ws, qd, tau)?;
+    check_result("forward_dynamics", ws.qdd.as_slice())?;
+    Ok(&ws.qdd)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::Result;
+use crate::error::{Result, check_result};
 use crate::fk::checked_position_stage;
 use crate::math::Mat3;
 use crate::robot::Robot;
@@ -70,5 +70,7 @@ pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<
 /// definite for a physical robot. Result in `ws.mass`.
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     checked_position_stage(robot, ws, q, &[])?;
-    Ok(crba_from_state(robot, ws))
+    crba_from_state(robot, ws);
+    check_result("mass_matrix", ws.mass.as_slice())?;
+    Ok(&ws.mass)
 }

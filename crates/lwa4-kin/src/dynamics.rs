@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{KinError, Result, check_vec};
+use crate::error::{KinError, Result, check_result, check_vec};
 use crate::fk::{checked_position_stage, forward_kinematics_unchecked, forward_velocity_unchecked};
 use crate::math::Vec3;
 use crate::robot::Robot;
@@ -46,7 +46,9 @@ pub fn gravity_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DVect
 /// Result in `ws.gravity`.
 pub fn gravity<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
     checked_position_stage(robot, ws, q, &[])?;
-    Ok(gravity_from_state(robot, ws))
+    gravity_from_state(robot, ws);
+    check_result("gravity", ws.gravity.as_slice())?;
+    Ok(&ws.gravity)
 }
 
 /// Cholesky factorisation `M = L Lᵀ` of the symmetric `m` into the lower triangle of `l`,
@@ -166,7 +168,9 @@ pub fn forward_dynamics_crba<'w>(
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
     forward_dynamics_inputs(robot, ws, Some(q), qd, tau)?;
-    forward_dynamics_crba_staged(robot, ws, qd, tau)
+    forward_dynamics_crba_staged(robot, ws, qd, tau)?;
+    check_result("forward_dynamics_crba", ws.qdd.as_slice())?;
+    Ok(&ws.qdd)
 }
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇`, J.
@@ -183,6 +187,7 @@ pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
         let wb = ws.rot[b].tr_mul(&v.w);
         k += 0.5 * (i.mass * v.point_velocity(&com).norm_squared() + wb.dot(&(i.inertia * wb)));
     }
+    check_result("kinetic_energy", &[k])?;
     Ok(k)
 }
 
@@ -201,7 +206,9 @@ pub fn potential_energy_from_state(robot: &Robot, ws: &Workspace) -> f64 {
 /// Potential energy `P(q) = −Σ m_k gᵀ c_k` (thesis eq. 4.23, sign as in the module docs), J.
 pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<f64> {
     checked_position_stage(robot, ws, q, &[])?;
-    Ok(potential_energy_from_state(robot, ws))
+    let p = potential_energy_from_state(robot, ws);
+    check_result("potential_energy", &[p])?;
+    Ok(p)
 }
 
 /// Time derivative of the gravity torques, `Ġ = (∂G/∂q) q̇`, into `ws.grad_dot`, from the
@@ -234,5 +241,7 @@ pub fn gravity_dot_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w D
 pub fn gravity_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
     checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
-    Ok(gravity_dot_from_state(robot, ws))
+    gravity_dot_from_state(robot, ws);
+    check_result("gravity_dot", ws.grad_dot.as_slice())?;
+    Ok(&ws.grad_dot)
 }

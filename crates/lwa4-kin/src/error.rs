@@ -29,6 +29,18 @@ pub enum KinError {
         /// The offending value.
         value: f64,
     },
+    /// A result came out NaN or infinite from finite inputs: a product overflowed (for
+    /// example `rnea` at `q̇ = 1e200`, whose velocities enter squared). The inputs were
+    /// finite and the model within [`crate::bounds`], so the inputs are too large.
+    #[error("{what}[{index}] overflowed to {value}: the inputs are too large for f64 arithmetic")]
+    NonFiniteResult {
+        /// Which result (`rnea`, `forward_dynamics`, `kinetic_energy`, ...).
+        what: &'static str,
+        /// Index of the first offending element.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
     /// A workspace built for another robot was passed.
     #[error(
         "workspace was built for a {workspace_dof}-joint robot, this robot has {robot_dof} joints: build one with Workspace::new(&robot)"
@@ -129,4 +141,15 @@ pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
         Some(index) => Err(KinError::NonFinite { what, index, value: v[index] }),
         None => Ok(()),
     }
+}
+
+/// Checks that every element of the result `v` of the call `what` is finite (one pass, at
+/// the API boundary), else [`KinError::NonFiniteResult`].
+#[inline]
+pub(crate) fn check_result(what: &'static str, v: &[f64]) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    Err(KinError::NonFiniteResult { what, index, value: v[index] })
 }

@@ -19,7 +19,7 @@
 //! which return a `Result` anyway) and panic on an
 //! out-of-range index; the checked functions taking `q` are the safe entry points.
 
-use crate::error::{Result, check_vec};
+use crate::error::{Result, check_result, check_vec};
 use crate::math::{Iso3, Vec3, iso_from};
 use crate::robot::{JointKind, Robot};
 use crate::spatial::Motion;
@@ -101,6 +101,7 @@ pub(crate) fn forward_velocity_unchecked(robot: &Robot, ws: &mut Workspace, qd: 
 /// World position of the tool point for configuration `q` (thesis eq. 4.7).
 pub fn tool_position(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
     forward_kinematics(robot, ws, q)?;
+    check_result("tool_position", ws.tool.as_slice())?;
     Ok(ws.tool)
 }
 
@@ -108,7 +109,11 @@ pub fn tool_position(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec
 /// configuration `q`. For the built-in LWA4 these are the thesis's DH frames 0..7.
 pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Iso3]> {
     forward_kinematics(robot, ws, q)?;
-    Ok(link_poses_from_state(robot, ws))
+    link_poses_from_state(robot, ws);
+    for pose in &ws.link_pose {
+        check_result("link_poses", pose.translation.vector.as_slice())?;
+    }
+    Ok(&ws.link_pose)
 }
 
 /// Link frames from the position stage already in `ws` (see [`link_poses`]).

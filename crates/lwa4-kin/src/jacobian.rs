@@ -15,7 +15,7 @@
 
 use nalgebra::Vector6;
 
-use crate::error::{Result, check_vec};
+use crate::error::{Result, check_result, check_vec};
 use crate::fk::{checked_position_stage, forward_kinematics, forward_velocity_unchecked};
 use crate::math::{Jacobian, Vec3, set_col};
 use crate::robot::Robot;
@@ -59,7 +59,9 @@ pub fn tool_jacobian_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w
 /// Tool Jacobian (6×n, world-aligned, rows vx vy vz wx wy wz) at `q`.
 pub fn tool_jacobian<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w Jacobian> {
     forward_kinematics(robot, ws, q)?;
-    Ok(tool_jacobian_from_state(robot, ws))
+    tool_jacobian_from_state(robot, ws);
+    check_result("jacobian", ws.jacobian.as_slice())?;
+    Ok(&ws.jacobian)
 }
 
 /// Jacobian of the world point `p` fixed on link `link` (0 = base gives zeros), from the
@@ -79,7 +81,9 @@ pub fn point_jacobian<'w>(
     point: &Vec3,
 ) -> Result<&'w Jacobian> {
     let p = point_world(robot, ws, q, link, point)?;
-    Ok(point_jacobian_from_state(ws, link, &p))
+    point_jacobian_from_state(ws, link, &p);
+    check_result("point_jacobian", ws.point_jacobian.as_slice())?;
+    Ok(&ws.point_jacobian)
 }
 
 /// Runs forward kinematics and returns the world position of `point` (in `L_link`).
@@ -120,7 +124,9 @@ pub fn point_jacobian_dot<'w>(
     let p = point_world(robot, ws, q, link, point)?;
     forward_velocity_unchecked(robot, ws, qd);
     let pd = ws.vel[link].point_velocity(&p);
-    Ok(point_jacobian_dot_from_state(ws, link, &p, &pd))
+    point_jacobian_dot_from_state(ws, link, &p, &pd);
+    check_result("point_jacobian_dot", ws.point_jacobian_dot.as_slice())?;
+    Ok(&ws.point_jacobian_dot)
 }
 
 /// Tool `J̇` from the position and velocity stages in `ws`, into `ws.jacobian_dot`.
@@ -135,7 +141,9 @@ pub fn tool_jacobian_dot_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) ->
 pub fn tool_jacobian_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w Jacobian> {
     checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
-    Ok(tool_jacobian_dot_from_state(robot, ws))
+    tool_jacobian_dot_from_state(robot, ws);
+    check_result("jacobian_dot", ws.jacobian_dot.as_slice())?;
+    Ok(&ws.jacobian_dot)
 }
 
 /// `J̇ q̇` of the tool point: its classical linear acceleration and the angular
@@ -147,7 +155,9 @@ pub fn tool_jacobian_dot<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd
 pub fn tool_jdot_qd(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<Vector6<f64>> {
     checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     forward_velocity_unchecked(robot, ws, qd);
-    Ok(tool_jdot_qd_from_state(robot, ws, qd))
+    let a = tool_jdot_qd_from_state(robot, ws, qd);
+    check_result("jdot_qd", a.as_slice())?;
+    Ok(a)
 }
 
 /// [`tool_jdot_qd`] from the position and velocity stages in `ws` (fills `ws.acc`).

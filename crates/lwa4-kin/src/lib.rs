@@ -36,6 +36,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod aba;
+pub mod bounds;
 pub mod crba;
 pub mod dh;
 pub mod dynamics;

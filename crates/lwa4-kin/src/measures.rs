@@ -28,7 +28,7 @@
 
 use nalgebra::DVector;
 
-use crate::error::{KinError, Result, check_vec};
+use crate::error::{KinError, Result, check_result, check_vec};
 use crate::fk::{checked_position_stage, forward_velocity_unchecked};
 use crate::jacobian::{tool_jacobian_dot_from_state, tool_jacobian_from_state};
 use crate::math::{Jacobian, Mat3, Vec3, ang_col, jjt, jjt_dot, lin_col, ut_jjt_u};
@@ -190,6 +190,7 @@ pub fn det_jjt_gradient_dot<'w>(
 ) -> Result<&'w DVector<f64>> {
     velocity_stage(robot, ws, q, qd)?;
     det_jjt_terms(robot, &ws.jacobian, Some(&ws.jacobian_dot), &mut ws.grad, Some(&mut ws.grad_dot));
+    check_result("det_jjt_gradient_dot", ws.grad_dot.as_slice())?;
     Ok(&ws.grad_dot)
 }
 
@@ -248,6 +249,7 @@ pub fn manipulability_gradient_dot<'w>(
         ws.grad_dot[k] = ws.grad_dot[k] / (2.0 * w) - ws.grad[k] * wd / (2.0 * w * w);
         ws.grad[k] /= 2.0 * w;
     }
+    check_result("manipulability_gradient_dot", ws.grad_dot.as_slice())?;
     Ok(&ws.grad_dot)
 }
 
@@ -284,5 +286,6 @@ pub fn compatibility_gradient_dot<'w>(
     let u = unit(u)?;
     velocity_stage(robot, ws, q, qd)?;
     compatibility_terms(robot, &ws.jacobian, Some(&ws.jacobian_dot), &u, &mut ws.grad, Some(&mut ws.grad_dot));
+    check_result("compatibility_gradient_dot", ws.grad_dot.as_slice())?;
     Ok(&ws.grad_dot)
 }

@@ -11,7 +11,7 @@
 
 use nalgebra::DVector;
 
-use crate::error::Result;
+use crate::error::{Result, check_result};
 use crate::fk::checked_position_stage;
 use crate::inertia::Inertia;
 use crate::math::{Mat3, Vec3};
@@ -73,6 +73,7 @@ pub(crate) fn rnea_from_state(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd
 pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<&'w DVector<f64>> {
     checked_position_stage(robot, ws, q, &[("qd", qd), ("qdd", qdd)])?;
     rnea_from_state(robot, ws, qd, Some(qdd), true);
+    check_result("rnea", ws.tau.as_slice())?;
     Ok(&ws.tau)
 }
 
@@ -80,6 +81,7 @@ pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd
 pub fn bias<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
     checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     rnea_from_state(robot, ws, qd, None, true);
+    check_result("bias", ws.tau.as_slice())?;
     Ok(&ws.tau)
 }
 
@@ -93,5 +95,6 @@ pub fn bias_from_state<'w>(robot: &Robot, ws: &'w mut Workspace, qd: &[f64]) -> 
 pub fn coriolis<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
     checked_position_stage(robot, ws, q, &[("qd", qd)])?;
     rnea_from_state(robot, ws, qd, None, false);
+    check_result("coriolis", ws.tau.as_slice())?;
     Ok(&ws.tau)
 }

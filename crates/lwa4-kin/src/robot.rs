@@ -22,6 +22,7 @@
 //! it is `frame_n` (DH frame `n`); `tool_offset` is given in that frame.
 
 use crate::aba::AbaLink;
+use crate::bounds::{MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, first_beyond};
 use crate::error::{KinError, Result, check_finite};
 use crate::inertia::Inertia;
 use crate::math::{Iso3, Mat3, Real, Vec3, iso_rot};
@@ -156,7 +157,8 @@ pub(crate) struct JointCache {
 
 impl Robot {
     /// Assembles a robot from joints and links (one link per joint, link `k` moved by
-    /// joint `k`). Checks axes, limits and inertias. This is what the DH and URDF loaders
+    /// joint `k`). Checks axes, limits and inertias, and that every length, mass, inertia
+    /// and the gravity are within [`crate::bounds`]. This is what the DH and URDF loaders
     /// call; most users want [`Robot::lwa4`], [`Robot::from_dh`] or [`Robot::from_urdf_str`].
     #[allow(clippy::too_many_arguments)]
     pub fn from_parts(
@@ -195,6 +197,16 @@ impl Robot {
         check_iso("tool frame", &tool_frame)?;
         check_finite("tool offset", tool_offset.as_slice())?;
         check_finite("gravity", gravity.as_slice())?;
+        for j in &joints {
+            check_length("joint placement", &j.name, j.placement.translation.vector.as_slice())?;
+        }
+        for l in &links {
+            check_length("link frame", &l.name, l.frame.translation.vector.as_slice())?;
+            check_inertia_bounds(&l.name, &l.inertia_body)?;
+        }
+        check_length("tool frame", "tool", tool_frame.translation.vector.as_slice())?;
+        check_length("tool offset", "tool", tool_offset.as_slice())?;
+        check_gravity(&gravity)?;
         let mut r = Robot {
             name: name.into(),
             base_name: base_name.into(),
@@ -289,6 +301,7 @@ impl Robot {
     /// Sets gravity (m/s², base frame).
     pub fn set_gravity(&mut self, g: Vec3) -> Result<()> {
         check_finite("gravity", g.as_slice())?;
+        check_gravity(&g)?;
         self.gravity = g;
         Ok(())
     }
@@ -324,6 +337,7 @@ impl Robot {
         self.check_link(k)?;
         let l = &mut self.links[k - 1];
         inertia.validate(&l.name)?;
+        check_inertia_bounds(&l.name, &inertia)?;
         l.inertia_body = inertia.transformed(&l.frame);
         self.refresh_inertias();
         Ok(())
@@ -347,6 +361,10 @@ impl Robot {
         for l in &mut r.links {
             l.inertia_body.mass *= factor;
             l.inertia_body.inertia *= factor;
+            check_inertia_bounds(&l.name, &l.inertia_body).map_err(|e| KinError::InvalidParameter {
+                what: "mass scale",
+                reason: format!("{factor} takes a link beyond the bounds of lwa4_kin::bounds: {e}"),
+            })?;
         }
         r.refresh_inertias();
         Ok(r)
@@ -360,6 +378,7 @@ impl Robot {
     /// Sets the tool offset (m, in the tool frame).
     pub fn set_tool_offset(&mut self, offset: Vec3) -> Result<()> {
         check_finite("tool offset", offset.as_slice())?;
+        check_length("tool offset", "tool", offset.as_slice())?;
         self.tool_offset = offset;
         self.refresh();
         Ok(())
@@ -415,4 +434,51 @@ impl Robot {
 fn check_iso(what: &'static str, iso: &Iso3) -> Result<()> {
     check_finite(what, iso.translation.vector.as_slice())?;
     check_finite(what, iso.rotation.coords.as_slice())
+}
+
+/// A length of the model (`what` of `name`) within [`MAX_LENGTH`], else
+/// [`KinError::InvalidParameter`].
+fn check_length(what: &'static str, name: &str, v: &[f64]) -> Result<()> {
+    match first_beyond(v, MAX_LENGTH) {
+        Some((i, x)) => Err(KinError::InvalidParameter {
+            what,
+            reason: format!(
+                "'{name}': component {i} is {x:e} m, beyond ±{MAX_LENGTH:e} m (lwa4_kin::bounds::MAX_LENGTH)"
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Gravity within [`MAX_GRAVITY`] per component.
+fn check_gravity(g: &Vec3) -> Result<()> {
+    match first_beyond(g.as_slice(), MAX_GRAVITY) {
+        Some((i, x)) => Err(KinError::InvalidParameter {
+            what: "gravity",
+            reason: format!(
+                "component {i} is {x:e} m/s², beyond ±{MAX_GRAVITY:e} m/s² (lwa4_kin::bounds::MAX_GRAVITY)"
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Mass, centre of mass and inertia of link `link` within [`crate::bounds`], else
+/// [`KinError::InvalidInertia`].
+fn check_inertia_bounds(link: &str, i: &Inertia) -> Result<()> {
+    let err = |reason: String| KinError::InvalidInertia { link: link.to_string(), reason };
+    if !(i.mass.abs() <= MAX_MASS) {
+        return Err(err(format!("mass {:e} kg is beyond {MAX_MASS:e} kg (lwa4_kin::bounds::MAX_MASS)", i.mass)));
+    }
+    if let Some((k, x)) = first_beyond(i.com.as_slice(), MAX_LENGTH) {
+        return Err(err(format!(
+            "centre of mass component {k} is {x:e} m, beyond ±{MAX_LENGTH:e} m (lwa4_kin::bounds::MAX_LENGTH)"
+        )));
+    }
+    if let Some((_, x)) = first_beyond(i.inertia.as_slice(), MAX_INERTIA) {
+        return Err(err(format!(
+            "inertia entry {x:e} kg·m² is beyond ±{MAX_INERTIA:e} kg·m² (lwa4_kin::bounds::MAX_INERTIA)"
+        )));
+    }
+    Ok(())
 }

@@ -692,3 +692,66 @@ fn bad_urdf_options_and_limits() {
         "{e}"
     );
 }
+
+// ------------------------------------------------- finite results (issue 10)
+
+/// Finite inputs whose products overflow: each checked call reports `NonFiniteResult`
+/// naming its result, instead of returning NaN or inf.
+#[test]
+fn overflowing_results_are_non_finite_result_errors() {
+    let r = Robot::lwa4();
+    let mut ws = Workspace::new(&r);
+    let (q, z) = (LWA4_Q0.to_vec(), vec![0.0; 7]);
+    let huge = vec![1e200; 7];
+    let named = |e: KinError, what: &str| match e {
+        KinError::NonFiniteResult { what: w, value, .. } => {
+            assert_eq!(w, what);
+            assert!(!value.is_finite());
+        }
+        other => panic!("{what}: expected NonFiniteResult, got {other:?}"),
+    };
+    named(rnea(&r, &mut ws, &q, &huge, &z).unwrap_err(), "rnea");
+    named(bias(&r, &mut ws, &q, &huge).unwrap_err(), "bias");
+    named(coriolis(&r, &mut ws, &q, &huge).unwrap_err(), "coriolis");
+    named(forward_dynamics(&r, &mut ws, &q, &z, &[1e308; 7]).unwrap_err(), "forward_dynamics");
+    named(forward_dynamics_crba(&r, &mut ws, &q, &z, &[1e308; 7]).unwrap_err(), "forward_dynamics_crba");
+    named(kinetic_energy(&r, &mut ws, &q, &huge).unwrap_err(), "kinetic_energy");
+    named(tool_jdot_qd(&r, &mut ws, &q, &huge).unwrap_err(), "jdot_qd");
+    named(point_jacobian(&r, &mut ws, &q, 3, &Vec3::new(f64::MAX, -f64::MAX, f64::MAX)).unwrap_err(), "point_jacobian");
+    let msg = rnea(&r, &mut ws, &q, &huge, &z).unwrap_err().to_string();
+    assert!(msg.starts_with("rnea[") && msg.contains("overflowed to") && msg.contains("too large"), "{msg}");
+    // The workspace stays usable, and ordinary inputs give the ordinary result.
+    assert!((gravity(&r, &mut ws, &q).unwrap()[1] - 14.164).abs() < 1e-3);
+}
+
+/// Model parameters whose products would overflow are rejected where they enter, naming
+/// the parameter and the bound of `lwa4_kin::bounds`.
+#[test]
+fn model_parameters_beyond_the_bounds_are_rejected() {
+    let mut r = Robot::lwa4();
+    let e = r.set_gravity(Vec3::new(1e308, 1e308, 1e308)).unwrap_err();
+    assert!(matches!(e, KinError::InvalidParameter { what: "gravity", .. }) && e.to_string().contains("MAX_GRAVITY"));
+    assert_eq!(r.gravity(), Robot::lwa4().gravity(), "a rejected gravity changes nothing");
+    let e = r.with_scaled_masses(1e308).unwrap_err();
+    assert!(matches!(e, KinError::InvalidParameter { what: "mass scale", .. }), "{e}");
+    assert!(r.with_scaled_masses(1e6).is_ok(), "a large but bounded scale is fine");
+    let e = r.set_tool_offset(Vec3::new(1e300, 0.0, 0.0)).unwrap_err();
+    assert!(e.to_string().contains("MAX_LENGTH"), "{e}");
+    let e = r.set_inertia(3, Inertia::solid_sphere(1e300, 0.1, Vec3::zeros())).unwrap_err();
+    assert!(matches!(e, KinError::InvalidInertia { .. }) && e.to_string().contains("MAX_MASS"), "{e}");
+    let row = DhRow { kind: JointKind::Revolute, d: 1e308, a: 1e308, alpha: 0.5, theta: 0.0 };
+    let e = Robot::from_dh(&[row; 7], Vec3::zeros()).unwrap_err();
+    assert!(e.to_string().contains("MAX_LENGTH"), "{e}");
+    // At the bounds every result is finite.
+    let row = DhRow { kind: JointKind::Revolute, d: bounds::MAX_LENGTH, a: bounds::MAX_LENGTH, alpha: 0.5, theta: 0.0 };
+    let mut big = Robot::from_dh(&[row; 7], Vec3::zeros()).unwrap();
+    for k in 1..=7 {
+        big.set_inertia(k, Inertia::solid_sphere(bounds::MAX_MASS, 1.0, Vec3::zeros())).unwrap();
+    }
+    big.set_gravity(Vec3::new(0.0, 0.0, -bounds::MAX_GRAVITY)).unwrap();
+    let mut ws = Workspace::new(&big);
+    let q = [0.3; 7];
+    assert!(crba(&big, &mut ws, &q).unwrap().iter().all(|x| x.is_finite()));
+    assert!(gravity(&big, &mut ws, &q).unwrap().iter().all(|x| x.is_finite()));
+    assert!(potential_energy(&big, &mut ws, &q).unwrap().is_finite());
+}

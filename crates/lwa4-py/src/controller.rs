@@ -33,8 +33,8 @@ use pyo3::types::PyDict;
 
 use crate::batch;
 use crate::conversion::{
-    any_vector, array_out, enum_arg, enum_name, gain, gain_out, list_of, pinv_policy, points, rows_all, tagged_field,
-    vec_out, vec3, vector,
+    any_vector, array_out, class_arg, enum_arg, enum_name, finite_out, gain, gain_out, list_of, pinv_policy, points,
+    rows_all, tagged_field, vec_out, vec3, vector,
 };
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
@@ -54,8 +54,16 @@ pub struct PyTrajectory {
     pub inner: Arc<dyn Trajectory>,
 }
 
-fn setpoint<'py>(py: Python<'py>, sp: &Setpoint) -> (Vector1<'py>, Vector1<'py>, Vector1<'py>) {
-    (vec_out(py, sp.x.as_slice()), vec_out(py, sp.x_dot.as_slice()), vec_out(py, sp.x_ddot.as_slice()))
+fn setpoint<'py>(py: Python<'py>, sp: &Setpoint) -> PyResult<(Vector1<'py>, Vector1<'py>, Vector1<'py>)> {
+    finite_setpoint(sp)?;
+    Ok((vec_out(py, sp.x.as_slice()), vec_out(py, sp.x_dot.as_slice()), vec_out(py, sp.x_ddot.as_slice())))
+}
+
+/// A setpoint handed to Python is finite (`lwa4.NonFiniteError` naming the part otherwise).
+fn finite_setpoint(sp: &Setpoint) -> PyResult<()> {
+    finite_out("x_d", sp.x.as_slice())?;
+    finite_out("x_d_dot", sp.x_dot.as_slice())?;
+    finite_out("x_d_ddot", sp.x_ddot.as_slice())
 }
 
 #[pymethods]
@@ -65,7 +73,7 @@ impl PyTrajectory {
         if !t.is_finite() {
             return Err(error::non_finite(format!("t is not finite ({t})")));
         }
-        Ok(setpoint(py, &self.inner.sample(t)))
+        setpoint(py, &self.inner.sample(t))
     }
 
     /// ``(x_d, ẋ_d, ẍ_d)`` at every time of ``t`` (N,): three (N, 3) arrays.
@@ -81,6 +89,7 @@ impl PyTrajectory {
         let (mut x, mut v, mut a) = (Vec::with_capacity(3 * ts.len()), Vec::new(), Vec::new());
         for &ti in &ts {
             let sp = self.inner.sample(ti);
+            finite_setpoint(&sp)?;
             x.extend_from_slice(sp.x.as_slice());
             v.extend_from_slice(sp.x_dot.as_slice());
             a.extend_from_slice(sp.x_ddot.as_slice());
@@ -119,8 +128,8 @@ pub struct PyReferenceTrajectory {
 impl PyReferenceTrajectory {
     #[new]
     #[pyo3(signature = (robot, q0=None))]
-    fn new(robot: &PyRobot, q0: Option<&Bound<'_, PyAny>>) -> PyResult<PyClassInitializer<Self>> {
-        let model = robot.model();
+    fn new(robot: &Bound<'_, PyAny>, q0: Option<&Bound<'_, PyAny>>) -> PyResult<PyClassInitializer<Self>> {
+        let model = class_arg::<PyRobot>(robot, "robot", "Robot")?.model();
         let q0 = match q0 {
             Some(q) => vector(q, "q0", model.dof())?.as_slice().to_vec(),
             None if model.dof() == lwa4_kin::LWA4_Q0.len() => lwa4_kin::LWA4_Q0.to_vec(),
@@ -408,8 +417,8 @@ impl PyController {
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        robot: &PyRobot,
-        trajectory: &PyTrajectory,
+        robot: &Bound<'_, PyAny>,
+        trajectory: &Bound<'_, PyAny>,
         kp: Option<&Bound<'_, PyAny>>,
         kv: Option<&Bound<'_, PyAny>>,
         kn: Option<&Bound<'_, PyAny>>,
@@ -423,6 +432,8 @@ impl PyController {
         clearance_link_radius: f64,
         damping: Option<f64>,
     ) -> PyResult<Self> {
+        let robot = class_arg::<PyRobot>(robot, "robot", "Robot")?;
+        let trajectory = class_arg::<PyTrajectory>(trajectory, "trajectory", "Trajectory")?;
         let mut spec = ControllerSpec::default();
         for (field, ob, what) in
             [(&mut spec.gains.kp, kp, "kp"), (&mut spec.gains.kv, kv, "kv"), (&mut spec.gains.kn, kn, "kn")]

@@ -8,7 +8,7 @@
 //! | class | raised for | `lwa4_kin::KinError` variants |
 //! |---|---|---|
 //! | `DimensionError` | wrong shape or length of an input | `DimensionMismatch`, `WorkspaceMismatch` |
-//! | `NonFiniteError` | NaN or ±inf in an input | `NonFinite` |
+//! | `NonFiniteError` | NaN or ±inf in an input, or a result that overflowed (finite inputs too large: `rnea` at `q̇ = 1e200`) | `NonFinite`, `NonFiniteResult` |
 //! | `InputError` | not an array of numbers (strings, complex, ragged lists, ...) | — (conversion) |
 //! | `UrdfError` | unreadable, malformed or unsupported URDF, tree without a tip | `UrdfParse`, `MalformedUrdf`, `UnsupportedJoint`, `AmbiguousTip` |
 //! | `UnknownLinkError` | a link name (base, tip, query) that does not exist | `UnknownLink` |
@@ -40,7 +40,12 @@ use pyo3::prelude::*;
 
 create_exception!(lwa4, Error, PyValueError, "Base class of every error lwa4 raises on purpose (a ValueError).");
 create_exception!(lwa4, DimensionError, Error, "An input has the wrong shape or length; the message gives both.");
-create_exception!(lwa4, NonFiniteError, Error, "An input contains NaN or an infinity; the message gives its index.");
+create_exception!(
+    lwa4,
+    NonFiniteError,
+    Error,
+    "An input contains NaN or an infinity, or a result overflowed to NaN/inf from finite but too large inputs; the message names which and the index. A ValueError like every lwa4.Error (not an ArithmeticError: the same class reports NaN inputs)."
+);
 create_exception!(
     lwa4,
     InputError,
@@ -118,7 +123,7 @@ fn classed<E: std::fmt::Display>(e: E, prefix: &str, class: fn(&E, String) -> Py
 fn kin_class(e: &KinError, msg: String) -> PyErr {
     match e {
         KinError::DimensionMismatch { .. } | KinError::WorkspaceMismatch { .. } => DimensionError::new_err(msg),
-        KinError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        KinError::NonFinite { .. } | KinError::NonFiniteResult { .. } => NonFiniteError::new_err(msg),
         KinError::UrdfParse(_)
         | KinError::MalformedUrdf { .. }
         | KinError::UnsupportedJoint { .. }
@@ -150,7 +155,7 @@ fn ctrl_class(e: &CtrlError, msg: String) -> PyErr {
         CtrlError::Kin(k) => kin_class(k, msg),
         CtrlError::InvalidParameter { .. } => ParameterError::new_err(msg),
         CtrlError::DimensionMismatch { .. } => DimensionError::new_err(msg),
-        CtrlError::NonFinite { .. } => NonFiniteError::new_err(msg),
+        CtrlError::NonFinite { .. } | CtrlError::NonFiniteResult { .. } => NonFiniteError::new_err(msg),
         CtrlError::Singular { .. } => SingularError::new_err(msg),
         CtrlError::Geometry(_) => ModelError::new_err(msg),
         CtrlError::UnknownName { .. } => ParameterError::new_err(msg),
@@ -181,6 +186,30 @@ fn sim_class(e: &SimError, msg: String) -> PyErr {
         SimError::Write { path, source } => io(&path.display().to_string(), source),
         SimError::Diverged { .. } | SimError::StepTooSmall { .. } => SimulationError::new_err(msg),
         _ => Error::new_err(msg),
+    }
+}
+
+/// The error `e` of item `i` of a list argument (`run_many`): the same class, its message
+/// prefixed `item {i}: `, the original as `__cause__`. An `OSError` keeps its `errno` and
+/// `filename`. Falls back to `e` itself if the class cannot be built from a message.
+pub fn at_item(py: Python<'_>, e: PyErr, i: usize) -> PyErr {
+    let value = e.value(py);
+    let ty = e.get_type(py);
+    let rebuilt = if value.is_instance_of::<PyOSError>() && !value.getattr("errno").is_ok_and(|v| v.is_none()) {
+        let get = |name: &str| value.getattr(name).ok();
+        let strerror = get("strerror").and_then(|s| s.str().ok()).map(|s| s.to_string()).unwrap_or_default();
+        ty.call1((get("errno"), format!("item {i}: {strerror}"), get("filename")))
+    } else {
+        let text = value.str().map(|s| s.to_string()).unwrap_or_default();
+        ty.call1((format!("item {i}: {text}"),))
+    };
+    match rebuilt {
+        Ok(new) => {
+            let new = PyErr::from_value(new);
+            new.set_cause(py, Some(e));
+            new
+        }
+        Err(_) => e,
     }
 }
 

@@ -29,7 +29,10 @@ use nalgebra::DVector;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::conversion::{any_vector, enum_name, escape_law, from_py, list_of, scalar, to_py, vec_out, vec3, vector};
+use crate::conversion::{
+    any_vector, class_arg, enum_name, escape_law, finite_out, finite_time, from_py, list_of, scalar, to_py, vec_out,
+    vec3, vector,
+};
 use crate::error::{self, ctrl_err};
 use crate::robot::PyRobot;
 
@@ -130,14 +133,23 @@ impl PySphere {
         enum_name(&self.spec.motion)
     }
 
-    /// Centre at time ``t`` (3,), m.
-    fn position<'py>(&self, py: Python<'py>, t: f64) -> Vector1<'py> {
-        vec_out(py, self.built.position(t).as_slice())
+    /// Centre at time ``t`` (3,), m. ``t`` must be finite (``lwa4.NonFiniteError``, as
+    /// ``Trajectory.sample``), and so must the result (a time so large that the centre
+    /// overflows raises ``lwa4.NonFiniteError``).
+    fn position<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Vector1<'py>> {
+        finite_time(t)?;
+        let p = self.built.position(t);
+        finite_out("Sphere.position", p.as_slice())?;
+        Ok(vec_out(py, p.as_slice()))
     }
 
-    /// Velocity of the centre at time ``t`` (3,), m/s.
-    fn velocity<'py>(&self, py: Python<'py>, t: f64) -> Vector1<'py> {
-        vec_out(py, self.built.state(t).1.as_slice())
+    /// Velocity of the centre at time ``t`` (3,), m/s (``t`` and the result finite, as
+    /// ``position``).
+    fn velocity<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Vector1<'py>> {
+        finite_time(t)?;
+        let v = self.built.state(t).1;
+        finite_out("Sphere.velocity", v.as_slice())?;
+        Ok(vec_out(py, v.as_slice()))
     }
 
     fn __repr__(&self) -> String {
@@ -229,12 +241,12 @@ impl PyObjective {
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
-        robot: &PyRobot,
+        robot: &Bound<'py, PyAny>,
         q: &Bound<'py, PyAny>,
         qd: Option<&Bound<'py, PyAny>>,
         t: f64,
     ) -> PyResult<(f64, Vector1<'py>, Vector1<'py>)> {
-        let model = robot.model();
+        let model = class_arg::<PyRobot>(robot, "robot", "Robot")?.model();
         let n = model.dof();
         let q = vector(q, "q", n)?;
         let qd = match qd {
@@ -246,6 +258,8 @@ impl PyObjective {
         let (mut g, mut gd) = (DVector::zeros(n), DVector::zeros(n));
         let f = lwa4_ctrl::evaluate_at(obj.as_mut(), &model, &mut ws, t, q.as_slice(), &qd, &mut g, &mut gd)
             .map_err(ctrl_err)?;
+        finite_out("gradient", g.as_slice())?;
+        finite_out("gradient_dot", gd.as_slice())?;
         Ok((f, vec_out(py, g.as_slice()), vec_out(py, gd.as_slice())))
     }
 

@@ -172,6 +172,20 @@ fn index_arg(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
     usize::try_from(i).map_err(|_| error::model(format!("{what} index {i} is negative")))
 }
 
+/// The `joint_types` argument of `from_dh`: a list (any sequence but a string) of names.
+fn joint_type_list(ob: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    let wrong = || {
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "joint_types: expected a list of 'revolute' or 'prismatic', one per dh row, got {}",
+            crate::conversion::type_name(ob)
+        ))
+    };
+    if ob.is_instance_of::<pyo3::types::PyString>() {
+        return Err(wrong());
+    }
+    ob.extract::<Vec<String>>().map_err(|_| wrong())
+}
+
 fn urdf_options(
     base: Option<String>,
     tip: Option<String>,
@@ -209,11 +223,17 @@ impl PyRobot {
     #[staticmethod]
     #[pyo3(signature = (path, base=None, tip=None, tool_offset=None))]
     fn from_urdf(
-        path: std::path::PathBuf,
+        path: &Bound<'_, PyAny>,
         base: Option<String>,
         tip: Option<String>,
         tool_offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let path: std::path::PathBuf = path.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "path: expected the path of a URDF file (str or os.PathLike), got {}",
+                crate::conversion::type_name(path)
+            ))
+        })?;
         let opts = urdf_options(base, tip, tool_offset)?;
         let shown = path.display().to_string();
         let xml = std::fs::read_to_string(&path).map_err(|e| error::io(&shown, &e))?;
@@ -246,8 +266,9 @@ impl PyRobot {
     fn from_dh(
         dh: &Bound<'_, PyAny>,
         tool_offset: Option<&Bound<'_, PyAny>>,
-        joint_types: Option<Vec<String>>,
+        joint_types: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let joint_types = joint_types.filter(|t| !t.is_none()).map(joint_type_list).transpose()?;
         let a = float_array(dh, "dh")?;
         let shape = a.shape().to_vec();
         if shape.len() != 2 || !(shape[1] == 3 || shape[1] == 4) {

@@ -822,26 +822,59 @@ pub fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, overrides: Option<&Bound
 /// Runs several scenarios in parallel (rayon, all cores; ``RAYON_NUM_THREADS``
 /// overrides) with the GIL released, each with the same keyword overrides; returns the
 /// runs in order. Every run is deterministic: the series equal sequential ``run`` calls
-/// bit for bit. The first failing item's error is raised, its message prefixed
-/// ``item {i}: ``.
+/// bit for bit.
+///
+/// Errors name the item: an item that is not a valid scenario raises before anything
+/// runs, its error's class with the message prefixed ``item {i}: ``. When items fail while
+/// running, every other run still finishes, and the first failed item's error is raised
+/// (its class, message prefixed ``item {i}: ``) carrying what was done: ``e.results``, the
+/// list of runs in order with ``None`` for each failed item, and ``e.errors``, a dict
+/// from each failed item's index to its error.
+///
+/// >>> import lwa4
+/// >>> bad = lwa4.scenario("free_motion").replace(q0=[0.0] * 7)  # straight arm: exact J⁺ undefined
+/// >>> try:
+/// ...     lwa4.run_many(["free_motion", bad], duration=0.1)
+/// ... except lwa4.SingularError as e:
+/// ...     [r is None for r in e.results], list(e.errors)
+/// ([False, True], [1])
 #[pyfunction]
 #[pyo3(signature = (scenarios, **overrides))]
 pub fn run_many(
     py: Python<'_>,
     scenarios: &Bound<'_, PyAny>,
     overrides: Option<&Bound<'_, PyDict>>,
-) -> PyResult<Vec<PyRun>> {
+) -> PyResult<Vec<Py<PyRun>>> {
     let mut list = Vec::new();
     let items = scenarios.try_iter().map_err(|_| {
         error::input("scenarios: expected a list of names, paths, lwa4.Scenario objects or dicts".into())
     })?;
-    for item in items {
-        list.push(with_overrides(&scenario_arg(&item?)?, overrides)?);
+    for (i, item) in items.enumerate() {
+        let s = item.and_then(|item| with_overrides(&scenario_arg(&item)?, overrides));
+        list.push(s.map_err(|e| error::at_item(py, e, i))?);
     }
     let results: Vec<_> = py.detach(|| list.par_iter().map(lwa4_sim::run).collect());
     let mut out = Vec::with_capacity(results.len());
+    let mut errors: Vec<(usize, PyErr)> = Vec::new();
     for (i, (r, s)) in results.into_iter().zip(list).enumerate() {
-        out.push(PyRun::new(py, r.map_err(|e| sim_err_at(e, i))?, s)?);
+        match r {
+            Ok(run) => out.push(Some(Py::new(py, PyRun::new(py, run, s)?)?)),
+            Err(e) => {
+                errors.push((i, sim_err_at(e, i)));
+                out.push(None);
+            }
+        }
     }
-    Ok(out)
+    let Some((_, first)) = errors.first() else {
+        return Ok(out.into_iter().flatten().collect());
+    };
+    let first = first.clone_ref(py);
+    let by_index = PyDict::new(py);
+    for (i, e) in errors {
+        by_index.set_item(i, e.into_value(py))?;
+    }
+    let value = first.value(py);
+    value.setattr("results", PyList::new(py, out)?)?;
+    value.setattr("errors", by_index)?;
+    Err(first)
 }

@@ -482,6 +482,30 @@ impl Scenario {
                 return Err(SimError::invalid(field, format!("must be finite, got {x}")));
             }
         }
+        self.validate_extent()
+    }
+
+    /// The checks that keep every number a run produces finite: at least one step (a run
+    /// of no step has no metrics), a duration within [`lwa4_kin::bounds::MAX_TIME`].
+    /// Called by [`Scenario::validate`] after the per-field checks.
+    fn validate_extent(&self) -> Result<()> {
+        let sim = &self.sim;
+        if sim.duration < sim.dt {
+            return Err(SimError::invalid(
+                "sim.duration",
+                format!("must be at least one step (sim.dt = {} s), got {} s", sim.dt, sim.duration),
+            ));
+        }
+        if sim.duration > lwa4_kin::bounds::MAX_TIME {
+            return Err(SimError::invalid(
+                "sim.duration",
+                format!(
+                    "must be at most {:e} s (lwa4_kin::bounds::MAX_TIME), got {}",
+                    lwa4_kin::bounds::MAX_TIME,
+                    sim.duration
+                ),
+            ));
+        }
         Ok(())
     }
 

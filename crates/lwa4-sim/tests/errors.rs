@@ -119,3 +119,24 @@ fn divergence_is_an_error_not_a_nan_run() {
         other => panic!("expected divergence, got {other}"),
     }
 }
+
+/// A run must take at least one step (issue 10: `--duration 1e-13` ran no step and wrote
+/// 13 null metrics); one step's metrics are all finite.
+#[test]
+fn a_run_takes_at_least_one_step() {
+    let mut s = short("free_motion");
+    s.sim.duration = 1e-13;
+    let e = s.validate().unwrap_err().to_string();
+    assert!(e.contains("sim.duration") && e.contains("at least one step"), "{e}");
+    s.sim.duration = 1e300;
+    s.sim.set_dt(1e295);
+    assert!(s.validate().unwrap_err().to_string().contains("MAX_TIME"));
+    s.sim.set_dt(1e-3);
+    s.sim.duration = 1e-3;
+    let r = run(&s).unwrap();
+    assert_eq!(r.metrics.steps, 1);
+    let json = serde_json::to_value(&r.metrics).unwrap();
+    for key in ["max_abs_error_m", "rms_error_m", "manipulability_min", "manipulability_mean", "subtask_error_max"] {
+        assert!(!json[key].is_null() && !json[key].to_string().contains("null"), "{key}: {}", json[key]);
+    }
+}

@@ -11,9 +11,10 @@
 //! | circular | `c + R(a, ω t)(p_0 − c)` | `ω a × (p_o − c)` |
 //! | samples | clamped cubic spline ([`crate::CubicSpline3`]) | its derivative |
 
+use lwa4_kin::bounds::{MAX_LENGTH, MAX_SPEED};
 use lwa4_kin::math::{Vec3, axis_angle};
 
-use crate::error::{Result, check_finite, check_nonneg, unit};
+use crate::error::{Result, check_bounded, check_nonneg, unit};
 use crate::trajectory::CubicSpline3;
 
 // Deliberate repetition: `crate::spec::MotionSpec` mirrors these variants as the strict
@@ -55,22 +56,24 @@ impl ObstacleMotion {
         ObstacleMotion::Static { position }
     }
 
-    /// Checks that every number is finite and the circular axis non-zero (normalising it).
+    /// Checks that every number is finite and the circular axis non-zero (normalising it),
+    /// positions within `lwa4_kin::bounds::MAX_LENGTH` m and speeds within
+    /// `lwa4_kin::bounds::MAX_SPEED` (m/s, rad/s), so that `p_o(t)`, `ṗ_o(t)` stay finite.
     pub fn validated(self) -> Result<ObstacleMotion> {
         match self {
             ObstacleMotion::Static { position } => {
-                check_finite("obstacle position", position.as_slice())?;
+                check_bounded("obstacle position", position.as_slice(), MAX_LENGTH, "MAX_LENGTH")?;
                 Ok(ObstacleMotion::Static { position })
             }
             ObstacleMotion::Linear { start, velocity } => {
-                check_finite("obstacle start", start.as_slice())?;
-                check_finite("obstacle velocity", velocity.as_slice())?;
+                check_bounded("obstacle start", start.as_slice(), MAX_LENGTH, "MAX_LENGTH")?;
+                check_bounded("obstacle velocity", velocity.as_slice(), MAX_SPEED, "MAX_SPEED")?;
                 Ok(ObstacleMotion::Linear { start, velocity })
             }
             ObstacleMotion::Circular { center, axis, start, angular_velocity } => {
-                check_finite("obstacle circle centre", center.as_slice())?;
-                check_finite("obstacle start", start.as_slice())?;
-                check_finite("obstacle angular velocity", &[angular_velocity])?;
+                check_bounded("obstacle circle centre", center.as_slice(), MAX_LENGTH, "MAX_LENGTH")?;
+                check_bounded("obstacle start", start.as_slice(), MAX_LENGTH, "MAX_LENGTH")?;
+                check_bounded("obstacle angular velocity", &[angular_velocity], MAX_SPEED, "MAX_SPEED")?;
                 let axis = unit("obstacle circle axis", &axis)?;
                 Ok(ObstacleMotion::Circular { center, axis, start, angular_velocity })
             }

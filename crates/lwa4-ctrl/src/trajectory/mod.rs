@@ -30,7 +30,7 @@ mod samples;
 pub use constant::ConstantTarget;
 pub use path::{Path, PathSegment};
 pub use reference::{REFERENCE_CORNERS, ReferenceTrajectory};
-pub use samples::{CubicSpline3, SampledTrajectory};
+pub use samples::{CubicSpline3, MIN_SAMPLE_INTERVAL, SampledTrajectory};
 
 use lwa4_kin::math::Vec3;
 

@@ -20,7 +20,15 @@
 use lwa4_kin::math::Vec3;
 
 use super::{Setpoint, Trajectory};
-use crate::error::{CtrlError, Result, check_finite};
+use lwa4_kin::bounds::{MAX_LENGTH, MAX_TIME};
+
+use crate::error::{CtrlError, Result, check_bounded};
+
+/// Shortest interval between two sample times, s. With points within
+/// `lwa4_kin::bounds::MAX_LENGTH` it bounds the spline's velocity (≤ 2e15 m/s) and
+/// acceleration (≤ 1e25 m/s²), so that samples 1e-300 s apart are an error at construction
+/// instead of an infinite acceleration at run time.
+pub const MIN_SAMPLE_INTERVAL: f64 = 1e-9;
 
 /// A clamped (zero end velocity) cubic spline through 3-D samples. See the module docs.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,7 +40,8 @@ pub struct CubicSpline3 {
 
 impl CubicSpline3 {
     /// Builds the spline through `(times[i], points[i])`. Needs at least two samples, all
-    /// finite, with strictly increasing times.
+    /// finite, points within `lwa4_kin::bounds::MAX_LENGTH` m, times within
+    /// `lwa4_kin::bounds::MAX_TIME` s increasing by at least [`MIN_SAMPLE_INTERVAL`].
     pub fn new(times: &[f64], points: &[Vec3]) -> Result<CubicSpline3> {
         if times.len() != points.len() {
             return Err(CtrlError::DimensionMismatch {
@@ -47,14 +56,28 @@ impl CubicSpline3 {
                 reason: format!("need at least 2 samples, got {}", times.len()),
             });
         }
-        check_finite("sample times", times)?;
+        check_bounded("sample times", times, MAX_TIME, "MAX_TIME")?;
         for p in points {
-            check_finite("sample points", p.as_slice())?;
+            check_bounded("sample points", p.as_slice(), MAX_LENGTH, "MAX_LENGTH")?;
         }
         if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
             return Err(CtrlError::InvalidParameter {
                 what: "sample times",
                 reason: format!("must increase strictly; t[{}] = {} ≥ t[{}] = {}", i, times[i], i + 1, times[i + 1]),
+            });
+        }
+        if let Some(i) = times.windows(2).position(|w| !(w[1] - w[0] >= MIN_SAMPLE_INTERVAL)) {
+            return Err(CtrlError::InvalidParameter {
+                what: "sample times",
+                reason: format!(
+                    "t[{}] = {} and t[{}] = {} are {:e} s apart, less than {MIN_SAMPLE_INTERVAL:e} s \
+                     (lwa4_ctrl::trajectory::MIN_SAMPLE_INTERVAL)",
+                    i,
+                    times[i],
+                    i + 1,
+                    times[i + 1],
+                    times[i + 1] - times[i]
+                ),
             });
         }
         let n = times.len() - 1;

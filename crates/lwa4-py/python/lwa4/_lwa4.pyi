@@ -77,7 +77,9 @@ class DimensionError(Error):
     """An input has the wrong shape or length; the message gives both."""
 
 class NonFiniteError(Error):
-    """An input contains NaN or an infinity; the message gives its index."""
+    """An input contains NaN or an infinity, or a result overflowed to NaN/inf from finite
+    but too large inputs; the message names which and the index. A ValueError like every
+    lwa4.Error (not an ArithmeticError: the same class reports NaN inputs)."""
 
 class InputError(Error):
     """An input is not an array of real numbers."""

@@ -257,3 +257,22 @@ pub fn points_out<'py>(py: Python<'py>, p: &[Vec3]) -> PyResult<Bound<'py, PyArr
         }
     })
 }
+
+/// Checks a result computed in the binding (not by a checked `lwa4_kin` call, which checks
+/// its own) before it is handed to Python: every value finite, else `lwa4.NonFiniteError`
+/// `{what}[i] overflowed to inf: ...`. One pass over the output.
+pub fn finite_out(what: &str, v: &[f64]) -> PyResult<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    let i = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    Err(error::non_finite(format!("{what}[{i}] overflowed to {}: the inputs are too large for f64 arithmetic", v[i])))
+}
+
+/// A time argument `t` (s) is finite, else `lwa4.NonFiniteError` (as `Trajectory.sample`).
+pub fn finite_time(t: f64) -> PyResult<()> {
+    if !t.is_finite() {
+        return Err(error::non_finite(format!("t is not finite ({t})")));
+    }
+    Ok(())
+}

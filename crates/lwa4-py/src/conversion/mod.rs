@@ -54,3 +54,20 @@ pub(crate) fn list_of<T: pyo3::type_object::PyTypeCheck, R>(
     }
     Ok(out)
 }
+
+/// Reads the argument `what` that must be an `lwa4.{class}` (the pyclass `T`), else a
+/// `TypeError` saying so: `robot: expected an lwa4.Robot, got str` (instead of pyo3's
+/// generic extraction message).
+pub(crate) fn class_arg<'py, T: pyo3::PyClass>(
+    ob: &Bound<'py, PyAny>,
+    what: &str,
+    class: &str,
+) -> PyResult<PyRef<'py, T>> {
+    match ob.cast::<T>() {
+        Ok(b) => Ok(b.borrow()),
+        Err(_) => Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{what}: expected an lwa4.{class}, got {}",
+            type_name(ob)
+        ))),
+    }
+}

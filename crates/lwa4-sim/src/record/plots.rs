@@ -558,8 +558,25 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
     Ok(())
 }
 
-/// Draws `text` centred at the top of `area` and returns the area below it. A title wider
-/// than `width − 40` px is set smaller (down to 80 % of `max_size`), then wrapped onto up to three lines
+/// Longest title drawn, in characters: a longer one (a scenario's `description` can be
+/// any length) is cut to this many with "…" before it is measured, so that laying out a
+/// title costs the same for a 1-MB description as for a short one. Three lines of a
+/// figure hold fewer characters than this, so the cut is never visible as such.
+pub const MAX_TITLE_CHARS: usize = 240;
+
+/// `text` cut to [`MAX_TITLE_CHARS`] characters, the last one "…" when it was longer.
+pub fn bounded_title(text: &str) -> std::borrow::Cow<'_, str> {
+    let mut chars = text.char_indices();
+    // `end`: the byte offset of character MAX_TITLE_CHARS − 1, which "…" replaces.
+    match (chars.nth(MAX_TITLE_CHARS - 1), chars.next()) {
+        (Some((end, _)), Some(_)) => format!("{}…", &text[..end]).into(),
+        _ => text.into(),
+    }
+}
+
+/// Draws `text` centred at the top of `area` and returns the area below it. The text is
+/// first cut to [`MAX_TITLE_CHARS`] ([`bounded_title`]); a title wider than `width − 40`
+/// px is set smaller (down to 80 % of `max_size`), then wrapped onto up to three lines
 /// (breaking first at " — "), and as a last resort cut with "…".
 fn draw_title<'a>(
     area: &DrawingArea<BitMapBackend<'a>, Shift>,
@@ -567,6 +584,8 @@ fn draw_title<'a>(
     max_size: u32,
     width: u32,
 ) -> Result<DrawingArea<BitMapBackend<'a>, Shift>, Box<dyn Error>> {
+    let bounded = bounded_title(text);
+    let text: &str = &bounded;
     let avail = width.saturating_sub(40).max(100);
     let width_of = |s: &str, size: u32| -> Result<u32, Box<dyn Error>> {
         Ok(area.estimate_text_size(&plain(s), &TextStyle::from((FONT, size).into_font()))?.0)
@@ -957,6 +976,17 @@ fn segments_drawn(info: &RunInfo) -> bool {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn titles_are_cut_to_max_title_chars_with_an_ellipsis() {
+        use super::{MAX_TITLE_CHARS, bounded_title};
+        let short = "é".repeat(MAX_TITLE_CHARS);
+        assert_eq!(bounded_title(&short), short.as_str());
+        let long = "é".repeat(1_000_000);
+        let cut = bounded_title(&long);
+        assert_eq!(cut.chars().count(), MAX_TITLE_CHARS);
+        assert!(cut.ends_with('…') && cut.starts_with("éé"));
+    }
+
     use super::*;
 
     #[test]

@@ -57,7 +57,9 @@ pub(super) struct ClosedLoop {
 /// A controller error during the run: a non-finite state means divergence.
 fn control_error(t: f64, e: CtrlError) -> SimError {
     match e {
-        CtrlError::NonFinite { .. } | CtrlError::Kin(KinError::NonFinite { .. }) => {
+        CtrlError::NonFinite { .. }
+        | CtrlError::NonFiniteResult { .. }
+        | CtrlError::Kin(KinError::NonFinite { .. } | KinError::NonFiniteResult { .. }) => {
             SimError::Diverged { t, what: e.to_string() }
         }
         source => SimError::Control { t, source },
