@@ -52,7 +52,7 @@ step "cargo test --workspace"
 cargo test --workspace
 
 # Deterministic (seeded) fuzzing of the URDF and scenario parsers, the run path and every
-# kinematics/dynamics entry point: 0 panics, 0 non-finite results, 0 hangs (about a minute;
+# kinematics/dynamics entry point: 0 panics, 0 non-finite results, 0 hangs (~20 s;
 # the longer command is in docs/robustness.md).
 step "lwa4-fuzz --seed 1 (urdf 2·10⁴, scenario 300, arrays 10⁵ inputs)"
 cargo run --quiet -p lwa4-fuzz -- --seed 1 --urdf 20000 --scenario 300 --arrays 100000

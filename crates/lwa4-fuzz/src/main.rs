@@ -297,7 +297,7 @@ fn mutate_value(rng: &mut Rng, v: &mut serde_json::Value) {
             serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
         }
         3 => Value::String((*rng.pick(&["", "rk4", "bs23", "zoh", "nope", "full"])).into()),
-        4 => Value::Array(vec![Value::from(number(rng).max(-1e300).min(1e300)); rng.below(9)]),
+        4 => Value::Array(vec![Value::from(number(rng).clamp(-1e300, 1e300)); rng.below(9)]),
         _ => Value::Null,
     };
 }
@@ -458,10 +458,10 @@ fn scenario_case(corpus: &[(String, bool)], rng: &mut Rng) -> Verdict {
     let Ok(mut s) = parsed else { return Ok(()) };
     // A run of at most 0.1 s with at most ~100 steps (the budget of a case). The step and
     // durations the mutator chose are kept when they are already within that.
-    if !(s.sim.duration <= 0.1) {
+    if s.sim.duration.is_nan() || s.sim.duration > 0.1 {
         s.sim.duration = 0.1;
     }
-    if !(s.sim.dt >= 1e-3) {
+    if s.sim.dt.is_nan() || s.sim.dt < 1e-3 {
         s.sim.set_dt(1e-3);
     }
     // A URDF path the mutator made up cannot be read here; the built-in arm instead.

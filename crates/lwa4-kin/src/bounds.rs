@@ -44,7 +44,7 @@ pub const MAX_TIME: f64 = 1e12;
 /// The first entry of `v` whose magnitude exceeds `max` (NaN counts as exceeding), as
 /// `(index, value)`; `None` when all are within. Each crate turns it into its own error.
 pub fn first_beyond(v: &[f64], max: f64) -> Option<(usize, f64)> {
-    v.iter().position(|x| !(x.abs() <= max)).map(|i| (i, v[i]))
+    v.iter().position(|x| x.is_nan() || x.abs() > max).map(|i| (i, v[i]))
 }
 
 #[cfg(test)]

@@ -467,7 +467,7 @@ fn check_gravity(g: &Vec3) -> Result<()> {
 /// [`KinError::InvalidInertia`].
 fn check_inertia_bounds(link: &str, i: &Inertia) -> Result<()> {
     let err = |reason: String| KinError::InvalidInertia { link: link.to_string(), reason };
-    if !(i.mass.abs() <= MAX_MASS) {
+    if i.mass.is_nan() || i.mass.abs() > MAX_MASS {
         return Err(err(format!("mass {:e} kg is beyond {MAX_MASS:e} kg (lwa4_kin::bounds::MAX_MASS)", i.mass)));
     }
     if let Some((k, x)) = first_beyond(i.com.as_slice(), MAX_LENGTH) {

@@ -93,7 +93,7 @@ def _targets():
     ctrl = lwa4.Controller(r, traj, objective=lwa4.objectives.Singularity(k=50))
     sphere = lwa4.Sphere([0.5, 0.0, 0.5], 0.05, velocity=[0.1, 0.0, 0.0])
     objective = lwa4.objectives.JointMotion() if hasattr(lwa4.objectives, "JointMotion") else None
-    skip = {"copy", "to_urdf", "to_dict", "reset"}
+    skip = {"copy", "to_urdf", "to_dict", "reset", "damping"}  # damping: the deprecated name of max_damping
     objs = [("Robot", r), ("Controller", ctrl), ("ReferenceTrajectory", traj), ("Sphere", sphere)]
     if objective is not None:
         objs.append(("objective", objective))

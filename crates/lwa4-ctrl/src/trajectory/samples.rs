@@ -66,7 +66,7 @@ impl CubicSpline3 {
                 reason: format!("must increase strictly; t[{}] = {} ≥ t[{}] = {}", i, times[i], i + 1, times[i + 1]),
             });
         }
-        if let Some(i) = times.windows(2).position(|w| !(w[1] - w[0] >= MIN_SAMPLE_INTERVAL)) {
+        if let Some(i) = times.windows(2).position(|w| w[1] - w[0] < MIN_SAMPLE_INTERVAL) {
             return Err(CtrlError::InvalidParameter {
                 what: "sample times",
                 reason: format!(
