@@ -46,7 +46,7 @@ ROOT = Path(__file__).resolve().parents[3]
 
 #: Address-space cap of every case, bytes (Python + numpy + lwa4 need ~1 GiB of it).
 MEMORY_CAP = 4 << 30
-#: Wall-clock limit of every case, s (the slowest passing case takes ~3 s).
+#: Wall-clock limit of every case, s (the slowest passing case takes ~5 s at load 10).
 TIMEOUT = 30.0
 #: Cases run at once.
 WORKERS = 4
