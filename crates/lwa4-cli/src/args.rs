@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 use lwa4_ctrl::BiasModel;
-use lwa4_sim::{IntegratorKind, Overrides};
+use lwa4_sim::{IntegratorKind, Overrides, PlantEngine};
 
 use crate::names;
 
@@ -40,6 +40,11 @@ pub struct OverrideArgs {
     /// classic RK4, fixed step; bs23 = adaptive Bogacki–Shampine 3(2).
     #[arg(long, value_parser = names::parser::<IntegratorKind>())]
     pub integrator: Option<IntegratorKind>,
+    /// The physics that simulates the arm: lwa4 = eq. 5.8 by lwa4's own dynamics (the
+    /// default); rapier = the arm as a rapier3d multibody, stepped at --dt with the
+    /// controller held over each step.
+    #[arg(long, value_parser = names::parser::<PlantEngine>())]
+    pub plant: Option<PlantEngine>,
 }
 
 impl OverrideArgs {
@@ -50,6 +55,7 @@ impl OverrideArgs {
             duration: self.duration,
             model: self.model,
             integrator: self.integrator,
+            plant: self.plant,
             ..Overrides::default()
         }
     }

@@ -56,7 +56,7 @@ pub struct PyScenario {
 
 /// Names accepted by `Scenario.replace`, `lwa4.run` and `lwa4.run_many`: the settings of
 /// [`Overrides`], in the order it applies them (the CLI's `--dt` follows the same rule).
-pub const OVERRIDES: [&str; 21] = Overrides::NAMES;
+pub const OVERRIDES: [&str; 22] = Overrides::NAMES;
 
 fn opt_vector(ob: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<Vec<f64>>> {
     if ob.is_none() { Ok(None) } else { any_vector(ob, what).map(Some) }
@@ -100,6 +100,7 @@ fn read(o: &mut Overrides, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> 
         "q0" => o.q0 = Some(opt_vector(value, key)?),
         "qd0" => o.qd0 = Some(opt_vector(value, key)?),
         "mass_scale" => o.mass_scale = Some(scalar(value, key)?),
+        "plant" => o.plant = Some(enum_from_py(value, key)?),
         "compatibility_direction" => o.compatibility_direction = Some(crate::conversion::vec3(value, key)?),
         "stage_timers" => o.stage_timers = Some(flag(value, key)?),
         "share_kinematics" => o.share_kinematics = Some(flag(value, key)?),
@@ -501,6 +502,18 @@ impl PyScenario {
     #[setter]
     fn set_mass_scale(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         self.set("mass_scale", v)
+    }
+
+    /// The physics that simulates the arm (``plant.engine``): ``"lwa4"`` (the default,
+    /// eq. 5.8 by lwa4's own dynamics) or ``"rapier"`` (the arm as a rapier3d multibody,
+    /// stepped at ``dt`` with the controller held over each step).
+    #[getter]
+    fn get_plant(&self) -> String {
+        enum_name(&self.inner.plant.engine)
+    }
+    #[setter]
+    fn set_plant(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.set("plant", v)
     }
 
     /// Direction ``u`` of the recorded ``uᵀ J Jᵀ u`` (3,).

@@ -19,6 +19,7 @@
 //! | concern | module | thesis |
 //! |---|---|---|
 //! | the arm: `M q̈ + C q̇ + G + F + ξ_d = τ`, friction, disturbance, scaled masses | [`plant`] (forward dynamics: `lwa4_kin::aba`) | eq. 5.8 |
+//! | a second, independent plant: the arm as a rapier3d multibody (`plant.engine = "rapier"`) | [`rapier_plant`] | §6.1 (SimMechanics) |
 //! | Bogacki–Shampine RK3 (fixed, FSAL), RK4, adaptive BS 3(2) as tableaux | [`integrator`] | §6.1 |
 //! | the experiments as data, by name | [`scenario`] | §6.3, docs/design.md §6 |
 //! | changing a few settings, one rule for every caller (`--dt`, Python's `dt=`) | [`overrides`] | — |
@@ -46,6 +47,7 @@ pub mod metrics;
 pub mod output;
 pub mod overrides;
 pub mod plant;
+pub mod rapier_plant;
 pub mod record;
 pub mod run;
 pub mod scenario;
@@ -56,4 +58,4 @@ pub use metrics::Metrics;
 pub use output::{SaveOptions, Saved, save};
 pub use overrides::Overrides;
 pub use run::{RunResult, Simulation, run, run_with_progress};
-pub use scenario::{BUILTIN, ControlMode, IntegratorKind, RobotSpec, Scenario, SimSpec};
+pub use scenario::{BUILTIN, ControlMode, IntegratorKind, PlantEngine, RobotSpec, Scenario, SimSpec};

@@ -35,7 +35,7 @@ use lwa4_ctrl::{BiasModel, CtrlError, GainValue, ObjectiveSpec, PinvPolicy};
 use lwa4_kin::math::Vec3;
 
 use crate::error::Result;
-use crate::scenario::{ControlMode, IntegratorKind, Scenario};
+use crate::scenario::{ControlMode, IntegratorKind, PlantEngine, Scenario};
 
 /// Settings to change in a [`Scenario`] (module docs); `None`: unchanged.
 ///
@@ -81,6 +81,8 @@ pub struct Overrides {
     pub qd0: Option<Option<Vec<f64>>>,
     /// `plant.mass_scale`.
     pub mass_scale: Option<f64>,
+    /// `plant.engine` (`"lwa4"`, `"rapier"`).
+    pub plant: Option<PlantEngine>,
     /// `controller.compatibility_direction`.
     pub compatibility_direction: Option<Vec3>,
     /// `sim.stage_timers`.
@@ -104,7 +106,7 @@ impl Overrides {
     /// them.
     ///
     /// [`apply`]: Overrides::apply
-    pub const NAMES: [&'static str; 21] = [
+    pub const NAMES: [&'static str; 22] = [
         "name",
         "description",
         "dt",
@@ -123,6 +125,7 @@ impl Overrides {
         "q0",
         "qd0",
         "mass_scale",
+        "plant",
         "compatibility_direction",
         "stage_timers",
         "share_kinematics",
@@ -178,6 +181,7 @@ impl Overrides {
             o.q0 => s.q0,
             o.qd0 => s.qd0,
             o.mass_scale => s.plant.mass_scale,
+            o.plant => s.plant.engine,
             o.compatibility_direction => s.controller.compatibility_direction,
             o.stage_timers => s.sim.stage_timers,
             o.share_kinematics => s.sim.share_kinematics,
@@ -302,6 +306,7 @@ mod tests {
             q0: Some(Some(vec![0.1; 7])),
             qd0: Some(Some(vec![0.0; 7])),
             mass_scale: Some(1.5),
+            plant: Some(PlantEngine::Rapier),
             compatibility_direction: Some(Vec3::y()),
             stage_timers: Some(true),
             share_kinematics: Some(false),
@@ -321,6 +326,7 @@ mod tests {
         assert_eq!(s.q0, Some(vec![0.1; 7]));
         assert_eq!(s.qd0, Some(vec![0.0; 7]));
         assert_eq!(s.plant.mass_scale, 1.5);
+        assert_eq!(s.plant.engine, PlantEngine::Rapier);
         assert_eq!(s.controller.compatibility_direction, Vec3::y());
         assert!(s.sim.stage_timers && !s.sim.share_kinematics);
         s.validate().unwrap();

@@ -227,6 +227,36 @@ pub struct PlantSpec {
     /// Forward-dynamics algorithm (default: articulated-body).
     #[serde(default)]
     pub dynamics: ForwardDynamics,
+    /// Which physics simulates the arm (default `"lwa4"`: eq. 5.8 by `lwa4-kin`;
+    /// `"rapier"`: the arm as a rapier3d multibody, [`crate::rapier_plant`]). Written out
+    /// only when it is not the default.
+    #[serde(default, skip_serializing_if = "PlantEngine::is_default")]
+    pub engine: PlantEngine,
+    /// Capsule radius of the links in the rapier plant, m (default
+    /// [`crate::rapier_plant::DEFAULT_LINK_RADIUS`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_radius: Option<f64>,
+}
+
+/// The physics that simulates the arm (`plant.engine`; `--plant` on the command line,
+/// `plant=` in Python). Its names are its serde names ([`lwa4_ctrl::names`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantEngine {
+    /// lwa4's own: thesis eq. 5.8 solved by `lwa4-kin` (ABA or CRBA), integrated by
+    /// `sim.integrator`.
+    #[default]
+    Lwa4,
+    /// rapier3d-f64's multibody in reduced coordinates, stepped by rapier at `sim.dt`
+    /// (semi-implicit Euler) with the controller held over each step
+    /// ([`crate::rapier_plant`]).
+    Rapier,
+}
+
+impl PlantEngine {
+    fn is_default(&self) -> bool {
+        *self == PlantEngine::default()
+    }
 }
 
 impl PlantSpec {
@@ -237,7 +267,14 @@ impl PlantSpec {
 
 impl Default for PlantSpec {
     fn default() -> Self {
-        PlantSpec { mass_scale: 1.0, friction: None, disturbance: None, dynamics: ForwardDynamics::Aba }
+        PlantSpec {
+            mass_scale: 1.0,
+            friction: None,
+            disturbance: None,
+            dynamics: ForwardDynamics::Aba,
+            engine: PlantEngine::Lwa4,
+            link_radius: None,
+        }
     }
 }
 
@@ -475,6 +512,25 @@ impl Scenario {
         }
         let p = &self.plant;
         pos("plant.mass_scale", p.mass_scale)?;
+        if let Some(r) = p.link_radius
+            && (!r.is_finite() || r < 0.0)
+        {
+            return Err(SimError::invalid("plant.link_radius", format!("must be finite and ≥ 0, got {r}")));
+        }
+        if p.engine == PlantEngine::Rapier {
+            if p.friction.is_some() || p.disturbance.is_some() {
+                return Err(SimError::invalid(
+                    "plant.engine",
+                    "the rapier plant models neither friction nor a disturbance: remove plant.friction and plant.disturbance",
+                ));
+            }
+            if sim.integrator == IntegratorKind::Bs23 {
+                return Err(SimError::invalid(
+                    "sim.integrator",
+                    "the rapier plant steps at the fixed sim.dt: 'bs23' (adaptive) does not apply",
+                ));
+            }
+        }
         for (field, v) in [("q0", &self.q0), ("qd0", &self.qd0)] {
             if let Some(v) = v
                 && let Some(x) = v.iter().find(|x| !x.is_finite())

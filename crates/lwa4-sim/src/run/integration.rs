@@ -20,6 +20,7 @@ use super::closed_loop::ClosedLoop;
 use super::lap;
 use crate::error::{Result, SimError};
 use crate::integrator::{BOGACKI_SHAMPINE_3, RK4, RkStepper, Tolerance, next_step_size};
+use crate::rapier_plant::RapierPlant;
 use crate::scenario::{ControlMode, IntegratorKind, SimSpec};
 
 /// The zero-order hold's schedule: `τ` is updated at `t = k · period`.
@@ -57,6 +58,9 @@ pub(super) struct Integration {
     hold: Option<ZeroOrderHold>,
     /// Wall time of the Runge–Kutta arithmetic (the steps minus the stages inside them), s.
     pub(super) integrate_time: f64,
+    /// `plant.engine = "rapier"`: the plant that is stepped instead of integrating the
+    /// closed loop's right-hand side (which then only serves the record stage).
+    rapier: Option<Box<RapierPlant>>,
 }
 
 impl Integration {
@@ -84,7 +88,19 @@ impl Integration {
             max_step: sim.max_step.unwrap_or(sim.record_interval),
             hold,
             integrate_time: 0.0,
+            rapier: None,
         }
+    }
+
+    /// Steps `plant` (a rapier multibody at `y`'s state) instead of integrating: the
+    /// controller is held over each step (over each period of a zero-order hold, else over
+    /// every step).
+    pub(super) fn with_rapier(mut self, plant: RapierPlant) -> Integration {
+        if self.hold.is_none() {
+            self.hold = Some(ZeroOrderHold { period: self.dt, updates: 0, next: 0.0 });
+        }
+        self.rapier = Some(Box::new(plant));
+        self
     }
 
     /// Evaluations of the right-hand side so far.
@@ -129,6 +145,23 @@ impl Integration {
         let mut clock = self.sys.timers.is_some().then(Instant::now);
         let stage_before = self.sys.timers.map_or(0.0, |tm| tm.kinematics + tm.dynamics + tm.control);
         let h = match self.kind {
+            _ if self.rapier.is_some() => {
+                let h = self.dt.min(remaining);
+                let plant = self.rapier.as_mut().expect("checked");
+                if h != self.dt {
+                    plant.set_dt(h)?;
+                }
+                plant.step(&self.sys.tau)?;
+                let (q, qd) = self.y.split_at_mut(self.sys.n);
+                plant.state(q, qd);
+                self.stepper.invalidate();
+                self.steps += 1;
+                self.t = if h == self.dt { (self.steps as f64 * self.dt).min(self.duration) } else { self.duration };
+                if self.duration - self.t <= eps {
+                    self.t = self.duration;
+                }
+                h
+            }
             IntegratorKind::Rk3 | IntegratorKind::Rk4 => {
                 let h = self.dt.min(remaining);
                 self.stepper.step_fixed(&mut self.sys, t, &mut self.y, h)?;

@@ -44,7 +44,7 @@ use crate::error::{Result, SimError};
 use crate::metrics::StageTimes;
 use crate::plant::Plant;
 use crate::record::RunInfo;
-use crate::scenario::{ControlMode, Scenario};
+use crate::scenario::{ControlMode, PlantEngine, Scenario};
 use crate::series::Series;
 
 use self::closed_loop::ClosedLoop;
@@ -155,11 +155,26 @@ impl Simulation {
         )?;
         let recorder = Recorder::new(scenario, &robot, &controller)?;
         let sim = &scenario.sim;
-        let continuous = matches!(sim.control, ControlMode::Continuous);
+        let rapier = match scenario.plant.engine {
+            PlantEngine::Lwa4 => None,
+            PlantEngine::Rapier => {
+                let radius = scenario.plant.link_radius.unwrap_or(crate::rapier_plant::DEFAULT_LINK_RADIUS);
+                let mut p = crate::rapier_plant::RapierPlant::new(plant.robot(), sim.dt, radius)?;
+                p.set_state(&q0, &qd0)?;
+                Some(p)
+            }
+        };
+        // The rapier plant is stepped with the torque held over each step: no control
+        // inside the right-hand side (which then only serves the record stage).
+        let continuous = matches!(sim.control, ControlMode::Continuous) && rapier.is_none();
         let sys = ClosedLoop::new(plant, controller, continuous, sim.stage_timers, sim.share_kinematics);
         let mut y = q0;
         y.extend_from_slice(&qd0);
-        Ok(Simulation { integration: Integration::new(sys, sim, y), recorder, done: false, started })
+        let mut integration = Integration::new(sys, sim, y);
+        if let Some(p) = rapier {
+            integration = integration.with_rapier(p);
+        }
+        Ok(Simulation { integration, recorder, done: false, started })
     }
 
     /// Simulation time, s.
