@@ -4,7 +4,10 @@
 //!
 //! - `continuous`: evaluated at every stage (3 evaluations per step, as Simulink's
 //!   continuous-time blocks; the default), and
-//! - `zoh_1khz`: held per 1 ms control period (1 evaluation per step).
+//! - `zoh_1khz`: held per 1 ms control period (1 evaluation per step), and
+//! - `rapier_1ms`: the same 20 s on the rapier3d multibody plant (`plant.engine = "rapier"`,
+//!   docs/plants.md), the controller held per 1-ms step (1 control evaluation and one rapier
+//!   step per step, plus our plant's kinematics for the record stage).
 //!
 //! Run: `cargo bench --bench scenario -- --warm-up-time 2 --measurement-time 10`
 //!
@@ -34,7 +37,7 @@ use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lwa4_kin::{LWA4_Q0, Robot};
 use lwa4_sim::plant::Plant;
-use lwa4_sim::{ControlMode, Scenario, run};
+use lwa4_sim::{ControlMode, PlantEngine, Scenario, run};
 
 fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let continuous = Scenario::builtin("joint_motion_min").expect("built-in");
@@ -46,6 +49,11 @@ fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
         b.iter(|| run(black_box(&continuous)).expect("runs"))
     });
     group.bench_function("joint_motion_min_20s_rk3_1ms_zoh_1khz", |b| b.iter(|| run(black_box(&zoh)).expect("runs")));
+    // The same run on the rapier multibody plant (docs/plants.md), held per 1-ms step.
+    let mut rapier = continuous.clone();
+    rapier.plant.engine = PlantEngine::Rapier;
+    group.sample_size(10);
+    group.bench_function("joint_motion_min_20s_rapier_1ms", |b| b.iter(|| run(black_box(&rapier)).expect("runs")));
     group.finish();
 }
 

@@ -14,7 +14,7 @@ M sparsely and integrates with its own RK4. Three checks:
   5 s of the thesis's reference path.
 
 The measured agreement is printed in the oracle table at the end of the pytest run and
-quoted in docs/reproduction.md ("A second plant: MuJoCo").
+quoted in docs/plants.md.
 """
 
 from __future__ import annotations
@@ -45,9 +45,9 @@ SCENARIOS = {
     "joint_motion_min": lambda: lwa4.objectives.JointMotion(50),
     "impact_max": lambda: lwa4.objectives.ImpactForce(30, [1, 0, 0], maximize=True),
 }
-Q_TOL = 1e-10  # rad, closed loop over 5 s
-QD_TOL = 1e-9  # rad/s
-QDD_TOL = 1e-10  # relative, one instant
+Q_TOL = 1e-11  # rad, closed loop over 5 s (measured ≤ 7.8e-13, free_motion)
+QD_TOL = 1e-10  # rad/s (measured ≤ 4.4e-13)
+QDD_TOL = 1e-12  # relative, one instant (measured ≤ 8.7e-14)
 
 
 def _tilted(r: lwa4.Robot) -> lwa4.Robot:
@@ -124,7 +124,7 @@ def test_closed_loop_matches_lwa4_run(scenario):
     q_err = record(f"mujoco {scenario}", "closed loop 5 s, q (rad)", float(np.max(np.abs(mj["q"] - run.q))))
     qd_err = record(f"mujoco {scenario}", "closed loop 5 s, qd (rad/s)", float(np.max(np.abs(mj["qd"] - run.qd))))
     tau_err = record(f"mujoco {scenario}", "closed loop 5 s, tau", rel_err(mj["tau"][:-1], run.tau[:-1]))
-    assert q_err < Q_TOL and qd_err < QD_TOL and tau_err < 1e-9, (q_err, qd_err, tau_err)
+    assert q_err < Q_TOL and qd_err < QD_TOL and tau_err < 1e-11, (q_err, qd_err, tau_err)
     # A real test: the path moves the arm (a plant that did nothing would not agree).
     assert float(np.max(np.abs(run.q - Q0))) > 0.05
 

@@ -722,6 +722,11 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
         link(&fig_dir),
         out_dir.display()
     );
+    let _ = writeln!(
+        md,
+        "Our plant itself is checked against two physics engines that share no code with it, MuJoCo and \
+         rapier3d (the arm as a multibody: `--plant rapier`), in `plants.md` next to this report.\n"
+    );
     let _ = writeln!(md, "## Summary\n");
     let _ = writeln!(
         md,

@@ -34,8 +34,8 @@
 //!
 //! A rapier step of `dt` (one solver iteration, so one substep) is semi-implicit Euler with
 //! implicit gyroscopic and Coriolis terms: `v⁺ = v + dt (M + dt ∂(C v)/∂v)⁻¹ (τ − C v − G)`,
-//! then `q⁺ = q + dt v⁺` — first order in `dt` (docs/reproduction.md, "A second plant:
-//! rapier"). The controller is held over each step (zero-order hold).
+//! then `q⁺ = q + dt v⁺` — first order in `dt` (docs/plants.md). The controller is held
+//! over each step (zero-order hold).
 
 use lwa4_kin::math::{Iso3, Mat3, Vec3};
 use lwa4_kin::{JointKind, Robot};
@@ -163,10 +163,8 @@ impl RapierPlant {
             })?;
             joints.push(RapierJoint { kind: j.kind, axis: v3(&axis), child, parent, handle });
         }
-        let mut params = IntegrationParameters::default();
-        params.dt = dt;
         // One solver iteration: one substep of dt (rapier divides dt by the iteration count).
-        params.num_solver_iterations = 1;
+        let params = IntegrationParameters { dt, num_solver_iterations: 1, ..IntegrationParameters::default() };
         let g = robot.gravity();
         let mut plant = RapierPlant {
             pipeline: PhysicsPipeline::new(),

@@ -10,8 +10,7 @@
 //!   (the controller held over each step): the difference shrinks as dt — rapier's
 //!   semi-implicit Euler is first order — and the measured order is checked.
 //!
-//! The numbers (printed with `--nocapture`) are quoted in docs/reproduction.md, "A second
-//! plant: rapier".
+//! The numbers (printed with `--nocapture`) are quoted in docs/plants.md.
 
 use lwa4_ctrl::BiasModel;
 use lwa4_kin::{LWA4_Q0, Robot, Workspace, forward_dynamics, forward_kinematics};

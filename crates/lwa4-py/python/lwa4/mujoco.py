@@ -21,7 +21,7 @@ keeps ``qfrc_applied`` constant across its four stages), as ``lwa4.run`` does wi
 (101, 7)
 
 The agreement with ``lwa4.run`` of the same scenario (tests/test_mujoco.py) is at
-round-off level: see docs/reproduction.md, "A second plant: MuJoCo".
+round-off level: see docs/plants.md.
 """
 
 from __future__ import annotations
