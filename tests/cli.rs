@@ -151,6 +151,27 @@ fn run_json_with_overrides_and_a_scenario_file() {
     assert_eq!(ran.sim.integrator, lwa4::sim::IntegratorKind::Rk4);
 }
 
+/// `--plant rapier` (docs/plants.md): the same outputs as any run, from the rapier plant.
+#[test]
+fn run_with_the_rapier_plant_writes_its_outputs() {
+    let dir = tmp("rapier");
+    let out = dir.join("jm");
+    let o =
+        lwa4(&["run", "joint_motion_min", "--plant", "rapier", "--duration", "0.3", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = Scenario::load(out.join("scenario.json")).unwrap();
+    assert_eq!(s.plant.engine, lwa4::sim::PlantEngine::Rapier);
+    let m: Metrics = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m.steps, 300);
+    assert!(m.max_abs_error_m.norm < 1e-3);
+    assert!(std::fs::metadata(out.join("run.mcap")).unwrap().len() > 1000);
+    assert!(out.join("tracking_error.png").exists());
+    let o = lwa4(&["show", "free_motion", "--plant", "bullet"]);
+    assert_one_line_error(&o, "[possible values: lwa4, rapier]");
+    let o = lwa4(&["run", "free_motion", "--plant", "rapier", "--integrator", "bs23", "--out", out.to_str().unwrap()]);
+    assert_one_line_error(&o, "bs23");
+}
+
 #[test]
 fn bad_input_is_one_line_and_exit_code_2() {
     let dir = tmp("bad");

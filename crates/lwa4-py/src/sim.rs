@@ -815,7 +815,8 @@ pub fn scenario(name: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
 
 /// Runs a scenario (a name, a file, an ``lwa4.Scenario`` or its dict) to its end with the
 /// keyword overrides applied (``Scenario.OVERRIDES``: ``dt``, ``duration``, ``model``,
-/// ``integrator``, ``pinv``, ``record_interval``, ``control_period``, ``objective``, ...;
+/// ``integrator``, ``pinv``, ``record_interval``, ``control_period``, ``objective``,
+/// ``plant`` (``"rapier"``: the arm as a rapier3d multibody, docs/plants.md), ...;
 /// an unknown name raises ``lwa4.ScenarioError``), in one fixed order and by the CLI's
 /// rule: ``dt`` alone raises the record interval to one step, ``dt`` with
 /// ``record_interval`` takes both as given. Releases the GIL while it runs.

@@ -50,6 +50,7 @@ CASES = [
     (["--duration", "3"], {"duration": 3.0}),
     (["--model", "full"], {"model": "full"}),
     (["--integrator", "bs23"], {"integrator": "bs23"}),
+    (["--plant", "rapier"], {"plant": "rapier"}),
     (
         ["--dt", "0.05", "--duration", "2", "--model", "full", "--integrator", "rk4"],
         {"integrator": "rk4", "model": "full", "duration": 2.0, "dt": 0.05},
