@@ -22,6 +22,22 @@
 //! | continuous (3 control + 3 plant evaluations per step) | 95.8 | ≤ 120 | 4.8 µs |
 //! | 1 kHz hold (1 control + 3 plant evaluations per step) | 59.6 | ≤ 60 | 3.0 µs |
 //!
+//! The rapier plant (`joint_motion_min_20s_rapier_1ms`; no target): measured 2026-12-15 on a
+//! machine shared with five other builds (load average ≈ 11), so every figure is ~3× its
+//! idle value; the release Python module's `metrics.wall_time_s`, median of 3 interleaved
+//! runs each:
+//!
+//! | run | ms (load ≈ 11) | vs our plant, same hold |
+//! |---|---|---|
+//! | our plant, continuous | 392 | — |
+//! | our plant, 1 kHz hold | 172 | 1 |
+//! | rapier plant, held per 1-ms step | 1265 | ≈ 7× |
+//!
+//! A rapier step costs ≈ 60 µs at that load (≈ 20 µs idle-equivalent) against ≈ 9 µs (3 µs)
+//! for ours, including the control step and recording: rapier assembles the
+//! joint-space mass matrix and its semi-implicit Coriolis terms and LU-factorises two 7×7
+//! matrices (allocating) every step, and runs its collision pipeline on the link capsules.
+//!
 //! The hold run meets its target with little margin (58.4–62.9 ms across runs; a busy machine
 //! doubles it). Where a step's time goes (`plant` group below and stage timers): plant
 //! forward kinematics plus articulated-body algorithm 0.63 µs per evaluation (ABA alone

@@ -26,18 +26,16 @@ round-off level: see docs/plants.md.
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-try:
-    import mujoco  # type: ignore[import-untyped,unused-ignore]
-except ImportError as e:  # pragma: no cover - exercised by test_mujoco.py with mujoco hidden
-    raise ImportError(
-        "lwa4.mujoco needs MuJoCo, an optional dependency of lwa4: pip install mujoco"
-    ) from e
+if importlib.util.find_spec("mujoco") is None:  # test_mujoco.py hides it to check this
+    raise ImportError("lwa4.mujoco needs MuJoCo, an optional dependency of lwa4: pip install mujoco")
+import mujoco  # type: ignore[import-untyped,unused-ignore]  # noqa: E402
 
 from lwa4._lwa4 import Controller, Robot
 
