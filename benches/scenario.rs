@@ -4,7 +4,10 @@
 //!
 //! - `continuous`: evaluated at every stage (3 evaluations per step, as Simulink's
 //!   continuous-time blocks; the default), and
-//! - `zoh_1khz`: held per 1 ms control period (1 evaluation per step).
+//! - `zoh_1khz`: held per 1 ms control period (1 evaluation per step), and
+//! - `rapier_1ms`: the same 20 s on the rapier3d multibody plant (`plant.engine = "rapier"`,
+//!   docs/plants.md), the controller held per 1-ms step (1 control evaluation and one rapier
+//!   step per step, plus our plant's kinematics for the record stage).
 //!
 //! Run: `cargo bench --bench scenario -- --warm-up-time 2 --measurement-time 10`
 //!
@@ -18,6 +21,22 @@
 //! |---|---|---|---|
 //! | continuous (3 control + 3 plant evaluations per step) | 95.8 | ≤ 120 | 4.8 µs |
 //! | 1 kHz hold (1 control + 3 plant evaluations per step) | 59.6 | ≤ 60 | 3.0 µs |
+//!
+//! The rapier plant (`joint_motion_min_20s_rapier_1ms`; no target): measured 2026-12-15 on a
+//! machine shared with five other builds (load average ≈ 11), so every figure is ~3× its
+//! idle value; the release Python module's `metrics.wall_time_s`, median of 3 interleaved
+//! runs each:
+//!
+//! | run | ms (load ≈ 11) | vs our plant, same hold |
+//! |---|---|---|
+//! | our plant, continuous | 392 | — |
+//! | our plant, 1 kHz hold | 172 | 1 |
+//! | rapier plant, held per 1-ms step | 1265 | ≈ 7× |
+//!
+//! A rapier step costs ≈ 60 µs at that load (≈ 20 µs idle-equivalent) against ≈ 9 µs (3 µs)
+//! for ours, including the control step and recording: rapier assembles the
+//! joint-space mass matrix and its semi-implicit Coriolis terms and LU-factorises two 7×7
+//! matrices (allocating) every step, and runs its collision pipeline on the link capsules.
 //!
 //! The hold run meets its target with little margin (58.4–62.9 ms across runs; a busy machine
 //! doubles it). Where a step's time goes (`plant` group below and stage timers): plant
@@ -34,7 +53,7 @@ use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lwa4_kin::{LWA4_Q0, Robot};
 use lwa4_sim::plant::Plant;
-use lwa4_sim::{ControlMode, Scenario, run};
+use lwa4_sim::{ControlMode, PlantEngine, Scenario, run};
 
 fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let continuous = Scenario::builtin("joint_motion_min").expect("built-in");
@@ -46,6 +65,11 @@ fn scenario<M: Measurement + 'static>(c: &mut Criterion<M>) {
         b.iter(|| run(black_box(&continuous)).expect("runs"))
     });
     group.bench_function("joint_motion_min_20s_rk3_1ms_zoh_1khz", |b| b.iter(|| run(black_box(&zoh)).expect("runs")));
+    // The same run on the rapier multibody plant (docs/plants.md), held per 1-ms step.
+    let mut rapier = continuous.clone();
+    rapier.plant.engine = PlantEngine::Rapier;
+    group.sample_size(10);
+    group.bench_function("joint_motion_min_20s_rapier_1ms", |b| b.iter(|| run(black_box(&rapier)).expect("runs")));
     group.finish();
 }
 
