@@ -147,7 +147,10 @@ proptest! {
             let gd = dm_vec(gravity_dot(&robot, &mut ws, &q, &qd).unwrap());
             let fd = central(H, |t| dm_vec(gravity(&robot, &mut w2, &along(&q, &qd, t)).unwrap()));
             let g = dm_vec(gravity(&robot, &mut w2, &q).unwrap());
-            assert_close(&gd, &fd, 1e-7, 1e-9 * (1.0 + max_abs(&g)), &format!("{name}: Ġ"));
+            // Round-off of the difference quotient is ε S / H, S the size of the terms that
+            // make up G (of order m_total·|g|·reach), not |G| itself: they cancel at some q.
+            let terms = max_abs(&g) + robot.total_mass() * 9.81;
+            assert_close(&gd, &fd, 1e-7, 1e-9 * (1.0 + terms), &format!("{name}: Ġ"));
             forward_kinematics(&robot, &mut ws, &q).unwrap();
             forward_velocity(&robot, &mut ws, &qd).unwrap();
             prop_assert_eq!(&dm_vec(gravity_dot_from_state(&robot, &mut ws)), &gd);
