@@ -59,7 +59,7 @@ use lwa4_kin::{Robot, Workspace};
 use nalgebra::{DMatrix, DVector};
 
 use crate::controller::{BiasModel, check_gain};
-use crate::error::{CtrlError, Result, check_finite, check_vec};
+use crate::error::{CtrlError, Result, check_finite, check_result, check_vec};
 use crate::linalg::sym_eigen;
 use crate::objective::{Objective, ObjectiveState};
 use crate::pinv::PinvPolicy;
@@ -481,6 +481,9 @@ impl TaskController {
             }
         }
         out.tau.gemv(1.0, &ws.mass, &out.qdd_ref, 1.0);
+        // One pass over the result (the API boundary), as Controller::step: inputs so large
+        // that a product overflowed give NonFiniteResult, not an inf torque.
+        check_result("task stack torque", out.tau.as_slice())?;
         Ok(&self.out)
     }
 }

@@ -604,6 +604,16 @@ fn bad_stacks_are_typed_errors() {
     assert!(c.step(0.0, &[f64::NAN; 7], &[0.0; 7]).is_err());
     assert!(c.step(0.0, &[0.0; 6], &[0.0; 7]).is_err());
     assert!(c.step(f64::INFINITY, &[0.0; 7], &[0.0; 7]).is_err());
+    // Finite but so large that the bias torque overflows (q̇² ≈ 1e400 in C q̇): a typed
+    // error, not an inf torque.
+    let cfg = StackConfig { model: lwa4_ctrl::BiasModel::Full, ..StackConfig::thesis(n) };
+    let mut c =
+        TaskController::new(&robot, vec![level(vec![thesis_position_task(p0_target(&robot, &LWA4_Q0))])], None, cfg)
+            .unwrap();
+    match c.step(0.0, &LWA4_Q0, &[1e200; 7]) {
+        Err(lwa4_ctrl::CtrlError::NonFiniteResult { what, .. }) => assert_eq!(what, "task stack torque"),
+        other => panic!("expected NonFiniteResult, got {:?}", other.map(|o| o.tau.clone())),
+    }
 }
 
 /// The stack as data: JSON with defaults builds the same controller as the Rust API (same

@@ -201,10 +201,11 @@ fn mutate_once(rng: &mut Rng, text: &mut Vec<u8>, snippets: &[&str]) {
             let at = rng.below(len + 1);
             text.splice(at..at, rng.pick(snippets).as_bytes().iter().copied());
         }
-        // Nest: a few hundred levels of one tag or bracket (deep enough to hurt a
-        // recursive parser with a small stack, well short of the 12 000 levels of issue 10).
+        // Nest: one tag or bracket, mostly a few hundred levels, one time in eight up to the
+        // 20 000 levels that overflowed the recursive XML parser's stack before the depth
+        // guard (lwa4_kin's xml_guard) bounded them.
         7 => {
-            let depth = 1 + rng.below(400);
+            let depth = 1 + if rng.below(8) == 0 { rng.below(20_000) } else { rng.below(400) };
             let (open, close) = *rng.pick(&[("<a>", "</a>"), ("[", "]"), ("{\"a\":", "}")]);
             let at = rng.below(len + 1);
             let mut piece = open.repeat(depth);

@@ -124,5 +124,12 @@ pub fn frame_kinematics(
     frame_jacobian_dot_from_state(ws, f.link, &p, &mut jd);
     velocity_product_from_state(robot, ws, qd);
     let acc = frame_jdot_qd_from_state(ws, f.link, &p);
+    // The API boundary: one finite check over everything handed back.
+    crate::error::check_result("frame rotation", r.as_slice())?;
+    crate::error::check_result("frame position", p.as_slice())?;
+    crate::error::check_result("frame Jacobian", j.as_slice())?;
+    crate::error::check_result("frame Jacobian derivative", jd.as_slice())?;
+    crate::error::check_result("frame J̇q̇ (linear)", acc.0.as_slice())?;
+    crate::error::check_result("frame J̇q̇ (angular)", acc.1.as_slice())?;
     Ok((r, p, j, jd, acc))
 }

@@ -730,6 +730,8 @@ fn overflowing_results_are_non_finite_result_errors() {
     named(kinetic_energy(&r, &mut ws, &q, &huge).unwrap_err(), "kinetic_energy");
     named(tool_jdot_qd(&r, &mut ws, &q, &huge).unwrap_err(), "jdot_qd");
     named(point_jacobian(&r, &mut ws, &q, 3, &Vec3::new(f64::MAX, -f64::MAX, f64::MAX)).unwrap_err(), "point_jacobian");
+    let frame = BodyFrame::tool(&r);
+    named(frame_kinematics(&r, &mut ws, &q, &huge, &frame).unwrap_err(), "frame J̇q̇ (linear)"); // J̇ ∝ q̇ is finite, J̇q̇ ∝ q̇² is not
     let msg = rnea(&r, &mut ws, &q, &huge, &z).unwrap_err().to_string();
     assert!(msg.starts_with("rnea[") && msg.contains("overflowed to") && msg.contains("too large"), "{msg}");
     // The workspace stays usable, and ordinary inputs give the ordinary result.

@@ -133,8 +133,8 @@ DEEP_URDF = '<robot name="r"><link name="a">' + '<foo>' * 12000 + '</foo>' * 120
 
 @dataclass(frozen=True)
 class Case:
-    """One bad input: its id, the program (after the prelude) and, when the fix belongs to
-    another part of the issue not on this branch, the xfail reason."""
+    """One bad input: its id, the program (after the prelude) and, when the case is known
+    to fail, the xfail reason."""
 
     id: str
     code: str
@@ -143,7 +143,7 @@ class Case:
 
 
 CASES = [
-    # ------------------------------------------------------------- crashes (i10a)
+    # ------------------------------------------------------------- crashes
     Case("deep_xml_from_urdf_string", "typed(lambda: lwa4.Robot.from_urdf_string(DEEP_URDF), lwa4.UrdfError)"),
     Case(
         "deep_xml_scenario_cli",
@@ -173,7 +173,7 @@ CASES = [
         "huge_recording_reserve",
         "typed(lambda: lwa4.run('free_motion', duration=1e9, dt=10, record_interval=100), MemoryError, lwa4.Error)",
     ),
-    # ---------------------------------------------------------------- hangs (i10a)
+    # ---------------------------------------------------------------- hangs
     Case(
         "bs23_max_step_below_ulp",
         "typed(lambda: lwa4.run(free_dict(integrator='bs23', max_step=1e-300, duration=0.1)), lwa4.Error)",
@@ -279,7 +279,7 @@ CASES = [
         _done(0, f"exit {code}")
         """,
     ),
-    # --------------------------------------------------------- silent NaN/inf (here)
+    # --------------------------------------------------------- silent NaN/inf
     Case("rnea_huge_velocity", "typed(lambda: lwa4.Robot.lwa4().rnea(q0, [1e200] * 7, Z), lwa4.NonFiniteError, match='rnea')"),
     Case("bias_huge_velocity", "typed(lambda: lwa4.Robot.lwa4().bias(q0, [1e200] * 7), lwa4.NonFiniteError, match='bias')"),
     Case("coriolis_huge_velocity", "typed(lambda: lwa4.Robot.lwa4().coriolis(q0, [1e200] * 7), lwa4.NonFiniteError)"),
@@ -386,7 +386,7 @@ CASES = [
         """,
     ),
     Case("run_duration_huge", "typed(lambda: lwa4.run('free_motion', duration=1e300, dt=1e295, record_interval=1e295), lwa4.ScenarioError)"),
-    # ------------------------------------------------------------------ smaller (here)
+    # ------------------------------------------------------------------ smaller
     Case(
         "run_many_invalid_item_names_index",
         "typed(lambda: lwa4.run_many(['free_motion', 'free_motion', 'nope'], duration=0.05), lwa4.ScenarioError,"
