@@ -205,7 +205,7 @@ CASES = [
     Case(
         "ctrl_c_python_run",
         """
-        p = subprocess.Popen([sys.executable, "-c", "import lwa4; print('go', flush=True); lwa4.run('free_motion', duration=20)"],
+        p = subprocess.Popen([sys.executable, "-c", "import lwa4; print('go', flush=True); lwa4.run('joint_motion_min', duration=2000)"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         p.stdout.readline()
         time.sleep(1.0)
@@ -227,7 +227,7 @@ CASES = [
         import mcap.reader
         with tempfile.TemporaryDirectory() as tmp:
             out = os.path.join(tmp, "o")
-            p = subprocess.Popen([BIN, "run", "free_motion", "--duration", "20", "--out", out],
+            p = subprocess.Popen([BIN, "run", "joint_motion_min", "--duration", "2000", "--out", out],
                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             time.sleep(4.0)
             p.send_signal(signal.SIGINT)

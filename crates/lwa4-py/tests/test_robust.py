@@ -122,7 +122,9 @@ def test_runs_that_would_never_end_are_rejected(sim):
 @pytest.mark.parametrize(
     "call",
     [
-        'lwa4.run("free_motion", duration=2000)',
+        # Seconds long on an idle machine (a 20-s run ends in 0.1 s) and bounded: free
+        # motion's undamped self-motion diverges near t = 75 s and would end the call first.
+        'lwa4.run("joint_motion_min", duration=2000)',
         'lwa4.run_many(["free_motion", "singularity"] * 2, duration=2000)',
         "lwa4.Robot.lwa4().mass_matrix_batch(np.broadcast_to(np.array(lwa4.LWA4_Q0), (3_000_000, 7)))",
     ],
