@@ -9,7 +9,8 @@
 //! only ever sees shallow text. A real URDF nests 5–6 deep (`robot/link/visual/geometry/mesh`).
 //!
 //! The scan is conservative: it recognises comments (`<!-- … -->`), CDATA sections,
-//! processing instructions (`<? … ?>`) and declarations (`<!DOCTYPE …>`) and skips them,
+//! processing instructions (`<? … ?>`, taken to end at their first `>`) and declarations
+//! (`<!DOCTYPE …>`) and skips them,
 //! counts every other `<name` as one level deeper (unless its tag ends in `/>`), and every
 //! `</` as one level up. A tag that never closes before the next `<` counts as open, so
 //! malformed text can only look deeper than it is, never shallower; the parser then
@@ -43,7 +44,10 @@ pub fn check_depth(text: &str) -> Result<()> {
         } else if rest.starts_with(b"<![CDATA[") {
             i = skip_past(i + 9, b"]]>");
         } else if rest.starts_with(b"<?") {
-            i = skip_past(i + 2, b"?>");
+            // Ends at the first `>`, not at `?>`: the parser underneath ends a malformed
+            // instruction there (`<?xml …?<a><a>…` is a declaration, then elements), so
+            // the scan must not hide what follows (the fuzzer found this).
+            i = skip_past(i + 2, b">");
         } else if rest.starts_with(b"<!") {
             i = skip_past(i + 2, b">");
         } else if rest.starts_with(b"</") {
@@ -126,11 +130,19 @@ mod tests {
 
     #[test]
     fn markup_that_is_not_an_element_is_skipped() {
-        // Comments, CDATA, processing instructions and a doctype hide no depth and add none.
+        use crate::{Robot, UrdfOptions};
+        // Comments, CDATA, processing instructions and a doctype add no depth; comments
+        // and CDATA hide what they hold.
         let deep = "<a>".repeat(1000);
-        for wrap in [format!("<!--{deep}-->"), format!("<![CDATA[{deep}]]>"), format!("<?pi {deep}?>")] {
+        for wrap in [format!("<!--{deep}-->"), format!("<![CDATA[{deep}]]>"), "<?pi x='1' ?>".to_string()] {
             check_depth(&format!("<?xml version=\"1.0\"?><!DOCTYPE robot><robot>{wrap}</robot>")).unwrap();
         }
+        // An instruction ends at its first `>` (as the parser ends a malformed one): the
+        // fuzzer's `<?xml …?<a><a>…` must not hide its elements (a stack overflow before).
+        let pi = format!("<?xml version='1.0'?{}{}><robot name='r'/>", "<a>".repeat(20000), "</a>".repeat(20000));
+        assert!(check_depth(&pi).is_err());
+        let e = Robot::from_urdf_str(&pi, &UrdfOptions::default()).unwrap_err();
+        assert!(matches!(e, KinError::UrdfParse(ref m) if m.contains("nest more than")), "{e}");
         // A `>` or `/>` inside a quoted attribute value does not end (or close) the tag.
         let quoted = "<a v=\"x/>\" w='>'>".repeat(MAX_XML_DEPTH + 1);
         assert!(check_depth(&quoted).is_err());
