@@ -103,8 +103,8 @@ pub(crate) fn check_vec(what: &'static str, v: &[f64], expected: usize) -> Resul
 
 /// Checks that every element of `v` is finite.
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(CtrlError::NonFinite { what, index, value: v[index] }),
+    match lwa4_kin::bounds::first_non_finite(v) {
+        Some((index, value)) => Err(CtrlError::NonFinite { what, index, value }),
         None => Ok(()),
     }
 }
@@ -161,9 +161,8 @@ pub(crate) fn check_bounded(what: &'static str, v: &[f64], max: f64, bound: &str
 /// Checks that every element of the result `v` is finite, else [`CtrlError::NonFiniteResult`].
 #[inline]
 pub(crate) fn check_result(what: &'static str, v: &[f64]) -> Result<()> {
-    if v.iter().all(|x| x.is_finite()) {
-        return Ok(());
+    match lwa4_kin::bounds::first_non_finite(v) {
+        Some((index, value)) => Err(CtrlError::NonFiniteResult { what, index, value }),
+        None => Ok(()),
     }
-    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
-    Err(CtrlError::NonFiniteResult { what, index, value: v[index] })
 }

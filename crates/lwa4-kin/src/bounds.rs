@@ -47,6 +47,14 @@ pub fn first_beyond(v: &[f64], max: f64) -> Option<(usize, f64)> {
     v.iter().position(|x| x.is_nan() || x.abs() > max).map(|i| (i, v[i]))
 }
 
+/// The first entry of `v` that is not finite, as `(index, value)`; `None` when all are.
+/// The one scan behind every finite check (inputs and results) of kin and ctrl, each crate
+/// turning it into its own error.
+#[inline]
+pub fn first_non_finite(v: &[f64]) -> Option<(usize, f64)> {
+    v.iter().position(|x| !x.is_finite()).map(|i| (i, v[i]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -137,8 +137,8 @@ pub(crate) fn check_len(what: &'static str, v: &[f64], expected: usize) -> Resul
 
 /// Checks that every element of `v` is finite.
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(KinError::NonFinite { what, index, value: v[index] }),
+    match crate::bounds::first_non_finite(v) {
+        Some((index, value)) => Err(KinError::NonFinite { what, index, value }),
         None => Ok(()),
     }
 }
@@ -147,9 +147,8 @@ pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
 /// the API boundary), else [`KinError::NonFiniteResult`].
 #[inline]
 pub(crate) fn check_result(what: &'static str, v: &[f64]) -> Result<()> {
-    if v.iter().all(|x| x.is_finite()) {
-        return Ok(());
+    match crate::bounds::first_non_finite(v) {
+        Some((index, value)) => Err(KinError::NonFiniteResult { what, index, value }),
+        None => Ok(()),
     }
-    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
-    Err(KinError::NonFiniteResult { what, index, value: v[index] })
 }
