@@ -202,9 +202,17 @@ fn urdf_options(
 }
 
 /// Reads and loads a URDF file with its report (the `from_urdf*` and `urdf_info` calls).
-fn load_urdf_file(path: &std::path::Path, opts: &UrdfOptions) -> PyResult<(Robot, lwa4_kin::UrdfReport)> {
+/// Reads and loads the URDF file `path` (a str or os.PathLike; anything else is a
+/// `TypeError` that says so), for ``from_urdf``, ``from_urdf_with_report`` and ``urdf_info``.
+fn load_urdf_file(path: &Bound<'_, PyAny>, opts: &UrdfOptions) -> PyResult<(Robot, lwa4_kin::UrdfReport)> {
+    let path: std::path::PathBuf = path.extract().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "path: expected the path of a URDF file (str or os.PathLike), got {}",
+            crate::conversion::type_name(path)
+        ))
+    })?;
     let shown = path.display().to_string();
-    let xml = std::fs::read_to_string(path).map_err(|e| error::io(&shown, &e))?;
+    let xml = std::fs::read_to_string(&path).map_err(|e| error::io(&shown, &e))?;
     Robot::from_urdf_str_with_report(&xml, opts).map_err(kin_err)
 }
 
@@ -218,7 +226,7 @@ fn load_urdf_file(path: &std::path::Path, opts: &UrdfOptions) -> PyResult<(Robot
 #[pyo3(signature = (path, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
 pub fn urdf_info<'py>(
     py: Python<'py>,
-    path: std::path::PathBuf,
+    path: &Bound<'py, PyAny>,
     base: Option<String>,
     tip: Option<String>,
     tool_offset: Option<&Bound<'py, PyAny>>,
@@ -226,7 +234,7 @@ pub fn urdf_info<'py>(
     drop_locked: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
-    let (_, report) = load_urdf_file(&path, &opts)?;
+    let (_, report) = load_urdf_file(path, &opts)?;
     crate::conversion::to_py(py, &report, "urdf report")
 }
 
@@ -268,14 +276,8 @@ impl PyRobot {
         locked: Option<std::collections::BTreeMap<String, f64>>,
         drop_locked: bool,
     ) -> PyResult<Self> {
-        let path: std::path::PathBuf = path.extract().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!(
-                "path: expected the path of a URDF file (str or os.PathLike), got {}",
-                crate::conversion::type_name(path)
-            ))
-        })?;
         let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
-        load_urdf_file(&path, &opts).map(|(r, _)| PyRobot::new(r))
+        load_urdf_file(path, &opts).map(|(r, _)| PyRobot::new(r))
     }
 
     /// ``from_urdf`` with the loader's report: ``(robot, report)``, the report the dict
@@ -284,7 +286,7 @@ impl PyRobot {
     #[pyo3(signature = (path, base=None, tip=None, tool_offset=None, locked=None, drop_locked=false))]
     fn from_urdf_with_report<'py>(
         py: Python<'py>,
-        path: std::path::PathBuf,
+        path: &Bound<'py, PyAny>,
         base: Option<String>,
         tip: Option<String>,
         tool_offset: Option<&Bound<'py, PyAny>>,
@@ -292,7 +294,7 @@ impl PyRobot {
         drop_locked: bool,
     ) -> PyResult<(Self, Bound<'py, PyAny>)> {
         let opts = urdf_options(base, tip, tool_offset, locked, drop_locked)?;
-        let (r, report) = load_urdf_file(&path, &opts)?;
+        let (r, report) = load_urdf_file(path, &opts)?;
         Ok((PyRobot::new(r), crate::conversion::to_py(py, &report, "urdf report")?))
     }
 
