@@ -432,6 +432,14 @@ CASES = [
         "typed(lambda: lwa4.Robot.from_urdf(None), TypeError, match='path: expected the path of a URDF file')",
     ),
     Case(
+        "from_urdf_with_report_none",
+        "typed(lambda: lwa4.Robot.from_urdf_with_report(None), TypeError, match='path: expected the path of a URDF file')",
+    ),
+    Case(
+        "urdf_info_none",
+        "typed(lambda: lwa4.urdf_info(None), TypeError, match='path: expected the path of a URDF file')",
+    ),
+    Case(
         "save_with_1mb_description",
         """
         run = lwa4.run("free_motion", duration=0.05, description="x " * 500_000)
