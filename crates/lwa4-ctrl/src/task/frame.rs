@@ -122,24 +122,8 @@ impl PositionTask {
     pub(super) fn evaluate(&mut self, ws: &Workspace, t: f64, qd: &[f64], mut r: TaskRows<'_>) {
         let (_, x, jdqd) = self.state.update(ws, qd);
         let sp = self.reference.sample(t);
-        let mut row = r.row;
-        for k in 0..3 {
-            if !self.axes[k] {
-                continue;
-            }
-            copy_row(&self.state.j, &self.state.jd, k, &mut r, row);
-            let mut xd = 0.0;
-            for c in 0..qd.len() {
-                xd += self.state.j[(k, c)] * qd[c];
-            }
-            // Same operations, in the same order, as crate::main_task::task_command.
-            let e = sp.x[k] - x[k];
-            let ed = sp.x_dot[k] - xd;
-            r.e[row] = e;
-            r.e_dot[row] = ed;
-            r.a[row] = sp.x_ddot[k] + self.kv[k] * ed + self.kp[k] * e - jdqd[k];
-            row += 1;
-        }
+        let row0 = r.row;
+        linear_rows(&self.state, &x, &jdqd, &sp, self.axes, &self.kp, &self.kv, qd, &mut r, row0);
     }
 }
 
@@ -173,6 +157,36 @@ impl OrientationTask {
         let (rot, _, jdqd) = self.state.update(ws, qd);
         let row0 = r.row;
         angular_rows(&self.state, &rot, &self.reference, t, self.kp, &self.kv, qd, &jdqd, &mut r, row0);
+    }
+}
+
+/// The position rows of the selected `axes` from `row0` on (position and pose tasks): J
+/// and J̇ rows, e = x_d − x, ė = ẋ_d − J q̇ and a = ẍ_d + K_v ė + K_p e − (J̇q̇)_k — the same
+/// operations, in the same order, as `crate::main_task::task_command` (eq. 5.9).
+#[allow(clippy::too_many_arguments)]
+fn linear_rows(
+    st: &FrameState,
+    x: &Vec3,
+    jdqd: &[f64; 6],
+    sp: &crate::trajectory::Setpoint,
+    axes: [bool; 3],
+    kp: &Vec3,
+    kv: &Vec3,
+    qd: &[f64],
+    r: &mut TaskRows<'_>,
+    row0: usize,
+) {
+    for (row, k) in (row0..).zip((0..3).filter(|&k| axes[k])) {
+        copy_row(&st.j, &st.jd, k, r, row);
+        let mut xd = 0.0;
+        for c in 0..qd.len() {
+            xd += st.j[(k, c)] * qd[c];
+        }
+        let e = sp.x[k] - x[k];
+        let ed = sp.x_dot[k] - xd;
+        r.e[row] = e;
+        r.e_dot[row] = ed;
+        r.a[row] = sp.x_ddot[k] + kv[k] * ed + kp[k] * e - jdqd[k];
     }
 }
 
@@ -251,19 +265,8 @@ impl PoseTask {
     pub(super) fn evaluate(&mut self, ws: &Workspace, t: f64, qd: &[f64], mut r: TaskRows<'_>) {
         let (rot, x, jdqd) = self.state.update(ws, qd);
         let sp = self.position.sample(t);
-        for k in 0..3 {
-            let row = r.row + k;
-            copy_row(&self.state.j, &self.state.jd, k, &mut r, row);
-            let mut xd = 0.0;
-            for c in 0..qd.len() {
-                xd += self.state.j[(k, c)] * qd[c];
-            }
-            let e = sp.x[k] - x[k];
-            let ed = sp.x_dot[k] - xd;
-            r.e[row] = e;
-            r.e_dot[row] = ed;
-            r.a[row] = sp.x_ddot[k] + self.kv[k] * ed + self.kp[k] * e - jdqd[k];
-        }
+        let row0 = r.row;
+        linear_rows(&self.state, &x, &jdqd, &sp, [true; 3], &self.kp, &self.kv, qd, &mut r, row0);
         let row0 = r.row + 3;
         angular_rows(&self.state, &rot, &self.orientation, t, self.kp_rot, &self.kv_rot, qd, &jdqd, &mut r, row0);
     }
