@@ -1,4 +1,5 @@
-"""pytest hooks: the table of largest errors against the oracles, printed at the end.
+"""pytest hooks and shared fixtures: the table of largest errors against the oracles,
+printed at the end; the ``lwa4`` binary for the CLI tests (``lwa4_bin``).
 
 Every oracle comparison calls ``pin_models.record(model, quantity, err)``; the summary lists
 the largest relative error per (model, quantity), so a report can quote measured numbers
@@ -6,6 +7,28 @@ rather than the tolerance.
 """
 
 from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture(scope="session")
+def lwa4_bin() -> Path:
+    """The debug ``lwa4`` binary of this checkout, built once per test run (cargo is
+    needed; ``CARGO_TARGET_DIR`` is honoured), for the tests that drive the CLI."""
+    cargo = shutil.which("cargo")
+    assert cargo is not None, "cargo is needed to build the lwa4 binary for this test"
+    subprocess.run([cargo, "build", "--quiet", "--bin", "lwa4"], cwd=ROOT, check=True)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    exe = target / "debug" / ("lwa4.exe" if os.name == "nt" else "lwa4")
+    assert exe.is_file(), exe
+    return exe
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -31,7 +31,6 @@ from __future__ import annotations
 import concurrent.futures
 import os
 import resource
-import shutil
 import signal
 import subprocess
 import sys
@@ -42,7 +41,6 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[3]
 
 #: Address-space cap of every case, bytes (Python + numpy + lwa4 need ~1 GiB of it).
 MEMORY_CAP = 4 << 30
@@ -470,17 +468,6 @@ CASES = [
     Case("cli_negative_dt", "cli('run', 'free_motion', '--dt', '-1')"),
     Case("cli_nan_duration", "cli('run', 'free_motion', '--duration', 'nan')"),
 ]
-
-
-@pytest.fixture(scope="module")
-def lwa4_bin() -> Path:
-    cargo = shutil.which("cargo")
-    assert cargo is not None, "cargo is needed to build the lwa4 binary for this test"
-    subprocess.run([cargo, "build", "--quiet", "--bin", "lwa4"], cwd=ROOT, check=True)
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    exe = target / "debug" / ("lwa4.exe" if os.name == "nt" else "lwa4")
-    assert exe.is_file(), exe
-    return exe
 
 
 def _limit() -> None:

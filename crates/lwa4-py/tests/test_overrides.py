@@ -13,8 +13,6 @@ it); without cargo the test fails rather than skips.
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -22,22 +20,9 @@ import pytest
 
 import lwa4
 
-ROOT = Path(__file__).resolve().parents[3]
 
-
-@pytest.fixture(scope="module")
-def cli() -> Path:
-    cargo = shutil.which("cargo")
-    assert cargo is not None, "cargo is needed to build the lwa4 binary for this test"
-    subprocess.run([cargo, "build", "--quiet", "--bin", "lwa4"], cwd=ROOT, check=True)
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    exe = target / "debug" / ("lwa4.exe" if os.name == "nt" else "lwa4")
-    assert exe.is_file(), exe
-    return exe
-
-
-def show(cli: Path, name: str, *flags: str) -> dict:
-    out = subprocess.run([str(cli), "show", name, *flags, "--json"], capture_output=True, text=True)
+def show(lwa4_bin: Path, name: str, *flags: str) -> dict:
+    out = subprocess.run([str(lwa4_bin), "show", name, *flags, "--json"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
@@ -60,8 +45,8 @@ CASES = [
 
 @pytest.mark.parametrize("name", ["free_motion", "obstacle_moving"])
 @pytest.mark.parametrize("flags,kw", CASES)
-def test_the_cli_and_python_make_the_same_scenario(cli, name, flags, kw):
-    ours = show(cli, name, *flags)
+def test_the_cli_and_python_make_the_same_scenario(lwa4_bin, name, flags, kw):
+    ours = show(lwa4_bin, name, *flags)
     via_replace = lwa4.scenario(name).replace(**kw)
     assert json.loads(via_replace.to_json()) == ours
     assert via_replace.to_dict() == ours
@@ -72,8 +57,8 @@ def test_the_cli_and_python_make_the_same_scenario(cli, name, flags, kw):
     assert s.to_dict() == ours
 
 
-def test_a_longer_step_raises_the_record_interval_on_every_path(cli):
-    ours = show(cli, "free_motion", "--dt", "0.02")
+def test_a_longer_step_raises_the_record_interval_on_every_path(lwa4_bin):
+    ours = show(lwa4_bin, "free_motion", "--dt", "0.02")
     assert (ours["sim"]["dt"], ours["sim"]["record_interval"]) == (0.02, 0.02)
     s = lwa4.scenario("free_motion").replace(dt=0.02)
     assert (s.dt, s.record_interval) == (0.02, 0.02)
@@ -87,11 +72,11 @@ def test_a_longer_step_raises_the_record_interval_on_every_path(cli):
     assert lwa4.scenario("free_motion").replace(dt=0.02, record_interval=0.04).record_interval == 0.04
 
 
-def test_the_override_names_are_the_simulators(cli):
+def test_the_override_names_are_the_simulators(lwa4_bin):
     # The CLI's override flags are a subset of Python's keywords, with the same names.
     assert {"dt", "duration", "model", "integrator"} <= set(lwa4.Scenario.OVERRIDES)
     # And an enum flag takes exactly the names a scenario file uses.
-    out = subprocess.run([str(cli), "show", "free_motion", "--integrator", "euler"], capture_output=True, text=True)
+    out = subprocess.run([str(lwa4_bin), "show", "free_motion", "--integrator", "euler"], capture_output=True, text=True)
     assert out.returncode == 2
     assert "[possible values: rk3, rk4, bs23]" in out.stderr
     with pytest.raises(lwa4.ParameterError, match="rk3"):
