@@ -29,33 +29,16 @@
 use std::hint::black_box;
 use std::sync::Arc;
 
+mod common;
+
+use common::mid_trajectory_state;
 use criterion::{Criterion, criterion_group, criterion_main};
 use lwa4_ctrl::{
     Controller, ControllerConfig, EscapeLaw, ImpactForce, ImpactMode, JointLimits, JointMotion, Objective, Obstacles,
     PotentialEnergy, ReferenceTrajectory, Singularity, Sphere,
 };
-use lwa4_kin::{LWA4_Q0, Robot, Workspace};
+use lwa4_kin::{LWA4_Q0, Robot};
 use nalgebra::Vector3;
-
-/// Runs the closed loop (semi-implicit Euler, 1 ms, plant = model) to `t_end` and returns
-/// the state there.
-fn mid_trajectory_state(robot: &Robot, traj: &Arc<ReferenceTrajectory>, t_end: f64) -> (Vec<f64>, Vec<f64>) {
-    let obj: Box<dyn Objective> = Box::new(Singularity::new(50.0).unwrap());
-    let mut c = Controller::new(robot, traj.clone(), Some(obj), ControllerConfig::thesis(7)).unwrap();
-    let mut ws = Workspace::new(robot);
-    let (mut q, mut qd) = (LWA4_Q0.to_vec(), vec![0.0; 7]);
-    let dt = 1e-3;
-    let steps = (t_end / dt).round() as usize;
-    for k in 0..steps {
-        let tau = c.step(k as f64 * dt, &q, &qd).unwrap().tau.clone();
-        let qdd = lwa4_kin::forward_dynamics(robot, &mut ws, &q, &qd, tau.as_slice()).unwrap();
-        for i in 0..7 {
-            qd[i] += dt * qdd[i];
-            q[i] += dt * qd[i];
-        }
-    }
-    (q, qd)
-}
 
 fn control(c: &mut Criterion) {
     let robot = Robot::lwa4();

@@ -27,6 +27,8 @@
 
 mod common;
 
+use common::mid_trajectory_state;
+
 use std::hint::black_box;
 use std::sync::Arc;
 
@@ -39,23 +41,6 @@ use lwa4_ctrl::{
 use lwa4_kin::frame::{BodyFrame, frame_pose_from_state};
 use lwa4_kin::math::{Iso3, Vec3};
 use lwa4_kin::{LWA4_Q0, Robot, Workspace};
-
-fn mid_trajectory_state(robot: &Robot, traj: &Arc<ReferenceTrajectory>, t_end: f64) -> (Vec<f64>, Vec<f64>) {
-    let obj: Box<dyn Objective> = Box::new(Singularity::new(50.0).unwrap());
-    let mut c = Controller::new(robot, traj.clone(), Some(obj), ControllerConfig::thesis(7)).unwrap();
-    let mut ws = Workspace::new(robot);
-    let (mut q, mut qd) = (LWA4_Q0.to_vec(), vec![0.0; 7]);
-    let dt = 1e-3;
-    for k in 0..(t_end / dt).round() as usize {
-        let tau = c.step(k as f64 * dt, &q, &qd).unwrap().tau.clone();
-        let qdd = lwa4_kin::forward_dynamics(robot, &mut ws, &q, &qd, tau.as_slice()).unwrap();
-        for i in 0..7 {
-            qd[i] += dt * qdd[i];
-            q[i] += dt * qd[i];
-        }
-    }
-    (q, qd)
-}
 
 fn stack<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let robot = Robot::lwa4();

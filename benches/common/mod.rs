@@ -1,4 +1,5 @@
-//! Shared by the benches: the fixed state generator and the choice of clock.
+//! Shared by the benches: the fixed state generator, the choice of clock, a mid-trajectory
+//! state of the thesis's loop.
 //!
 //! By default criterion measures wall-clock time. On a machine shared with other jobs (the
 //! 2-core build machine, where other builds run beside the benches) wall time also counts
@@ -146,4 +147,29 @@ pub fn run(wall: fn(&mut Criterion<WallTime>), thread: fn(&mut Criterion<ThreadT
         wall(&mut c);
         c.final_summary();
     }
+}
+
+/// Runs the thesis's closed loop with singularity avoidance (semi-implicit Euler, 1 ms,
+/// plant = model) to `t_end` and returns the state there (control.rs, stack.rs).
+pub fn mid_trajectory_state(
+    robot: &lwa4_kin::Robot,
+    traj: &std::sync::Arc<lwa4_ctrl::ReferenceTrajectory>,
+    t_end: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let obj: Box<dyn lwa4_ctrl::Objective> = Box::new(lwa4_ctrl::Singularity::new(50.0).unwrap());
+    let mut c =
+        lwa4_ctrl::Controller::new(robot, traj.clone(), Some(obj), lwa4_ctrl::ControllerConfig::thesis(7)).unwrap();
+    let mut ws = lwa4_kin::Workspace::new(robot);
+    let (mut q, mut qd) = (lwa4_kin::LWA4_Q0.to_vec(), vec![0.0; 7]);
+    let dt = 1e-3;
+    let steps = (t_end / dt).round() as usize;
+    for k in 0..steps {
+        let tau = c.step(k as f64 * dt, &q, &qd).unwrap().tau.clone();
+        let qdd = lwa4_kin::forward_dynamics(robot, &mut ws, &q, &qd, tau.as_slice()).unwrap();
+        for i in 0..7 {
+            qd[i] += dt * qdd[i];
+            q[i] += dt * qd[i];
+        }
+    }
+    (q, qd)
 }
