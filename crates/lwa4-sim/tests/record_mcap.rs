@@ -331,11 +331,12 @@ fn inconsistent_input_is_a_typed_error() {
 /// capsule as a cylinder with two end spheres.
 #[test]
 fn collision_primitives_are_drawn_at_their_frames() {
-    use lwa4_sim::record::{LinkPrimitive, PrimitiveShape};
+    use lwa4_kin::Primitive;
+    use lwa4_sim::record::LinkPrimitive;
     let (series, mut info) = record_support::synthetic(30);
     info.segments.clear();
     let s = std::f64::consts::FRAC_1_SQRT_2;
-    let shape = |frame: usize, shape: PrimitiveShape| LinkPrimitive {
+    let shape = |frame: usize, shape: Primitive| LinkPrimitive {
         label: format!("shape on {frame}"),
         frame,
         position: [0.1, -0.02, 0.05],
@@ -343,10 +344,10 @@ fn collision_primitives_are_drawn_at_their_frames() {
         shape,
     };
     info.shapes = vec![
-        shape(3, PrimitiveShape::Box { size: [0.1, 0.2, 0.3] }),
-        shape(5, PrimitiveShape::Cylinder { radius: 0.04, length: 0.2 }),
-        shape(0, PrimitiveShape::Sphere { radius: 0.1 }),
-        shape(2, PrimitiveShape::Capsule { radius: 0.03, length: 0.15 }),
+        shape(3, Primitive::Box { size: [0.1, 0.2, 0.3] }),
+        shape(5, Primitive::Cylinder { radius: 0.04, length: 0.2 }),
+        shape(0, Primitive::Sphere { radius: 0.1 }),
+        shape(2, Primitive::Capsule { radius: 0.03, length: 0.15 }),
     ];
     let path = scratch("primitives.mcap");
     write_mcap(&series, &info, &path).unwrap();

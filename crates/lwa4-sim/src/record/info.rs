@@ -33,37 +33,6 @@ pub struct LinkSegment {
     pub radius: f64,
 }
 
-/// The kind and size of a [`LinkPrimitive`] (URDF conventions: a cylinder's and a
-/// capsule's axis is the shape frame's z, a capsule's length its cylindrical part).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
-pub enum PrimitiveShape {
-    /// A ball.
-    Sphere {
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A box of side lengths `size`.
-    Box {
-        /// Side lengths, m.
-        size: [f64; 3],
-    },
-    /// A cylinder along z.
-    Cylinder {
-        /// Radius, m.
-        radius: f64,
-        /// Length, m.
-        length: f64,
-    },
-    /// A capsule along z.
-    Capsule {
-        /// Radius, m.
-        radius: f64,
-        /// Length between the end spheres' centres, m.
-        length: f64,
-    },
-}
-
 /// A URDF collision primitive the obstacle subtask measures clearances from, fixed in a
 /// recorded frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,8 +46,9 @@ pub struct LinkPrimitive {
     pub position: [f64; 3],
     /// Orientation of the shape frame in that frame, unit quaternion `[x, y, z, w]`.
     pub orientation: [f64; 4],
-    /// The shape.
-    pub shape: PrimitiveShape,
+    /// The shape and its size (URDF conventions: a cylinder's and a capsule's axis is the
+    /// shape frame's z, a capsule's length its cylindrical part).
+    pub shape: lwa4_kin::Primitive,
 }
 
 /// Description of one run for the outputs. `Default` gives an unnamed run with no link

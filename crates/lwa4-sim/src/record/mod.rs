@@ -55,7 +55,7 @@ pub(crate) mod scene;
 use crate::error::{Result, SimError};
 use crate::series::Series;
 
-pub use self::info::{LinkPrimitive, LinkSegment, PrimitiveShape, RunInfo, SegmentEnd};
+pub use self::info::{LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
 pub use self::mcap::{McapSummary, write_mcap};
 pub(crate) use self::plots::write_plots_until;
 pub use self::plots::{

@@ -20,9 +20,10 @@ use super::Shape;
 use super::geometry::{
     end_point, frame_pose, norm, obstacle_centre, quat_conj, quat_mul, quat_rotate, quat_z_to, row3, stick, sub, tool,
 };
-use super::info::{LinkPrimitive, PrimitiveShape, RunInfo};
+use super::info::{LinkPrimitive, RunInfo};
 use crate::error::SimError;
 use crate::series::Series;
+use lwa4_kin::Primitive;
 
 /// Topic of the link-frame transforms.
 pub const TOPIC_TF: &str = "/tf";
@@ -281,14 +282,14 @@ fn draw_primitive(arm: &mut SceneEntity, prim: &LinkPrimitive, p: [f64; 3], q: [
         color: Some(LINK),
     };
     match prim.shape {
-        PrimitiveShape::Sphere { radius } => arm.spheres.push(sphere(centre, 2.0 * radius, LINK)),
-        PrimitiveShape::Box { size } => arm.cubes.push(CubePrimitive {
+        Primitive::Sphere { radius } => arm.spheres.push(sphere(centre, 2.0 * radius, LINK)),
+        Primitive::Box { size } => arm.cubes.push(CubePrimitive {
             pose: Some(pose(centre, orientation)),
             size: Some(Vector3 { x: size[0], y: size[1], z: size[2] }),
             color: Some(LINK),
         }),
-        PrimitiveShape::Cylinder { radius, length } => arm.cylinders.push(cylinder(radius, length)),
-        PrimitiveShape::Capsule { radius, length } => {
+        Primitive::Cylinder { radius, length } => arm.cylinders.push(cylinder(radius, length)),
+        Primitive::Capsule { radius, length } => {
             if length > 0.0 {
                 arm.cylinders.push(cylinder(radius, length));
             }

@@ -47,7 +47,7 @@ use super::lap;
 use super::levels::StackRecorder;
 use crate::error::Result;
 use crate::metrics::{Metrics, MetricsAccumulator, Sample};
-use crate::record::{LinkPrimitive, LinkSegment, PrimitiveShape, RunInfo, SegmentEnd};
+use crate::record::{LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
 use crate::scenario::Scenario;
 use crate::series::Series;
 
@@ -112,18 +112,12 @@ fn link_primitive(robot: &Robot, s: &lwa4_ctrl::LinkShape) -> LinkPrimitive {
         }
     };
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
-    let shape = match s.primitive {
-        lwa4_kin::Primitive::Sphere { radius } => PrimitiveShape::Sphere { radius },
-        lwa4_kin::Primitive::Box { size } => PrimitiveShape::Box { size },
-        lwa4_kin::Primitive::Cylinder { radius, length } => PrimitiveShape::Cylinder { radius, length },
-        lwa4_kin::Primitive::Capsule { radius, length } => PrimitiveShape::Capsule { radius, length },
-    };
     LinkPrimitive {
         label: s.label(),
         frame: s.link,
         position: [trans.x, trans.y, trans.z],
         orientation: [q.i, q.j, q.k, q.w],
-        shape,
+        shape: s.primitive,
     }
 }
 
