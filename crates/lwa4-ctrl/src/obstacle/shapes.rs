@@ -99,13 +99,7 @@ impl LinkShape {
 
     /// A label such as `"cylinder of panda_link3 (link 3)"`.
     pub fn label(&self) -> String {
-        let kind = match self.primitive {
-            Primitive::Sphere { .. } => "sphere",
-            Primitive::Box { .. } => "box",
-            Primitive::Cylinder { .. } => "cylinder",
-            Primitive::Capsule { .. } => "capsule",
-        };
-        format!("{kind} of {} (link {})", self.source, self.link)
+        format!("{} of {} (link {})", self.primitive.kind(), self.source, self.link)
     }
 
     /// World rotation and origin of the shape frame, from the body pose `(r_b, p_b)`.

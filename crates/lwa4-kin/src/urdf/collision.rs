@@ -73,13 +73,25 @@ pub enum Primitive {
 }
 
 impl Primitive {
+    /// The kind's name as the URDF writes it: `"sphere"`, `"box"`, `"cylinder"`, `"capsule"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Primitive::Sphere { .. } => "sphere",
+            Primitive::Box { .. } => "box",
+            Primitive::Cylinder { .. } => "cylinder",
+            Primitive::Capsule { .. } => "capsule",
+        }
+    }
+
     /// A short description, e.g. `"cylinder r 0.06 l 0.3"`.
     pub fn describe(&self) -> String {
+        let kind = self.kind();
         match *self {
-            Primitive::Sphere { radius } => format!("sphere r {radius}"),
-            Primitive::Box { size } => format!("box {} {} {}", size[0], size[1], size[2]),
-            Primitive::Cylinder { radius, length } => format!("cylinder r {radius} l {length}"),
-            Primitive::Capsule { radius, length } => format!("capsule r {radius} l {length}"),
+            Primitive::Sphere { radius } => format!("{kind} r {radius}"),
+            Primitive::Box { size } => format!("{kind} {} {} {}", size[0], size[1], size[2]),
+            Primitive::Cylinder { radius, length } | Primitive::Capsule { radius, length } => {
+                format!("{kind} r {radius} l {length}")
+            }
         }
     }
 
@@ -95,9 +107,10 @@ impl Primitive {
         for (what, v) in dims {
             let ok = v.is_finite() && v <= MAX_LENGTH && (v > 0.0 || (v == 0.0 && zero_ok.contains(&what)));
             if !ok {
-                return Err(format!("{} {what} must be finite, positive and at most {MAX_LENGTH} m, got {v}", {
-                    self.describe().split(' ').next().unwrap_or("shape").to_string()
-                }));
+                return Err(format!(
+                    "{} {what} must be finite, positive and at most {MAX_LENGTH} m, got {v}",
+                    self.kind()
+                ));
             }
         }
         Ok(())

@@ -373,7 +373,7 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
                         link: name.to_string(),
                     });
                 }
-                None => meshes[p.body].push(format!("{name}: {}", shape_name(&col.geometry))),
+                None => meshes[p.body].push(format!("{name}: mesh {}", mesh_file(&col.geometry))),
             }
         }
         if p.body == 0 {
@@ -497,16 +497,12 @@ pub(super) fn build(urdf: &urdf_rs::Robot, opt: &UrdfOptions) -> Result<(Robot, 
     Ok((robot, report))
 }
 
-/// A `<collision>` geometry in a few words (`cylinder r 0.06 l 0.3`, `mesh arm.stl`).
-fn shape_name(g: &urdf_rs::Geometry) -> String {
+/// The file name (without its folders) of a `<mesh>` geometry, the only kind
+/// [`collision::primitive`] leaves to the capsules.
+fn mesh_file(g: &urdf_rs::Geometry) -> &str {
     match g {
-        urdf_rs::Geometry::Box { size } => format!("box {} {} {}", size[0], size[1], size[2]),
-        urdf_rs::Geometry::Cylinder { radius, length } => format!("cylinder r {radius} l {length}"),
-        urdf_rs::Geometry::Capsule { radius, length } => format!("capsule r {radius} l {length}"),
-        urdf_rs::Geometry::Sphere { radius } => format!("sphere r {radius}"),
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            format!("mesh {}", filename.rsplit('/').next().unwrap_or(filename))
-        }
+        urdf_rs::Geometry::Mesh { filename, .. } => filename.rsplit('/').next().unwrap_or(filename),
+        _ => "",
     }
 }
 
