@@ -316,20 +316,7 @@ impl Controller {
     pub fn set_limits(&mut self, limits: Option<EnforcedLimits>) -> Result<()> {
         let n = self.robot.dof();
         if let Some(l) = &limits {
-            if l.limits.len() != n {
-                return Err(CtrlError::DimensionMismatch { what: "limits", expected: n, got: l.limits.len() });
-            }
-            crate::error::check_pos("limits.horizon", l.horizon)?;
-            if !(l.margin.is_finite() && (0.0..0.5).contains(&l.margin)) {
-                return Err(CtrlError::InvalidParameter {
-                    what: "limits.margin",
-                    reason: format!("must be finite, ≥ 0 and < 0.5, got {}", l.margin),
-                });
-            }
-            let mut probe = self.robot.clone();
-            for (c, jl) in l.limits.iter().enumerate() {
-                probe.set_limits(c, *jl)?;
-            }
+            l.check(&self.robot)?;
         }
         self.limits = limits.map(|limits| LimitState { limits, sns: Sns::new(n) });
         self.out.qdd_bounds = AccelerationBounds::new(n);

@@ -390,12 +390,18 @@ impl Robot {
         self.joints.iter().map(|j| j.limits).collect()
     }
 
-    /// Sets the limits of joint `c` (0-based).
+    /// Sets the limits of joint `c` (0-based), checked by [`Robot::check_limits`].
     pub fn set_limits(&mut self, c: usize, limits: JointLimits) -> Result<()> {
-        self.check_joint(c)?;
-        limits.validate(&self.joints[c].name)?;
+        self.check_limits(c, &limits)?;
         self.joints[c].limits = limits;
         Ok(())
+    }
+
+    /// Checks `limits` as [`Robot::set_limits`] would for joint `c` (0-based) without
+    /// setting them: `c` a joint, no NaN, `lower ≤ upper`, magnitudes `≥ 0`.
+    pub fn check_limits(&self, c: usize, limits: &JointLimits) -> Result<()> {
+        self.check_joint(c)?;
+        limits.validate(&self.joints[c].name)
     }
 
     /// Inertia of link `k` (1 ≤ k ≤ n), expressed in its link frame `L_k`.

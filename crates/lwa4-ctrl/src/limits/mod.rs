@@ -112,13 +112,7 @@ impl LimitsSpec {
     /// Checks what can be checked without the robot: values not NaN and not negative
     /// (velocity, acceleration, effort), `horizon > 0` finite, `0 ≤ margin < 0.5`.
     pub fn check_values(&self) -> Result<()> {
-        crate::error::check_pos("limits.horizon", self.horizon)?;
-        if !(self.margin.is_finite() && (0.0..0.5).contains(&self.margin)) {
-            return Err(CtrlError::InvalidParameter {
-                what: "limits.margin",
-                reason: format!("must be finite, ≥ 0 and < 0.5, got {}", self.margin),
-            });
-        }
+        check_tuning(self.horizon, self.margin)?;
         for (what, v) in [
             ("limits.lower", &self.lower),
             ("limits.upper", &self.upper),
@@ -158,9 +152,8 @@ impl LimitsSpec {
         apply("limits.acceleration", &self.acceleration, |l, x| l.acceleration = x)?;
         apply("limits.effort", &self.effort, |l, x| l.effort = x)?;
         // The robot's own check, so a bad override fails as a bad URDF limit does.
-        let mut probe = robot.clone();
         for (c, l) in lim.iter().enumerate() {
-            probe.set_limits(c, *l)?;
+            robot.check_limits(c, l)?;
         }
         Ok(lim)
     }
@@ -170,6 +163,19 @@ impl LimitsSpec {
         let lim = self.joint_limits(robot)?;
         Ok(self.enforced().then_some(EnforcedLimits { limits: lim, horizon: self.horizon, margin: self.margin }))
     }
+}
+
+/// `horizon > 0` finite and `0 ≤ margin < 0.5`: the tuning of the bounds, as
+/// [`LimitsSpec`] and [`EnforcedLimits`] both carry it.
+fn check_tuning(horizon: f64, margin: f64) -> Result<()> {
+    crate::error::check_pos("limits.horizon", horizon)?;
+    if !(margin.is_finite() && (0.0..0.5).contains(&margin)) {
+        return Err(CtrlError::InvalidParameter {
+            what: "limits.margin",
+            reason: format!("must be finite, ≥ 0 and < 0.5, got {margin}"),
+        });
+    }
+    Ok(())
 }
 
 /// Limits the controller enforces: per joint, and the tuning of the bounds.
@@ -187,5 +193,19 @@ impl EnforcedLimits {
     /// The robot's own limits, default tuning.
     pub fn of(robot: &Robot) -> EnforcedLimits {
         EnforcedLimits { limits: robot.limits(), horizon: DEFAULT_LIMITS_HORIZON, margin: DEFAULT_LIMITS_MARGIN }
+    }
+
+    /// Fails unless these limits fit `robot`: one per joint, each valid by the robot's own
+    /// check ([`Robot::check_limits`]), the horizon and margin in range.
+    pub fn check(&self, robot: &Robot) -> Result<()> {
+        let n = robot.dof();
+        if self.limits.len() != n {
+            return Err(CtrlError::DimensionMismatch { what: "limits", expected: n, got: self.limits.len() });
+        }
+        check_tuning(self.horizon, self.margin)?;
+        for (c, l) in self.limits.iter().enumerate() {
+            robot.check_limits(c, l)?;
+        }
+        Ok(())
     }
 }
