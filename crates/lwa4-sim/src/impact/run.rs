@@ -68,14 +68,15 @@ struct Posture {
     tool: Vec3,
 }
 
+/// One position stage at `q` (left in `ws`) for the Jacobian, `G` and `M` alike.
 fn posture(robot: &Robot, ws: &mut Workspace, q: &[f64], u: &Vec3) -> Result<Posture> {
     let n = robot.dof();
     let j = lwa4_kin::tool_jacobian(robot, ws, q)?;
     let jv = DMatrix::from_fn(3, n, |r, c| j[(r, c)]);
     let tool = ws.tool;
     let jtu = jv.transpose() * DVector::from_column_slice(u.as_slice());
-    let gravity = lwa4_kin::gravity(robot, ws, q)?.clone();
-    let mass = lwa4_kin::crba(robot, ws, q)?.clone();
+    let gravity = lwa4_kin::gravity_from_state(robot, ws).clone();
+    let mass = lwa4_kin::crba_from_state(robot, ws).clone();
     Ok(Posture { jv, jtu, gravity, mass, tool })
 }
 
