@@ -155,3 +155,31 @@ fn an_altered_state_is_a_typed_error() {
     let e = ciborium::from_reader::<Robot, _>(extra.as_slice()).unwrap_err();
     assert!(e.to_string().contains("extra"), "{e}");
 }
+
+/// The collision geometry of a state is checked on restore too: each alteration and the
+/// words its error must say.
+#[test]
+fn an_altered_collision_geometry_is_a_typed_error() {
+    let opts = UrdfOptions { tip: Some("panda_hand_tcp".into()), ..Default::default() };
+    let good = Robot::from_urdf_str(&model("panda/panda_collision.urdf"), &opts).unwrap().to_state();
+    assert!(!good.collision.shapes.is_empty() && !good.collision.capsule_bodies.is_empty());
+    assert!(Robot::from_state(&good).is_ok());
+    type Edit = fn(&mut RobotState);
+    let cases: [(&str, Edit, &str); 5] = [
+        ("a shape on a body past the last", |s| s.collision.shapes[0].body = 99, "bodies 0..="),
+        ("one capsule flag for every body", |s| s.collision.capsule_bodies.truncate(1), "capsule_bodies has 1"),
+        ("a negative radius", |s| s.collision.shapes[0].primitive = Primitive::Sphere { radius: -1.0 }, "radius"),
+        ("a zero box side", |s| s.collision.shapes[0].primitive = Primitive::Box { size: [0.1, 0.0, 0.1] }, "size y"),
+        (
+            "a non-unit shape quaternion",
+            |s| s.collision.shapes[0].pose.rotation = [0.5, 0.0, 0.0, 1.0],
+            "unit quaternion",
+        ),
+    ];
+    for (what, edit, says) in cases {
+        let mut s = good.clone();
+        edit(&mut s);
+        let e = Robot::from_state(&s).expect_err(what);
+        assert!(e.to_string().contains(says), "{what}: {e}");
+    }
+}
