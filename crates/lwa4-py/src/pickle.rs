@@ -34,7 +34,7 @@
 //! ([`check_run`]) before any array is made from it.
 
 use lwa4_kin::{Robot, RobotState};
-use lwa4_sim::record::{RunInfo, SegmentEnd};
+use lwa4_sim::record::RunInfo;
 use lwa4_sim::series::{Series, Trace};
 use lwa4_sim::{Metrics, RunResult, Scenario};
 use pyo3::prelude::*;
@@ -163,23 +163,18 @@ pub fn run_from_bytes(bytes: &[u8]) -> PyResult<(RunResult, Scenario)> {
     Ok((RunResult { series: r.series, metrics: r.metrics, info: r.info }, scenario))
 }
 
-/// Checks what the arrays of `lwa4.Run` and the writers (`save_mcap`, `plot`) index by: one
-/// row per sample in every signal, the widths a run of `n` joints records (`q`, `qd`,
-/// `tau`, `e_n`: n; `x`, `x_d`, `e`: 3; `frames`: 7(n + 1); `clearance`: one column per
-/// label; `obstacles`: 3 per radius), finite non-decreasing times, and link segments
-/// between recorded frames. A run the run loop recorded always passes.
+/// Checks what the arrays of `lwa4.Run` index by: the exact widths a run of `n` joints
+/// records (`q`, `qd`, `tau`, `e_n`: n; `x`, `x_d`, `e`: 3; `frames`: 7(n + 1);
+/// `clearance`: one column per label; `obstacles`: 3 per radius), one row per sample in
+/// every signal, and one name per joint and obstacle; then everything else the writers
+/// (`save_mcap`, `plot`) check ([`lwa4_sim::record::check_series`]: times, a stack's
+/// levels, radii, link segments). A run the run loop recorded always passes.
 pub fn check_run(s: &Series, info: &RunInfo) -> Result<(), String> {
     let n = s.q.width;
     if n == 0 {
         return Err("the series has no joint (q has width 0)".into());
     }
     let len = s.t.len();
-    if let Some(i) = s.t.iter().position(|t| !t.is_finite()) {
-        return Err(format!("t[{i}] is not finite"));
-    }
-    if let Some(i) = s.t.windows(2).position(|w| w[1] < w[0]) {
-        return Err(format!("t decreases at sample {}", i + 1));
-    }
     let traces: [(&str, &Trace, usize); 10] = [
         ("q", &s.q, n),
         ("qd", &s.qd, n),
@@ -210,17 +205,8 @@ pub fn check_run(s: &Series, info: &RunInfo) -> Result<(), String> {
     if !info.joint_names.is_empty() && info.joint_names.len() != n {
         return Err(format!("{} joint names for {n} joints", info.joint_names.len()));
     }
-    for seg in &info.segments {
-        for end in [seg.from, seg.to] {
-            if let SegmentEnd::Frame(k) = end
-                && k > n
-            {
-                return Err(format!("segment {:?} ends at frame {k}, the run records frames 0..={n}", seg.label));
-            }
-        }
-    }
     if !info.obstacle_names.is_empty() && info.obstacle_names.len() != s.obstacle_radii.len() {
         return Err(format!("{} obstacle names for {} obstacles", info.obstacle_names.len(), s.obstacle_radii.len()));
     }
-    Ok(())
+    lwa4_sim::record::check_series(s, info).map_err(|e| e.to_string())
 }

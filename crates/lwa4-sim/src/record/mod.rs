@@ -218,3 +218,9 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape> {
     }
     Ok(Shape { len, joints, frames, obstacles })
 }
+
+/// The check every writer runs before it indexes a series ([`write_mcap`], [`write_plots`]):
+/// for a series read from elsewhere (the Python module's `Run.from_bytes`).
+pub fn check_series(series: &Series, info: &RunInfo) -> Result<()> {
+    check(series, info).map(|_| ())
+}
