@@ -12,9 +12,9 @@
 //!   (its stored fields, bit for bit; `lwa4_kin::state` says why that and not its URDF), a
 //!   Run's scenario (its JSON, as `Scenario` pickles) with its series, metrics and
 //!   description;
-//! - `checksum` is the 64-bit FNV-1a hash of `data` ([`fnv1a`]): a flipped bit in a float
-//!   would still decode, as a different model; with the checksum every corruption of the
-//!   bytes is an error. (It is not a signature: bytes changed on purpose with the checksum
+//! - `checksum` is the 64-bit FNV-1a hash of `data` ([`fnv1a`], the sweeps' hash of an
+//!   axis name): a flipped bit in a float would still decode, as a different model; with
+//!   the checksum every corruption of the bytes is an error. (It is not a signature: bytes changed on purpose with the checksum
 //!   recomputed get through to the checks below.)
 //!
 //! CBOR because it keeps every `f64` as it is — `inf` limits, the NaN of an undefined
@@ -36,6 +36,7 @@
 use lwa4_kin::{Robot, RobotState};
 use lwa4_sim::record::RunInfo;
 use lwa4_sim::series::{Series, Trace};
+use lwa4_sim::sweep::sample::fnv1a;
 use lwa4_sim::{Metrics, RunResult, Scenario};
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
@@ -76,11 +77,6 @@ struct EnvelopeIn {
     version: u32,
     checksum: u64,
     data: ciborium::Value,
-}
-
-/// The 64-bit FNV-1a hash (Fowler, Noll, Vo): the checksum of the envelope's `data`.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// `data` as the bytes of `format`.

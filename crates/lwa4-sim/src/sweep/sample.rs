@@ -25,9 +25,15 @@ fn mix(mut z: u64) -> u64 {
 /// SplitMix64's increment (the odd integer nearest 2⁶⁴/φ).
 const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
-/// FNV-1a, 64 bit: the stable hash of an axis's column name.
+/// The 64-bit FNV-1a hash (Fowler, Noll, Vo) of `bytes`: stable across platforms and
+/// releases (the Python module's pickles checksum their data with it too).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xCBF2_9CE4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3))
+}
+
+/// The stable hash of an axis's column name: its [`fnv1a`].
 pub fn path_hash(path: &str) -> u64 {
-    path.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3))
+    fnv1a(path.as_bytes())
 }
 
 /// A SplitMix64 stream.
