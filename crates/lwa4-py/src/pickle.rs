@@ -52,27 +52,12 @@ pub const ROBOT: &str = "lwa4.Robot";
 /// The `format` of a Run's bytes.
 pub const RUN: &str = "lwa4.Run";
 
-/// A byte slice serialised as a CBOR byte string (serde writes `&[u8]` as a list of
-/// numbers otherwise).
-struct Bytes<'a>(&'a [u8]);
-
-impl Serialize for Bytes<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_bytes(self.0)
-    }
-}
-
-#[derive(Serialize)]
-struct EnvelopeOut<'a> {
-    format: &'a str,
-    version: u32,
-    checksum: u64,
-    data: Bytes<'a>,
-}
-
-#[derive(Deserialize)]
+/// What the bytes are: the class, the version and the checksum of `data`, the CBOR of the
+/// value as a byte string (`ciborium::Value::Bytes`: serde would write a `Vec<u8>` as a
+/// list of numbers).
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct EnvelopeIn {
+struct Envelope {
     format: String,
     version: u32,
     checksum: u64,
@@ -84,8 +69,9 @@ fn encode<T: Serialize>(format: &str, data: &T) -> PyResult<Vec<u8>> {
     let failed = |e: String| error::input(format!("{format}.to_bytes: cannot encode ({e})"));
     let mut inner = Vec::new();
     ciborium::into_writer(data, &mut inner).map_err(|e| failed(e.to_string()))?;
-    let env = EnvelopeOut { format, version: VERSION, checksum: fnv1a(&inner), data: Bytes(&inner) };
-    let mut out = Vec::with_capacity(inner.len() + 64);
+    let (checksum, size) = (fnv1a(&inner), inner.len());
+    let env = Envelope { format: format.into(), version: VERSION, checksum, data: ciborium::Value::Bytes(inner) };
+    let mut out = Vec::with_capacity(size + 64);
     ciborium::into_writer(&env, &mut out).map_err(|e| failed(e.to_string()))?;
     Ok(out)
 }
@@ -94,7 +80,7 @@ fn encode<T: Serialize>(format: &str, data: &T) -> PyResult<Vec<u8>> {
 /// then the value decoded.
 fn decode<T: DeserializeOwned>(format: &str, bytes: &[u8]) -> PyResult<T> {
     let bad = |why: String| error::input(format!("{format}.from_bytes: {why}"));
-    let env: EnvelopeIn = ciborium::from_reader(bytes)
+    let env: Envelope = ciborium::from_reader(bytes)
         .map_err(|e| bad(format!("not the bytes of an lwa4 object (to_bytes / pickle): {e}")))?;
     if env.format != format {
         return Err(bad(format!("these are the bytes of {:?}, not of {format}", env.format)));
