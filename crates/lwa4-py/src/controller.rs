@@ -115,18 +115,6 @@ fn trajectory(t: impl Trajectory + 'static) -> PyTrajectory {
     PyTrajectory { inner: Arc::new(t) }
 }
 
-/// `(ctor, args)`: what `__reduce__` returns to pickle an object as `ctor(*args)`. Every
-/// trajectory pickles as the call that built it, with its arguments as Python floats
-/// (exact) — rebuilding it from the same bits computes the same bits.
-fn reduce<'py>(
-    ctor: Bound<'py, PyAny>,
-    args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple, Output = Bound<'py, pyo3::types::PyTuple>>,
-) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-    let py = ctor.py();
-    let args = args.into_pyobject(py).map_err(Into::into)?;
-    pyo3::types::PyTuple::new(py, [ctor, args.into_any()])
-}
-
 fn xyz(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -178,7 +166,7 @@ impl PyReferenceTrajectory {
 
     /// Pickles as ``ReferenceTrajectory.at(start_point)`` (the path is a function of it).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-        reduce(py.get_type::<Self>().getattr("at")?, (xyz(&self.p0),))
+        crate::pickle::reduce(py.get_type::<Self>().getattr("at")?, (xyz(&self.p0),))
     }
 }
 
@@ -243,11 +231,11 @@ impl PyPathSegment {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let ty = py.get_type::<Self>();
         match self.seg {
-            PathSegment::Line { to, duration } => reduce(ty.getattr("line")?, (xyz(&to), duration)),
+            PathSegment::Line { to, duration } => crate::pickle::reduce(ty.getattr("line")?, (xyz(&to), duration)),
             PathSegment::Arc { center, axis, angle, duration } => {
-                reduce(ty.getattr("arc")?, (xyz(&center), xyz(&axis), angle, duration))
+                crate::pickle::reduce(ty.getattr("arc")?, (xyz(&center), xyz(&axis), angle, duration))
             }
-            PathSegment::Hold { duration } => reduce(ty.getattr("hold")?, (duration,)),
+            PathSegment::Hold { duration } => crate::pickle::reduce(ty.getattr("hold")?, (duration,)),
         }
     }
 }
@@ -299,7 +287,7 @@ impl PyPathTrajectory {
     /// Pickles as ``PathTrajectory(start, segments, t0)``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let segments = self.segments.iter().map(|&seg| PyPathSegment { seg }).collect::<Vec<_>>();
-        reduce(py.get_type::<Self>().into_any(), (xyz(&self.path.start_point()), segments, self.t0))
+        crate::pickle::reduce(py.get_type::<Self>().into_any(), (xyz(&self.path.start_point()), segments, self.t0))
     }
 }
 
@@ -326,7 +314,7 @@ impl PyConstantTarget {
 
     /// Pickles as ``ConstantTarget(point)``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-        reduce(py.get_type::<Self>().into_any(), (xyz(&self.x),))
+        crate::pickle::reduce(py.get_type::<Self>().into_any(), (xyz(&self.x),))
     }
 }
 
@@ -352,7 +340,7 @@ impl PySampledTrajectory {
     /// Pickles as ``SampledTrajectory(t, x)``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let x = self.points.iter().map(xyz).collect::<Vec<_>>();
-        reduce(py.get_type::<Self>().into_any(), (self.times.clone(), x))
+        crate::pickle::reduce(py.get_type::<Self>().into_any(), (self.times.clone(), x))
     }
 }
 

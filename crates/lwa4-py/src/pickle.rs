@@ -100,6 +100,17 @@ fn decode<T: DeserializeOwned>(format: &str, bytes: &[u8]) -> PyResult<T> {
     ciborium::from_reader(data.as_slice()).map_err(|e| bad(format!("the {format} data is not valid: {e}")))
 }
 
+/// `(ctor, args)`: what `__reduce__` returns to pickle an object as `ctor(*args)` (a Robot
+/// and a Run as `from_bytes(bytes)`, a trajectory as the call that built it).
+pub(crate) fn reduce<'py>(
+    ctor: Bound<'py, PyAny>,
+    args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple, Output = Bound<'py, pyo3::types::PyTuple>>,
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let py = ctor.py();
+    let args = args.into_pyobject(py).map_err(Into::into)?;
+    pyo3::types::PyTuple::new(py, [ctor, args.into_any()])
+}
+
 /// A Robot's bytes: its [`RobotState`].
 pub fn robot_bytes(robot: &Robot) -> PyResult<Vec<u8>> {
     encode(ROBOT, &robot.to_state())

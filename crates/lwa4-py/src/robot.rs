@@ -423,9 +423,7 @@ impl PyRobot {
 
     /// Pickles as ``Robot.from_bytes(self.to_bytes())`` (exact).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-        let ctor = py.get_type::<PyRobot>().getattr("from_bytes")?;
-        let args = pyo3::types::PyTuple::new(py, [self.to_bytes(py)?])?;
-        pyo3::types::PyTuple::new(py, [ctor, args.into_any()])
+        crate::pickle::reduce(py.get_type::<PyRobot>().getattr("from_bytes")?, (self.to_bytes(py)?,))
     }
 
     fn __repr__(&self) -> String {

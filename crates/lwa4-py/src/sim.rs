@@ -308,8 +308,7 @@ impl PyScenario {
 
     /// Pickles as ``Scenario.from_json(self.to_json())`` (every float exactly).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-        let ctor = py.get_type::<PyScenario>().getattr("from_json")?;
-        pyo3::types::PyTuple::new(py, [ctor, pyo3::types::PyTuple::new(py, [self.to_json()?])?.into_any()])
+        crate::pickle::reduce(py.get_type::<PyScenario>().getattr("from_json")?, (self.to_json()?,))
     }
 
     fn __repr__(&self) -> String {
@@ -829,9 +828,7 @@ impl PyRun {
 
     /// Pickles as ``Run.from_bytes(self.to_bytes())`` (exact).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-        let ctor = py.get_type::<PyRun>().getattr("from_bytes")?;
-        let args = pyo3::types::PyTuple::new(py, [self.to_bytes(py)?])?;
-        pyo3::types::PyTuple::new(py, [ctor, args.into_any()])
+        crate::pickle::reduce(py.get_type::<PyRun>().getattr("from_bytes")?, (self.to_bytes(py)?,))
     }
 
     fn __repr__(&self) -> String {
