@@ -36,11 +36,11 @@ import time
 from typing import Any
 
 import lwa4
+# The scaling section sweep_scaling.py writes between its markers survives a regeneration.
+from sweep_scaling import BEGIN as SCALING_BEGIN, END as SCALING_END
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SUITE = os.path.join(ROOT, "docs", "benchmark_suite.json")
-# The scaling section (scripts/sweep_scaling.py writes it) survives a regeneration.
-SCALING_BEGIN, SCALING_END = "<!-- sweep_scaling.py: begin -->", "<!-- sweep_scaling.py: end -->"
 
 
 def load_suite(path: str = SUITE) -> dict[str, Any]:
@@ -137,8 +137,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def write_report(table, suite, a, csv: str, placements: int, duration: float, wall: float, backend: str,
                  load0) -> None:
-    import numpy as np
-
     ok = table["error"].isna()
     t = table.assign(
         ok=ok,
