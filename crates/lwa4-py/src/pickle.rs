@@ -12,9 +12,9 @@
 //!   (its stored fields, bit for bit; `lwa4_kin::state` says why that and not its URDF), a
 //!   Run's scenario (its JSON, as `Scenario` pickles) with its series, metrics and
 //!   description;
-//! - `checksum` is the 64-bit FNV-1a hash of `data` ([`fnv1a`]): a flipped bit in a float
-//!   would still decode, as a different model; with the checksum every corruption of the
-//!   bytes is an error. (It is not a signature: bytes changed on purpose with the checksum
+//! - `checksum` is the 64-bit FNV-1a hash of `data` ([`fnv1a`], the sweeps' hash of an
+//!   axis name): a flipped bit in a float would still decode, as a different model; with
+//!   the checksum every corruption of the bytes is an error. (It is not a signature: bytes changed on purpose with the checksum
 //!   recomputed get through to the checks below.)
 //!
 //! CBOR because it keeps every `f64` as it is — `inf` limits, the NaN of an undefined
@@ -34,8 +34,9 @@
 //! ([`check_run`]) before any array is made from it.
 
 use lwa4_kin::{Robot, RobotState};
-use lwa4_sim::record::{RunInfo, SegmentEnd};
+use lwa4_sim::record::RunInfo;
 use lwa4_sim::series::{Series, Trace};
+use lwa4_sim::sweep::sample::fnv1a;
 use lwa4_sim::{Metrics, RunResult, Scenario};
 use pyo3::prelude::*;
 use serde::de::DeserializeOwned;
@@ -51,36 +52,16 @@ pub const ROBOT: &str = "lwa4.Robot";
 /// The `format` of a Run's bytes.
 pub const RUN: &str = "lwa4.Run";
 
-/// A byte slice serialised as a CBOR byte string (serde writes `&[u8]` as a list of
-/// numbers otherwise).
-struct Bytes<'a>(&'a [u8]);
-
-impl Serialize for Bytes<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_bytes(self.0)
-    }
-}
-
-#[derive(Serialize)]
-struct EnvelopeOut<'a> {
-    format: &'a str,
-    version: u32,
-    checksum: u64,
-    data: Bytes<'a>,
-}
-
-#[derive(Deserialize)]
+/// What the bytes are: the class, the version and the checksum of `data`, the CBOR of the
+/// value as a byte string (`ciborium::Value::Bytes`: serde would write a `Vec<u8>` as a
+/// list of numbers).
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct EnvelopeIn {
+struct Envelope {
     format: String,
     version: u32,
     checksum: u64,
     data: ciborium::Value,
-}
-
-/// The 64-bit FNV-1a hash (Fowler, Noll, Vo): the checksum of the envelope's `data`.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// `data` as the bytes of `format`.
@@ -88,8 +69,9 @@ fn encode<T: Serialize>(format: &str, data: &T) -> PyResult<Vec<u8>> {
     let failed = |e: String| error::input(format!("{format}.to_bytes: cannot encode ({e})"));
     let mut inner = Vec::new();
     ciborium::into_writer(data, &mut inner).map_err(|e| failed(e.to_string()))?;
-    let env = EnvelopeOut { format, version: VERSION, checksum: fnv1a(&inner), data: Bytes(&inner) };
-    let mut out = Vec::with_capacity(inner.len() + 64);
+    let (checksum, size) = (fnv1a(&inner), inner.len());
+    let env = Envelope { format: format.into(), version: VERSION, checksum, data: ciborium::Value::Bytes(inner) };
+    let mut out = Vec::with_capacity(size + 64);
     ciborium::into_writer(&env, &mut out).map_err(|e| failed(e.to_string()))?;
     Ok(out)
 }
@@ -98,7 +80,7 @@ fn encode<T: Serialize>(format: &str, data: &T) -> PyResult<Vec<u8>> {
 /// then the value decoded.
 fn decode<T: DeserializeOwned>(format: &str, bytes: &[u8]) -> PyResult<T> {
     let bad = |why: String| error::input(format!("{format}.from_bytes: {why}"));
-    let env: EnvelopeIn = ciborium::from_reader(bytes)
+    let env: Envelope = ciborium::from_reader(bytes)
         .map_err(|e| bad(format!("not the bytes of an lwa4 object (to_bytes / pickle): {e}")))?;
     if env.format != format {
         return Err(bad(format!("these are the bytes of {:?}, not of {format}", env.format)));
@@ -116,6 +98,17 @@ fn decode<T: DeserializeOwned>(format: &str, bytes: &[u8]) -> PyResult<T> {
         return Err(bad("the checksum does not match the data: the bytes were changed or cut".into()));
     }
     ciborium::from_reader(data.as_slice()).map_err(|e| bad(format!("the {format} data is not valid: {e}")))
+}
+
+/// `(ctor, args)`: what `__reduce__` returns to pickle an object as `ctor(*args)` (a Robot
+/// and a Run as `from_bytes(bytes)`, a trajectory as the call that built it).
+pub(crate) fn reduce<'py>(
+    ctor: Bound<'py, PyAny>,
+    args: impl IntoPyObject<'py, Target = pyo3::types::PyTuple, Output = Bound<'py, pyo3::types::PyTuple>>,
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let py = ctor.py();
+    let args = args.into_pyobject(py).map_err(Into::into)?;
+    pyo3::types::PyTuple::new(py, [ctor, args.into_any()])
 }
 
 /// A Robot's bytes: its [`RobotState`].
@@ -163,23 +156,18 @@ pub fn run_from_bytes(bytes: &[u8]) -> PyResult<(RunResult, Scenario)> {
     Ok((RunResult { series: r.series, metrics: r.metrics, info: r.info }, scenario))
 }
 
-/// Checks what the arrays of `lwa4.Run` and the writers (`save_mcap`, `plot`) index by: one
-/// row per sample in every signal, the widths a run of `n` joints records (`q`, `qd`,
-/// `tau`, `e_n`: n; `x`, `x_d`, `e`: 3; `frames`: 7(n + 1); `clearance`: one column per
-/// label; `obstacles`: 3 per radius), finite non-decreasing times, and link segments
-/// between recorded frames. A run the run loop recorded always passes.
+/// Checks what the arrays of `lwa4.Run` index by: the exact widths a run of `n` joints
+/// records (`q`, `qd`, `tau`, `e_n`: n; `x`, `x_d`, `e`: 3; `frames`: 7(n + 1);
+/// `clearance`: one column per label; `obstacles`: 3 per radius), one row per sample in
+/// every signal, and one name per joint and obstacle; then everything else the writers
+/// (`save_mcap`, `plot`) check ([`lwa4_sim::record::check_series`]: times, a stack's
+/// levels, radii, link segments). A run the run loop recorded always passes.
 pub fn check_run(s: &Series, info: &RunInfo) -> Result<(), String> {
     let n = s.q.width;
     if n == 0 {
         return Err("the series has no joint (q has width 0)".into());
     }
     let len = s.t.len();
-    if let Some(i) = s.t.iter().position(|t| !t.is_finite()) {
-        return Err(format!("t[{i}] is not finite"));
-    }
-    if let Some(i) = s.t.windows(2).position(|w| w[1] < w[0]) {
-        return Err(format!("t decreases at sample {}", i + 1));
-    }
     let traces: [(&str, &Trace, usize); 10] = [
         ("q", &s.q, n),
         ("qd", &s.qd, n),
@@ -210,17 +198,8 @@ pub fn check_run(s: &Series, info: &RunInfo) -> Result<(), String> {
     if !info.joint_names.is_empty() && info.joint_names.len() != n {
         return Err(format!("{} joint names for {n} joints", info.joint_names.len()));
     }
-    for seg in &info.segments {
-        for end in [seg.from, seg.to] {
-            if let SegmentEnd::Frame(k) = end
-                && k > n
-            {
-                return Err(format!("segment {:?} ends at frame {k}, the run records frames 0..={n}", seg.label));
-            }
-        }
-    }
     if !info.obstacle_names.is_empty() && info.obstacle_names.len() != s.obstacle_radii.len() {
         return Err(format!("{} obstacle names for {} obstacles", info.obstacle_names.len(), s.obstacle_radii.len()));
     }
-    Ok(())
+    lwa4_sim::record::check_series(s, info).map_err(|e| e.to_string())
 }
