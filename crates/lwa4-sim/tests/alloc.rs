@@ -1,7 +1,8 @@
 //! The integration loop allocates nothing: a counting global allocator sees zero
 //! allocations between `Simulation::new` and the end of the run, for every built-in
 //! experiment, both control modes and every integrator, and for each source of the
-//! recorded clearances (the controller's objective, the recorder's own scene, both).
+//! recorded clearances (the controller's objective, the recorder's own scene, both), and
+//! for every task-stack experiment.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -66,6 +67,23 @@ fn the_run_loop_allocates_nothing() {
         let mut s = Scenario::builtin(name).unwrap();
         s.sim.duration = 2.0;
         cases.push((format!("{name}, rk3, continuous"), s));
+    }
+    // The task stacks (run/control.rs, run/levels.rs): every level's diagnostics, the task
+    // frames of the pose levels, the Panda and the linear axis; one under a hold and BS23.
+    for name in lwa4_sim::STACK_SCENARIOS {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.sim.duration = 1.0;
+        cases.push((format!("stack {name}, rk3, continuous"), s));
+    }
+    for (kind, control) in
+        [(IntegratorKind::Rk3, ControlMode::Zoh { period: 2e-3 }), (IntegratorKind::Bs23, ControlMode::Continuous)]
+    {
+        let mut s = Scenario::builtin("priorities").unwrap();
+        s.sim.duration = 0.5;
+        s.sim.integrator = kind;
+        s.sim.control = control;
+        s.sim.stage_timers = true;
+        cases.push((format!("stack priorities, {kind:?}, {control:?}, timers"), s));
     }
     let mut base = Scenario::builtin("obstacle_two").unwrap().free_motion_baseline();
     base.sim.duration = 1.0;
