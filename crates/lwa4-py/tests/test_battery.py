@@ -152,6 +152,21 @@ def reseal(b, data):
     assert b[k] == 0x1B, b[k]  # an 8-byte unsigned integer
     return b[:k + 1] + _fnv1a(data).to_bytes(8, "big") + b[k + 9:start] + data + b[start + n:]
 
+def flipped(b, i, mask):
+    """`b` with byte `i` xor-ed with `mask`."""
+    return b[:i] + bytes([b[i] ^ mask]) + b[i + 1:]
+
+def every_change_refused(from_bytes, b, indices, changes):
+    """Exits 9 at the first of `changes(i)` (for every i in `indices`) that `from_bytes`
+    decodes instead of refusing it as an lwa4.InputError."""
+    for i in indices:
+        for bad in changes(i):
+            try:
+                from_bytes(bad)
+            except lwa4.InputError:
+                continue
+            _done(9, f"byte {i}: {bad[:i + 1][-8:]!r} decoded")
+
 DEEP_URDF = '<robot name="r"><link name="a">' + '<foo>' * 12000 + '</foo>' * 12000 + '</link></robot>'
 '''
 
@@ -500,13 +515,8 @@ CASES = [
         """
         for r in (lwa4.Robot.lwa4(), lwa4.Robot.lwa4().with_scaled_masses(2.0)):
             b = r.to_bytes()
-            for i in range(len(b)):
-                for bad in (b[:i], b[:i] + bytes([b[i] ^ 0xFF]) + b[i + 1:], b[:i] + bytes([b[i] ^ 1]) + b[i + 1:]):
-                    try:
-                        lwa4.Robot.from_bytes(bad)
-                    except lwa4.InputError:
-                        continue
-                    _done(9, f"byte {i}: {bad[:i + 1][-8:]!r} decoded")
+            every_change_refused(lwa4.Robot.from_bytes, b, range(len(b)),
+                                 lambda i: (b[:i], flipped(b, i, 0xFF), flipped(b, i, 1)))
         _done(0, f"every cut and flip of {len(b)} bytes refused")
         """,
     ),
@@ -548,12 +558,8 @@ CASES = [
         """
         run = lwa4.run("obstacle_moving", duration=0.03)
         b = run.to_bytes()
-        for i in range(0, len(b), max(1, len(b) // 3000)):
-            try:
-                lwa4.Run.from_bytes(b[:i] + bytes([b[i] ^ 0x10]) + b[i + 1:])
-            except lwa4.InputError:
-                continue
-            _done(9, f"byte {i} decoded")
+        every_change_refused(lwa4.Run.from_bytes, b, range(0, len(b), max(1, len(b) // 3000)),
+                             lambda i: (flipped(b, i, 0x10),))
         _done(0, f"flips across {len(b)} bytes refused")
         """,
     ),
@@ -566,6 +572,19 @@ CASES = [
         assert data[k] == 7, data[k]
         data[k] = 6
         typed(lambda: lwa4.Run.from_bytes(reseal(b, bytes(data))), lwa4.InputError, match="q holds 28 values")
+        """,
+    ),
+    Case(
+        "run_level_series_of_wrong_shape_with_its_checksum",
+        # A stack level's error width that does not divide its data: the writers' own
+        # check (lwa4_sim::record::check_series) refuses it, not only save_mcap later.
+        """
+        b = lwa4.run("pose", duration=0.03).to_bytes()
+        data = bytearray(payload(b))
+        k = data.index(b"ewidth", data.index(b"flevels")) + 6   # the first level's e width
+        assert 1 < data[k] < 24, data[k]
+        data[k] += 1
+        typed(lambda: lwa4.Run.from_bytes(reseal(b, bytes(data))), lwa4.InputError, match="level")
         """,
     ),
     Case("cli_unknown_scenario", "cli('run', 'nope')"),
