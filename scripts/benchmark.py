@@ -71,6 +71,16 @@ def sweep_spec(suite: dict, arm: dict, method: dict, placements: int, duration: 
             controller["objective"] = method["objective"]
         controller["clearance"] = {"spheres": [sphere], "link_radius": ob["link_radius"]}
         at = "controller.clearance.spheres.0.motion.position"
+    # A method may put a task stack above its objective (the 6-D pose of the tool) or enforce
+    # the arm's hard limits (saturation in the null space); both are controller fields as
+    # scenarios spell them.
+    # A stack takes its pseudo-inverse policy per level: each task becomes a level of its own
+    # with the suite's policy.
+    if "limits" in method:
+        controller["limits"] = json.loads(json.dumps(method["limits"]))
+    if "tasks" in method:
+        pinv = controller.pop("pinv")
+        controller["tasks"] = [{"tasks": [json.loads(json.dumps(t))], "pinv": pinv} for t in method["tasks"]]
     name = f"{arm['name']}_{method['name']}"
     base = {"name": name, "robot": robot, "q0": q0, "controller": controller,
             "sim": {**suite["sim"], "duration": duration}}
@@ -164,7 +174,10 @@ def write_report(table, suite, a, csv: str, placements: int, duration: float, wa
         f"(r = {ob['radius'] * 100:g} cm, links as capsules of r = {ob['link_radius'] * 100:g} cm) is placed "
         f"uniformly in a {ob['box']:g} m box centred {ob['below']:g} m below the start tool point, the same "
         "placements for every arm and method. `obstacles` steers away from it; every other method ignores it "
-        "and it is only measured. The arms are those of `models/` (the built-in LWA4 stands for `lwa4.urdf`, "
+        "and it is only measured. `+hard_limits` enforces the arm's position, velocity and acceleration limits "
+        "(saturation in the null space, docs/design.md §13: its limits column must read 0%); `pose+singularity` "
+        "holds the tool's start orientation as well as tracking the path (a 6-D pose task, one level, with "
+        "singularity avoidance in its null space; its max \\|e\\| is the position error). The arms are those of `models/` (the built-in LWA4 stands for `lwa4.urdf`, "
         "which is the same model; `lwa4d_podest.urdf` and `panda_collision.urdf` are the same arms as "
         "`lwa4d` and `panda`).",
         "",
