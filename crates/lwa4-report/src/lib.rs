@@ -198,6 +198,10 @@ pub fn scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
     calm.description = "joint-motion minimisation (no avoidance) with the moving sphere of obstacle_moving".into();
     calm.controller.clearance = moving.obstacle_scene();
     list.push(calm);
+    // Every thesis experiment again on the real LWA4D's limits, enforced (issue 12).
+    for name in BUILTIN {
+        list.push(Scenario::builtin(name)?.limited());
+    }
     for s in &mut list {
         overrides.apply(s)?;
     }
@@ -227,6 +231,66 @@ pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
         || impacts.par_iter().map(|s| run_impact(s, overrides)).collect::<std::result::Result<Vec<_>, SimError>>(),
     );
     Ok(Reproduction { runs: runs?, study: study?, impacts: impacts? })
+}
+
+/// The "hard limits" section: each thesis run beside its `_limited` variant — the limit
+/// violations the plant measured, the tracking error, and how far and how long saturation
+/// in the null space scaled the task and the subtask (`lwa4_sim::metrics::EnforcedLimitsMetrics`).
+fn limits_section(r: &Reproduction) -> Result<String> {
+    let mut md = String::new();
+    let _ = writeln!(md, "## Hard limits: the thesis's experiments on the real LWA4D's limits\n");
+    let _ = writeln!(
+        md,
+        "The thesis ignores joint limits, and most of its runs ask the LWA4D for joint speeds it does not have. \
+         `NAME_limited` is the same run with the arm's position, velocity and acceleration limits enforced by \
+         saturation in the null space (Flacco, De Luca & Khatib 2015; docs/design.md §13): the controller keeps \
+         its commanded q̈ inside the box those limits leave for the next step, the subtask gives way first \
+         (scale s_N) and the task is slowed (scale s) only when nothing else is left. A limited run uses the \
+         full model N_c = C q̇ + G: the limits hold exactly only when the commanded q̈ is the plant's, which the \
+         thesis's N_c = G (Coriolis terms neglected) is not — so its tracking error is also the full model's \
+         (compare `free_motion_full` above). The plant clamps nothing; violations are counted at every \
+         integration step against the same limits, with no tolerance (any excess counts). *steps over* is \
+         position / velocity / effort steps; *s < 1* is the simulated time the task was slowed, i.e. the tool \
+         fell behind its reference.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| run | steps over, thesis | steps over, limited | max ‖e‖ (mm), thesis | max ‖e‖ (mm), limited | min s | mean s | s < 1 (s) | mean s_N | s_N < 1 (s) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let over = |m: &lwa4_sim::Metrics| {
+        let l = &m.limit_violations;
+        format!("{} / {} / {}", l.position.steps, l.velocity.steps, l.effort.steps)
+    };
+    for name in BUILTIN {
+        let free = &r.run(name)?.result.metrics;
+        let limited = &r.run(&format!("{name}{}", lwa4_sim::LIMITED_SUFFIX))?.result.metrics;
+        let Some(e) = &limited.enforced_limits else {
+            return Err(ReportError::Claim {
+                row: "hard limits".into(),
+                reason: format!("{name}{} enforces no limits", lwa4_sim::LIMITED_SUFFIX),
+            });
+        };
+        let _ = writeln!(
+            md,
+            "| `{name}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.4} | {:.2} |",
+            over(free),
+            over(limited),
+            free.max_abs_error_m.norm * 1e3,
+            limited.max_abs_error_m.norm * 1e3,
+            e.task_scale_min,
+            e.task_scale_mean,
+            e.task_scaled_time_s,
+            e.subtask_scale_mean,
+            e.subtask_scaled_time_s
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nEach limited run's full output, with its joint plots showing the limits and `limits_scale.png` \
+         (s and s_N over time), is in the run directory of `lwa4 reproduce`; `lwa4 run NAME_limited` runs one.\n"
+    );
+    Ok(md)
 }
 
 /// `path` relative to the directory `base` (both relative to the same working directory,
@@ -838,6 +902,7 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
             }
         }
     }
+    md.push_str(&limits_section(r)?);
     if let Some(dir) = report.parent()
         && !dir.as_os_str().is_empty()
     {
@@ -907,6 +972,8 @@ mod tests {
             "obstacle_two_free",
             "obstacle_moving_free",
             "obstacle_moving_calm",
+            "impact_max_limited",
+            "obstacle_moving_limited",
         ] {
             assert!(names.contains(&extra), "{extra}");
         }

@@ -160,6 +160,125 @@ pub struct Metrics {
     /// A task stack's levels, highest priority first (absent for the thesis's controller).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub levels: Vec<LevelMetrics>,
+    /// What enforcing the limits cost (absent unless the controller enforces them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enforced_limits: Option<EnforcedLimitsMetrics>,
+}
+
+/// What saturation in the null space did over a run with enforced limits (every step; the
+/// controller's last evaluation, as for `ė_N`): how far the task and the subtask were
+/// scaled, how long, and how long each joint's command sat at a bound of its box.
+///
+/// A task scale `s < 1` slows the task along its path: the commanded task acceleration
+/// is `s·a` (`lwa4_ctrl::limits::sns`), so the tool falls behind the reference and the
+/// tracking error grows while it lasts; `task_scaled_time_s` says for how long.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct EnforcedLimitsMetrics {
+    /// Smallest task scale `s ∈ [0, 1]`.
+    pub task_scale_min: f64,
+    /// Time-averaged `s`.
+    pub task_scale_mean: f64,
+    /// Simulated time with `s < 1`, s.
+    pub task_scaled_time_s: f64,
+    /// Smallest subtask scale `s_N ∈ [0, 1]`.
+    pub subtask_scale_min: f64,
+    /// Time-averaged `s_N`.
+    pub subtask_scale_mean: f64,
+    /// Simulated time with `s_N < 1`, s.
+    pub subtask_scaled_time_s: f64,
+    /// Steps at which no command kept even a scaled task inside the box (the controller
+    /// then commands the box's nearest point).
+    pub infeasible_steps: usize,
+    /// Per joint: simulated time its commanded `q̈_i` sat at a bound of its box, s.
+    pub at_bound_time_s: Vec<f64>,
+}
+
+/// One step of the controller's limit enforcement, as [`EnforcedLimitsAccumulator`] reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct EnforcedSample<'a> {
+    /// Task scale `s`.
+    pub task_scale: f64,
+    /// Subtask scale `s_N`.
+    pub subtask_scale: f64,
+    /// False when no feasible scale existed.
+    pub feasible: bool,
+    /// The commanded `q̈`.
+    pub qdd: &'a [f64],
+    /// The box's lower bounds.
+    pub lower: &'a [f64],
+    /// The box's upper bounds.
+    pub upper: &'a [f64],
+}
+
+/// Running statistics of [`EnforcedLimitsMetrics`] (allocation-free per sample).
+#[derive(Debug, Clone)]
+pub struct EnforcedLimitsAccumulator {
+    m: EnforcedLimitsMetrics,
+    sum_s: f64,
+    sum_sn: f64,
+    weight: f64,
+    // The last sample, waiting for its weight: s, s_N and which joints sat at a bound.
+    last: (f64, f64),
+    at_bound: Vec<bool>,
+}
+
+impl EnforcedLimitsAccumulator {
+    /// For `n` joints.
+    pub fn new(n: usize) -> EnforcedLimitsAccumulator {
+        EnforcedLimitsAccumulator {
+            m: EnforcedLimitsMetrics {
+                task_scale_min: 1.0,
+                subtask_scale_min: 1.0,
+                at_bound_time_s: vec![0.0; n],
+                ..EnforcedLimitsMetrics::default()
+            },
+            sum_s: 0.0,
+            sum_sn: 0.0,
+            weight: 0.0,
+            last: (1.0, 1.0),
+            at_bound: vec![false; n],
+        }
+    }
+
+    /// Adds one step's enforcement. A joint is at a bound when its command equals the
+    /// bound to 1e-12 relative (saturated joints are set to the bound itself).
+    pub fn sample(&mut self, s: &EnforcedSample<'_>) {
+        self.m.task_scale_min = self.m.task_scale_min.min(s.task_scale);
+        self.m.subtask_scale_min = self.m.subtask_scale_min.min(s.subtask_scale);
+        if !s.feasible {
+            self.m.infeasible_steps += 1;
+        }
+        self.last = (s.task_scale, s.subtask_scale);
+        let near = |a: f64, b: f64| b.is_finite() && (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        for (k, at) in self.at_bound.iter_mut().enumerate() {
+            *at = near(s.qdd[k], s.lower[k]) || near(s.qdd[k], s.upper[k]);
+        }
+    }
+
+    /// Gives the last sample its weight, the step `h` that follows it.
+    pub fn weigh(&mut self, h: f64) {
+        let (s, sn) = self.last;
+        self.sum_s += h * s;
+        self.sum_sn += h * sn;
+        self.weight += h;
+        if s < 1.0 {
+            self.m.task_scaled_time_s += h;
+        }
+        if sn < 1.0 {
+            self.m.subtask_scaled_time_s += h;
+        }
+        for (t, &at) in self.m.at_bound_time_s.iter_mut().zip(&self.at_bound) {
+            if at {
+                *t += h;
+            }
+        }
+    }
+
+    /// The statistics so far.
+    pub fn finish(&self) -> EnforcedLimitsMetrics {
+        let w = if self.weight > 0.0 { self.weight } else { f64::NAN };
+        EnforcedLimitsMetrics { task_scale_mean: self.sum_s / w, subtask_scale_mean: self.sum_sn / w, ..self.m.clone() }
+    }
 }
 
 /// Error statistics of one part of a level ([`crate::series::ErrorPart`]), over every step.
@@ -659,6 +778,24 @@ impl Metrics {
             lv.velocity.joints.join(", "),
             lv.effort.steps
         );
+        if let Some(el) = &self.enforced_limits {
+            let _ = writeln!(
+                s,
+                "  enforced limits                  task scale min {:.3} mean {:.4} (< 1 for {:.2} s)  subtask scale min {:.3} mean {:.4} (< 1 for {:.2} s){}",
+                el.task_scale_min,
+                el.task_scale_mean,
+                el.task_scaled_time_s,
+                el.subtask_scale_min,
+                el.subtask_scale_mean,
+                el.subtask_scaled_time_s,
+                if el.infeasible_steps > 0 {
+                    format!("  infeasible {} steps", el.infeasible_steps)
+                } else {
+                    String::new()
+                }
+            );
+            let _ = writeln!(s, "  time at a q̈ bound (s)            per joint [{}]", joints(&el.at_bound_time_s, 2));
+        }
         for l in &self.levels {
             let parts = l
                 .parts

@@ -102,6 +102,13 @@ pub struct Series {
     /// (empty without such tasks).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub task_frames: Vec<TaskFrameSeries>,
+    /// Task scale `s ∈ [0, 1]` of saturation in the null space (`lwa4_ctrl::limits::sns`),
+    /// one per sample (empty unless the controller enforces the limits).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub task_scale: Vec<f64>,
+    /// Subtask scale `s_N ∈ [0, 1]`, one per sample (empty unless limits are enforced).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub subtask_scale: Vec<f64>,
 }
 
 /// Rows of a level's error that belong together (one task, or the position or the
@@ -174,6 +181,8 @@ impl Series {
             obstacle_radii: Vec::new(),
             levels: Vec::new(),
             task_frames: Vec::new(),
+            task_scale: Vec::new(),
+            subtask_scale: Vec::new(),
         }
     }
 

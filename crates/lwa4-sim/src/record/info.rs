@@ -87,6 +87,35 @@ pub struct RunInfo {
     /// Direction u of the task-compatibility index uᵀJJᵀu (thesis eq. 5.34), if the run
     /// defines one; shown in the impact-index plot title.
     pub impact_direction: Option<[f64; 3]>,
+    /// The joint limits the controller enforces, drawn on the joint position, velocity and
+    /// torque plots (None: limits are only measured, and nothing is drawn).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enforced_limits: Option<DrawnLimits>,
+}
+
+/// Per-joint limits as the plots draw them (`±∞`: no line).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DrawnLimits {
+    /// Lower position limits, rad or m.
+    pub lower: Vec<f64>,
+    /// Upper position limits.
+    pub upper: Vec<f64>,
+    /// Speed limits `|q̇|`.
+    pub velocity: Vec<f64>,
+    /// Effort limits `|τ|`.
+    pub effort: Vec<f64>,
+}
+
+impl DrawnLimits {
+    /// The limits of every joint.
+    pub fn of(limits: &[lwa4_kin::JointLimits]) -> DrawnLimits {
+        DrawnLimits {
+            lower: limits.iter().map(|l| l.lower).collect(),
+            upper: limits.iter().map(|l| l.upper).collect(),
+            velocity: limits.iter().map(|l| l.velocity).collect(),
+            effort: limits.iter().map(|l| l.effort).collect(),
+        }
+    }
 }
 
 impl RunInfo {

@@ -55,7 +55,7 @@ pub(crate) mod scene;
 use crate::error::{Result, SimError};
 use crate::series::Series;
 
-pub use self::info::{LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
+pub use self::info::{DrawnLimits, LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
 pub use self::mcap::{McapSummary, write_mcap};
 pub(crate) use self::plots::write_plots_until;
 pub use self::plots::{
@@ -110,6 +110,11 @@ pub(crate) fn check(series: &Series, info: &RunInfo) -> Result<Shape> {
     rows("manipulability", series.manipulability.len())?;
     rows("impact_index", series.impact_index.len())?;
     rows("objective", series.objective.len())?;
+    rows("task_scale", series.task_scale.len())?;
+    rows("subtask_scale", series.subtask_scale.len())?;
+    if let Some(v) = series.task_scale.iter().chain(&series.subtask_scale).find(|v| !(0.0..=1.0).contains(*v)) {
+        return Err(SimError::SeriesShape(format!("a limits scale of {v} is outside [0, 1]")));
+    }
     for (what, trace) in [("x", &series.x), ("x_d", &series.x_d), ("e", &series.e)] {
         if !trace.is_empty() && trace.width != 3 {
             return Err(SimError::SeriesShape(format!("`{what}` must be 3 wide, is {}", trace.width)));

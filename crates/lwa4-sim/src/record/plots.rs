@@ -138,11 +138,20 @@ struct Figure {
     lines: Vec<Line>,
     /// Horizontal reference lines (value, label).
     refs: Vec<(f64, String)>,
+    /// Horizontal limit lines in the colour of the curve they bound (value, curve index).
+    bounds: Vec<(f64, usize)>,
 }
 
 impl Figure {
     fn new(title: String, y_desc: impl Into<String>) -> Figure {
-        Figure { title, y_desc: y_desc.into(), lines: Vec::new(), refs: Vec::new() }
+        Figure { title, y_desc: y_desc.into(), lines: Vec::new(), refs: Vec::new(), bounds: Vec::new() }
+    }
+
+    /// Limit lines `lower[j]` and `upper[j]` for curve `j` (the finite ones).
+    fn bound_lines(&mut self, lower: impl IntoIterator<Item = f64>, upper: impl IntoIterator<Item = f64>) {
+        for (j, (lo, hi)) in lower.into_iter().zip(upper).enumerate() {
+            self.bounds.extend([lo, hi].into_iter().filter(|v| v.is_finite()).map(|v| (v, j)));
+        }
     }
 
     fn line(&mut self, label: impl Into<String>, t: &[f64], y: Vec<f64>) {
@@ -203,7 +212,8 @@ impl PlotOptions {
 ///
 /// Files: `tracking_error.png`, `joint_positions.png`, `joint_velocities.png`,
 /// `joint_speed_norm.png`, `torques.png`, `manipulability.png`, `impact_index.png`,
-/// `objective.png`, `subtask_error.png`, `clearance.png` (with obstacles), for a task
+/// `objective.png`, `subtask_error.png`, `clearance.png` (with obstacles),
+/// `limits_scale.png` (with enforced limits, which the joint plots then draw too), for a task
 /// stack `level1_error.png`, `level2_error.png`, … (each part's error norm), and
 /// `snapshots.png` (the arm each second, front, side and top views). A figure whose signal
 /// is not recorded or has no finite value is skipped; an empty series writes nothing.
@@ -321,6 +331,28 @@ pub(crate) fn write_plots_until(
         }
         figures.push((name.to_string(), f));
     }
+
+    // Enforced limits: each joint's limits in its colour on its plots, and the scales of
+    // saturation in the null space over time.
+    if let Some(l) = &info.enforced_limits {
+        let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<_>>();
+        for (name, f) in figures.iter_mut() {
+            match name.as_str() {
+                "joint_positions" => f.bound_lines(l.lower.iter().copied(), l.upper.iter().copied()),
+                "joint_velocities" => f.bound_lines(neg(&l.velocity), l.velocity.iter().copied()),
+                "torques" => f.bound_lines(neg(&l.effort), l.effort.iter().copied()),
+                _ => {}
+            }
+        }
+    }
+    let mut f = Figure::new(format!("Saturation in the null space: scales{suffix}"), "scale (1: in full)");
+    if !series.task_scale.is_empty() {
+        f.line("task s", t, series.task_scale.clone());
+    }
+    if !series.subtask_scale.is_empty() {
+        f.line("subtask s_N", t, series.subtask_scale.clone());
+    }
+    figures.push(("limits_scale".to_string(), f));
 
     let mut f = Figure::new(format!("Link–obstacle clearance{suffix}"), "signed clearance (m)");
     f.trace(t, &series.clearance, 1.0, |j| {
@@ -572,7 +604,7 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
     let (area, legend) = root.split_horizontally(w - legend_w);
     let t_range = range(fig.lines.iter().flat_map(|l| l.t.iter().copied())).unwrap_or((0.0, 1.0));
     let y_values = fig.lines.iter().flat_map(|l| l.y.iter().zip(&l.t).filter(|(_, t)| t.is_finite()).map(|(y, _)| *y));
-    let refs = fig.refs.iter().map(|r| r.0);
+    let refs = fig.refs.iter().map(|r| r.0).chain(fig.bounds.iter().map(|b| b.0));
     let (y0, y1) = range(y_values.chain(refs)).unwrap_or((-1.0, 1.0));
     // Time axis from the first to the last sample, without padding.
     let (t0, t1) = {
@@ -617,6 +649,10 @@ fn draw_time_plot(root: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure) ->
         .draw()?;
     for (value, _) in &fig.refs {
         chart.draw_series(LineSeries::new([(t0, *value), (t1, *value)], BLACK.mix(0.6).stroke_width(1)))?;
+    }
+    for &(value, j) in &fig.bounds {
+        let c = fig.lines.get(j).map_or(BLACK, |l| l.color);
+        chart.draw_series(LineSeries::new([(t0, value), (t1, value)], c.mix(0.7).stroke_width(1)))?;
     }
     for line in &fig.lines {
         for run in finite_runs(&line.t, &line.y, (t0, t1)) {

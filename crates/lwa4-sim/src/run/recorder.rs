@@ -46,8 +46,8 @@ use super::control::LoopController;
 use super::lap;
 use super::levels::StackRecorder;
 use crate::error::Result;
-use crate::metrics::{Metrics, MetricsAccumulator, Sample};
-use crate::record::{LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
+use crate::metrics::{EnforcedLimitsAccumulator, EnforcedSample, Metrics, MetricsAccumulator, Sample};
+use crate::record::{DrawnLimits, LinkPrimitive, LinkSegment, RunInfo, SegmentEnd};
 use crate::scenario::Scenario;
 use crate::series::Series;
 
@@ -68,6 +68,8 @@ pub(super) struct Recorder {
     trajectory: Option<Arc<dyn Trajectory>>,
     /// A task stack's levels and task frames (None: the thesis's controller).
     stack: Option<StackRecorder>,
+    /// What enforcing the limits cost (None: the controller does not enforce them).
+    enforced: Option<EnforcedLimitsAccumulator>,
     /// Direction `u` of `uᵀ J Jᵀ u`.
     u: Vec3,
     /// The recorder's own clearances (when not read from the controller), one per pair.
@@ -190,6 +192,15 @@ impl Recorder {
             Some(c) => Some(StackRecorder::new(robot, c, &mut series, capacity)?),
             None => None,
         };
+        let enforced = thesis.and_then(|c| c.limits()).map(|_| EnforcedLimitsAccumulator::new(n));
+        if enforced.is_some() {
+            for v in [&mut series.task_scale, &mut series.subtask_scale] {
+                v.try_reserve_exact(capacity).map_err(|_| crate::error::SimError::OutOfMemory {
+                    what: format!("the limits scales of {capacity} samples"),
+                    bytes: 16 * capacity as u128,
+                })?;
+            }
+        }
         let joint_names = robot.joint_names();
         let u = match thesis {
             Some(c) => c.config().compatibility_direction,
@@ -208,6 +219,7 @@ impl Recorder {
             objective_label,
             objective_unit,
             impact_direction: Some([u.x, u.y, u.z]),
+            enforced_limits: enforced.as_ref().map(|_| DrawnLimits::of(&limits)),
         };
         Ok(Recorder {
             name: scenario.name.clone(),
@@ -217,6 +229,7 @@ impl Recorder {
             controller_clearances,
             trajectory: loop_controller.tool_reference(),
             stack,
+            enforced,
             u,
             clearance: vec![0.0; pair_labels.len()],
             frame_row: vec![0.0; 7 * (n + 1)],
@@ -244,6 +257,9 @@ impl Recorder {
         self.acc.weigh(h);
         if let Some(s) = self.stack.as_mut() {
             s.weigh(h);
+        }
+        if let Some(e) = self.enforced.as_mut() {
+            e.weigh(h);
         }
     }
 
@@ -313,6 +329,18 @@ impl Recorder {
         if let (Some(rec), Some(c)) = (self.stack.as_mut(), stack) {
             rec.sample(t, c.output());
         }
+        // The limits' enforcement at the controller's last evaluation.
+        let limits = ctrl.thesis().map(|c| c.output()).filter(|_| self.enforced.is_some());
+        if let (Some(acc), Some(o)) = (self.enforced.as_mut(), limits) {
+            acc.sample(&EnforcedSample {
+                task_scale: o.limits.task_scale,
+                subtask_scale: o.limits.subtask_scale,
+                feasible: o.limits.feasible,
+                qdd: o.qdd_ref.as_slice(),
+                lower: o.qdd_bounds.lower.as_slice(),
+                upper: o.qdd_bounds.upper.as_slice(),
+            });
+        }
         let due = t >= self.records as f64 * self.record_interval - self.eps;
         let last = self.duration - t <= self.eps && t > self.last_record_t;
         if due || last {
@@ -328,6 +356,10 @@ impl Recorder {
             s.manipulability.push(manipulability);
             s.impact_index.push(impact_index);
             s.objective.push(objective);
+            if let Some(o) = limits {
+                s.task_scale.push(o.limits.task_scale);
+                s.subtask_scale.push(o.limits.subtask_scale);
+            }
             if let (Some(rec), Some(c)) = (&self.stack, stack) {
                 rec.push(t, c, ws, s);
             }
@@ -365,6 +397,7 @@ impl Recorder {
         if let Some(s) = &self.stack {
             metrics.levels = s.finish();
         }
+        metrics.enforced_limits = self.enforced.as_ref().map(EnforcedLimitsAccumulator::finish);
         (metrics, self.series, self.info)
     }
 }

@@ -22,7 +22,7 @@ pub type MetricFn = fn(&Metrics) -> f64;
 
 /// The metric columns of a sweep table, in order: name and how to read it off a run's
 /// [`Metrics`]. Names are `metrics.json`'s keys, dotted into nested values.
-pub const METRICS: [(&str, MetricFn); 24] = [
+pub const METRICS: [(&str, MetricFn); 27] = [
     ("max_abs_error_m.norm", |m| m.max_abs_error_m.norm),
     ("max_abs_error_m.x", |m| m.max_abs_error_m.x),
     ("max_abs_error_m.y", |m| m.max_abs_error_m.y),
@@ -41,6 +41,10 @@ pub const METRICS: [(&str, MetricFn); 24] = [
     ("limit_violations.position.steps", |m| m.limit_violations.position.steps as f64),
     ("limit_violations.velocity.steps", |m| m.limit_violations.velocity.steps as f64),
     ("limit_violations.effort.steps", |m| m.limit_violations.effort.steps as f64),
+    // Enforced limits only (NaN otherwise): how far and how long the task was scaled.
+    ("enforced_limits.task_scale_min", |m| m.enforced_limits.as_ref().map_or(f64::NAN, |e| e.task_scale_min)),
+    ("enforced_limits.task_scale_mean", |m| m.enforced_limits.as_ref().map_or(f64::NAN, |e| e.task_scale_mean)),
+    ("enforced_limits.task_scaled_time_s", |m| m.enforced_limits.as_ref().map_or(f64::NAN, |e| e.task_scaled_time_s)),
     ("steps", |m| m.steps as f64),
     ("evaluations", |m| m.evaluations as f64),
     ("sim_time_s", |m| m.sim_time_s),
