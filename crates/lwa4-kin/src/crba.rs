@@ -115,11 +115,71 @@ impl Body {
     }
 }
 
+/// [`Body::world`] in column form for AVX: `R I_c` and `(R I_c) Rᵀ` column by column, a
+/// column of three entries per register, the scalars (entries of `I_c`, rows of `R`, `c`)
+/// broadcast. Every entry is the same products summed in the same order as the scalar
+/// form — lane `r` of column `j` of `(R I_c) Rᵀ` is `(R I_c)_r · R_j` left to right — so
+/// the same bits; the lanes below the diagonal (`(R I_c)_j · R_r`, `r > j`, summed
+/// otherwise) are dropped and the upper triangle kept, as there.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+fn world_avx(link: &crate::inertia::Inertia, r: &Mat3, o: &crate::math::Vec3) -> Body {
+    use std::arch::x86_64::*;
+    let (m, com, ic) = (link.mass, &link.com, &link.inertia);
+    // Column k of a 3×3 matrix (column-major storage) in lanes 0..3, lane 3 zero.
+    let col = |a: &Mat3, k: usize| _mm256_set_pd(0.0, a[(2, k)], a[(1, k)], a[(0, k)]);
+    // `a x + b y + c z`, the scalars broadcast, summed left to right.
+    let comb = |a: __m256d, x: f64, b: __m256d, y: f64, c: __m256d, z: f64| {
+        let ax = _mm256_mul_pd(a, _mm256_set1_pd(x));
+        let by = _mm256_mul_pd(b, _mm256_set1_pd(y));
+        let cz = _mm256_mul_pd(c, _mm256_set1_pd(z));
+        _mm256_add_pd(_mm256_add_pd(ax, by), cz)
+    };
+    let lanes = |v: __m256d| {
+        let mut out = [0.0; 4];
+        // SAFETY: `out` holds four f64.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) };
+        out
+    };
+    let (r0, r1, r2) = (col(r, 0), col(r, 1), col(r, 2));
+    // c = o + R c_body; lane r: o_r + (R_r0 c_x + R_r1 c_y) + R_r2 c_z.
+    let cv = _mm256_add_pd(col_vec(o), comb(r0, com.x, r1, com.y, r2, com.z));
+    let c = lanes(cv);
+    // (R I_c)[:, k] = R[:, 0] I_0k + R[:, 1] I_1k + R[:, 2] I_2k.
+    let ri = [0, 1, 2].map(|k| comb(r0, ic[(0, k)], r1, ic[(1, k)], r2, ic[(2, k)]));
+    let nsq = (c[0] * c[0] + c[1] * c[1]) + c[2] * c[2];
+    let mv = _mm256_set1_pd(m);
+    // Column j of (R I_c) Rᵀ + m (|c|² 1 − c cᵀ): lane r is (R I_c)_r · R_j + (δ_rj |c|² − c_r c_j) m.
+    let column = |j: usize, d: __m256d| {
+        let w = comb(ri[0], r[(j, 0)], ri[1], r[(j, 1)], ri[2], r[(j, 2)]);
+        let cc = _mm256_mul_pd(cv, _mm256_set1_pd(c[j]));
+        lanes(_mm256_add_pd(w, _mm256_mul_pd(_mm256_sub_pd(d, cc), mv)))
+    };
+    let w0 = column(0, _mm256_set_pd(0.0, 0.0, 0.0, nsq));
+    let w1 = column(1, _mm256_set_pd(0.0, 0.0, nsq, 0.0));
+    let w2 = column(2, _mm256_set_pd(0.0, nsq, 0.0, 0.0));
+    Body { m, h: [c[0] * m, c[1] * m, c[2] * m], i: [w0[0], w1[0], w2[0], w1[1], w2[1], w2[2]] }
+}
+
+/// A 3-vector in lanes 0..3, lane 3 zero.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+fn col_vec(v: &crate::math::Vec3) -> std::arch::x86_64::__m256d {
+    std::arch::x86_64::_mm256_set_pd(0.0, v.z, v.y, v.x)
+}
+
 /// Fills `ws.inertia` (every body's spatial inertia about the world origin), `ws.composite`
 /// (subtree inertias `I^c_k = I_k + I^c_{k+1}`) and the scratch `ws.crba_f` with
-/// `F_k = I^c_k S_k`, in one pass from the tip to the base.
+/// `F_k = I^c_k S_k`, in one pass from the tip to the base; `world` is [`Body::world`] or
+/// its AVX form.
 #[inline(always)]
-fn composite_pass(robot: &Robot, ws: &mut Workspace) {
+fn composite_pass(
+    robot: &Robot,
+    ws: &mut Workspace,
+    world: impl Fn(&crate::inertia::Inertia, &Mat3, &crate::math::Vec3) -> Body,
+) {
     let n = robot.dof();
     let w = lanes_len(n) + LANES;
     let links = &robot.links[..n];
@@ -128,7 +188,7 @@ fn composite_pass(robot: &Robot, ws: &mut Workspace) {
     let f = &mut ws.crba_f[..6 * w];
     let mut comp = Body { m: 0.0, h: [0.0; 3], i: [0.0; 6] };
     for b in (1..=n).rev() {
-        let body = Body::world(&links[b - 1].inertia_body, &rot[b], &pos[b]);
+        let body = world(&links[b - 1].inertia_body, &rot[b], &pos[b]);
         inertia[b] = body.spatial();
         // I^c_n = I_n; I^c_k = I_k + I^c_{k+1}.
         comp = if b == n { body } else { body.add(&comp) };
@@ -183,7 +243,8 @@ fn mass_rows(robot: &Robot, ws: &mut Workspace) {
 /// `M_rc = S_rᵀ F_max(r,c)`. Bitwise the values of the plain form
 /// `M_rc = motion[r].dot(&composite[c + 1].apply(&motion[c]))` (kept by the unit test),
 /// computed with less work: the symmetric 3×3 parts by their upper triangles, no
-/// intermediate `R I_c` product stored, and each row of `M` a few vector operations.
+/// intermediate `R I_c` product stored (on AVX, `R I_c Rᵀ` a column per register), and
+/// each row of `M` a few vector operations.
 pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<f64> {
     #[cfg(target_arch = "x86_64")]
     {
@@ -193,7 +254,7 @@ pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<
             return &ws.mass;
         }
     }
-    composite_pass(robot, ws);
+    composite_pass(robot, ws, Body::world);
     mass_rows(robot, ws);
     &ws.mass
 }
@@ -203,7 +264,8 @@ pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn crba_avx(robot: &Robot, ws: &mut Workspace) {
-    composite_pass(robot, ws);
+    // (The closure inherits this function's AVX, so calls `world_avx` safely.)
+    composite_pass(robot, ws, |l, r, o| world_avx(l, r, o));
     mass_rows(robot, ws);
 }
 
@@ -283,7 +345,7 @@ mod tests {
                 let want = reference(&robot, &mut ws);
                 let bits = |m: &DMatrix<f64>| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&m), bits(&want), "{} at {q:?}", robot.name());
-                composite_pass(&robot, &mut ws);
+                composite_pass(&robot, &mut ws, Body::world);
                 mass_rows(&robot, &mut ws);
                 assert_eq!(bits(&ws.mass), bits(&want), "{} at {q:?} (portable passes)", robot.name());
             }
