@@ -52,6 +52,46 @@
 //! inertias `R I_c Rᵀ + m(|c|² 1 − c cᵀ)` (≈ 125 flops each, kept in their old order for
 //! the bits) — a structure-of-arrays pass over four bodies at a time is what is left to win
 //! the 0.6.
+//!
+//! Issue 15, third round (2026-12-21): the world inertias in column form on AVX
+//! (`crba::world_avx`: a column of `R I_c Rᵀ` per register, the same products in the same
+//! order, so bitwise the scalar form). Side by side as above — `benches/side_by_side.rs`'s
+//! loop built against `lwa4-kin` alone (bench profile settings), lwa4 before and after this
+//! change, and Pinocchio 4.1 (`-O3 -march=native`, clock switched to the thread's CPU
+//! time) — interleaved Pinocchio, before, after, LWA4 then Panda, twice, 21:10–21:21 UTC,
+//! load average 9.4–11.6 (other sessions compiling on both cores), thread CPU time;
+//! medians of the two rounds, ns (forward dynamics: ours with forward kinematics, by ABA;
+//! Pinocchio's `aba`, which includes them):
+//!
+//! | call | LWA4 before | LWA4 now | Pinocchio | ratio | Panda before | Panda now | Pinocchio | ratio |
+//! |---|---|---|---|---|---|---|---|---|
+//! | forward_kinematics | 145 | 148 | 395 | **0.38** | 145 | 145 | 313 | **0.46** |
+//! | tool_jacobian | 179 | 188 | 568 | **0.33** | 178 | 177 | 472 | **0.38** |
+//! | rnea | 462 | 464 | 1227 | **0.38** | 457 | 456 | 1087 | **0.42** |
+//! | bias (`nonLinearEffects`) | 441 | 435 | 1174 | **0.37** | 439 | 431 | 1133 | **0.38** |
+//! | gravity | 216 | 219 | 707 | **0.31** | 214 | 213 | 675 | **0.32** |
+//! | crba | 387 | 361 | 720 | **0.50** | 367 | 342 | 623 | **0.55** |
+//! | forward_dynamics (ABA) | 686 | 688 | 2714 | **0.25** | 700 | 708 | 2519 | **0.28** |
+//!
+//! Only crba changed; the other columns are the same code, so their before/after spread
+//! (up to 5 %) is the noise. crba alone, before and after alternated four more times
+//! (21:16–21:18, same load): LWA4 medians 391 → 369 ns, Panda 380 → 371 ns. Read the
+//! ratios with what the neighbours do: against the LWA4 run of 2026-12-15 above (a load
+//! of 15–20 too), Pinocchio's times are 1.4–1.8× those of that day (crba 424 → 720 ns) and
+//! ours 1.2–1.3× (crba 298 → 361 ns), so the same code gives very different ratios on
+//! different days of this shared VM; crba's 0.70/0.80 there is the one still to beat.
+//!
+//! Where crba's instructions go (callgrind, per call on the LWA4, after): 4 250 in all —
+//! forward kinematics 1 274, the argument and result checks about 300, the mass-matrix
+//! passes (`crba_avx`) 2 677, of which the stores of the public `ws.inertia` and
+//! `ws.composite` (full 3×3 matrices) 210, the `I^c_k S_k` scratch 196 and the scatter of
+//! `M`'s entries into both triangles about 340; the rest the seven world inertias, the
+//! composites and `I^c_k S_k`. Tried and not kept, by the same count: leaving out the
+//! `ws.inertia`/`ws.composite` stores (−42 only), each column of `M` formed inside the
+//! composite pass with contiguous stores and the lower triangle mirrored afterwards
+//! (+330), the row pass storing contiguously and mirroring (+190). (The count before this
+//! change is not available: valgrind 3.19 stops at an AVX move LLVM emitted in the old
+//! `crba_avx`.)
 
 mod common;
 

@@ -81,6 +81,12 @@
 //! ns, LWA4 / Panda: forward_kinematics 189–205 → 156–162 / 199–247 → 159–172,
 //! tool_jacobian 234–265 → 188–194 / 242–260 → 190–271, crba 485–631 → 426–427 /
 //! 483–503 → 406–412.
+//!
+//! Third round (2026-12-21, 21:10–21:21 UTC, load 9.4–11.6, interleaved with Pinocchio
+//! twice, thread CPU time, medians; every call side by side in `benches/dynamics.rs`'s
+//! header): forward_kinematics 148 ns against Pinocchio's 395 (**0.38**) on the LWA4, 145
+//! against 313 (**0.46**) on the Panda; tool_jacobian 188 / 568 (**0.33**), 177 / 472
+//! (**0.38**).
 
 mod common;
 
