@@ -34,10 +34,30 @@ pub const MAX_BUFFER_BYTES: usize = 8 << 30;
 
 /// A zeroed buffer of `len` floats (`None`: the size overflowed), or `MemoryError`
 /// naming `what` and the size when it is above [`MAX_BUFFER_BYTES`] or cannot be had.
+///
+/// The memory comes zeroed from the allocator (`calloc`: for a large buffer, pages the
+/// system zeroes when they are first touched), not by a serial pass over it: a batch's
+/// output is then first written by the parallel, interruptible rows, and a 1-GB output
+/// costs no second of zero-filling before Ctrl-C can stop the call.
 pub fn zeros(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
-    let mut v = reserve(len, what)?;
-    v.resize(v.capacity(), 0.0);
-    Ok(v)
+    let bytes = check_size(len, what)?;
+    let len = bytes / 8;
+    if len == 0 {
+        return Ok(Vec::new());
+    }
+    let layout = std::alloc::Layout::array::<f64>(len)
+        .map_err(|_| PyMemoryError::new_err(format!("{what} is too large to address")))?;
+    // SAFETY: `layout` has a non-zero size; a null pointer (refused) is an error, not
+    // dereferenced; a non-null one is `len` zeroed, properly aligned f64s (0.0 is all zero
+    // bits) from the global allocator with exactly this layout, which is what
+    // `Vec::from_raw_parts` needs to own and later free it.
+    unsafe {
+        let ptr = std::alloc::alloc_zeroed(layout).cast::<f64>();
+        if ptr.is_null() {
+            return Err(PyMemoryError::new_err(format!("{what}: cannot allocate {bytes} bytes")));
+        }
+        Ok(Vec::from_raw_parts(ptr, len, len))
+    }
 }
 
 /// `MemoryError` naming `what` when `len` floats (`None`: the size overflowed) are more
