@@ -81,6 +81,17 @@
 //! ours 1.2–1.3× (crba 298 → 361 ns), so the same code gives very different ratios on
 //! different days of this shared VM; crba's 0.70/0.80 there is the one still to beat.
 //!
+//! Confirmed with the bench binary itself (`cargo bench --bench side_by_side`, the whole
+//! workspace's bench build) once more, 21:36–21:37 UTC, load average 2.8–4.0, thread CPU
+//! time, Pinocchio run before and after: LWA4 / Panda, ns, ours against Pinocchio's —
+//! forward_kinematics 148 / 360–361 (0.41), 143 / 312 (0.46); tool_jacobian 184 / 526
+//! (0.35), 177 / 464 (0.38); rnea 448 / 1191 (0.38), 450 / 1068 (0.42); bias 430 / 1160
+//! (0.37), 428 / 1126 (0.38); gravity 222 / 674 (0.33), 210 / 670 (0.31); crba 336 /
+//! 658–676 (0.50–0.51), 342 / 627 (0.55); forward_dynamics 676 / 2578–2599 (0.26), 686 /
+//! 2456 (0.28). Pinocchio's crba stayed at 658–676 ns at this lighter load, so its 424 ns
+//! of 2026-12-15 is not load alone (that day's VM, or build, differed); criterion's `crba`
+//! here (`--warm-up-time 1 --measurement-time 3`, thread CPU): 358–406 ns, estimate 380.
+//!
 //! Where crba's instructions go (callgrind, per call on the LWA4, after): 4 250 in all —
 //! forward kinematics 1 274, the argument and result checks about 300, the mass-matrix
 //! passes (`crba_avx`) 2 677, of which the stores of the public `ws.inertia` and
