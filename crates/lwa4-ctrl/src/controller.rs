@@ -36,7 +36,10 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CtrlError, Result, check_finite, check_result, check_vec};
-use crate::limits::{AccelerationBounds, EnforcedLimits, Sns, SnsReport, acceleration_bounds};
+use crate::limits::{
+    AccelerationBounds, EnforcedLimits, Sns, SnsReport, TorqueBounds, acceleration_bounds, has_torque_limits,
+    torque_bounds,
+};
 use crate::main_task::{task_acceleration, task_command};
 use crate::objective::{Objective, ObjectiveState};
 use crate::obstacle::{ObstacleScene, Sphere};
@@ -190,6 +193,9 @@ pub struct StepOutput {
     /// The box on `q̈` of the enforced limits at this step ([`crate::limits::bounds`];
     /// `±∞` when limits are not enforced).
     pub qdd_bounds: AccelerationBounds,
+    /// The bounds the enforced effort limits put on `M q̈_ref` (B4 of
+    /// [`crate::limits::bounds`]; `±∞` when limits, or effort limits, are not enforced).
+    pub torque_bounds: TorqueBounds,
     /// What saturation in the null space did ([`crate::limits::sns`]; nothing scaled or
     /// saturated when limits are not enforced or the command was inside the box).
     pub limits: SnsReport,
@@ -223,6 +229,7 @@ impl StepOutput {
             clearance: vec![f64::INFINITY; pairs],
             min_clearance: f64::INFINITY,
             qdd_bounds: AccelerationBounds::new(n),
+            torque_bounds: TorqueBounds::new(n),
             limits: SnsReport::UNCONSTRAINED,
         }
     }
@@ -259,6 +266,8 @@ pub struct Controller {
 #[derive(Debug, Clone)]
 struct LimitState {
     limits: EnforcedLimits,
+    /// Some effort limit is finite: SNS includes the torque rows (B4).
+    torque: bool,
     sns: Sns,
 }
 
@@ -331,8 +340,10 @@ impl Controller {
                 probe.set_limits(c, *jl)?;
             }
         }
-        self.limits = limits.map(|limits| LimitState { limits, sns: Sns::new(n) });
+        self.limits =
+            limits.map(|limits| LimitState { torque: has_torque_limits(&limits.limits), limits, sns: Sns::new(n) });
         self.out.qdd_bounds = AccelerationBounds::new(n);
+        self.out.torque_bounds = TorqueBounds::new(n);
         self.out.limits = SnsReport::UNCONSTRAINED;
         Ok(())
     }
@@ -480,15 +491,6 @@ impl Controller {
         }
         out.qdd_ref += &out.theta_n_ddot;
 
-        // Limits (docs/design.md §13): the box on q̈ (B1–B3), then SNS (S1–S2) keeps
-        // q̈_ref inside it; q̈_ref is untouched when it already is.
-        if let Some(ls) = self.limits.as_mut() {
-            let l = &ls.limits;
-            acceleration_bounds(&l.limits, l.horizon, l.margin, q, qd, &mut out.qdd_bounds);
-            out.limits =
-                ls.sns.solve(&ws.jacobian, &cmd.accel, &out.theta_n_ddot, &out.qdd_bounds, &cfg.pinv, &mut out.qdd_ref);
-        }
-
         // Clearances (monitor, else the objective's scene, already updated).
         let scene = match self.monitor.as_mut() {
             Some(m) => {
@@ -504,7 +506,7 @@ impl Controller {
             out.min_clearance = s.min_clearance();
         }
 
-        // Dynamics: τ = M q̈_ref + N_c (eq. 5.9).
+        // Dynamics: M and N_c (τ = M q̈_ref + N_c, eq. 5.9, once q̈_ref is final below).
         lwa4_kin::crba_from_state(robot, ws);
         match cfg.model {
             BiasModel::Gravity => {
@@ -516,6 +518,29 @@ impl Controller {
                 out.tau.copy_from(&ws.tau);
             }
         }
+
+        // Limits (docs/design.md §13): the box on q̈ (B1–B3) and the torque rows (B4), then
+        // SNS (S0–S2) keeps q̈_ref inside them; q̈_ref is untouched when it already is.
+        if let Some(ls) = self.limits.as_mut() {
+            let l = &ls.limits;
+            acceleration_bounds(&l.limits, l.horizon, l.margin, q, qd, &mut out.qdd_bounds);
+            out.limits = if ls.torque {
+                torque_bounds(&l.limits, l.margin, out.tau.as_slice(), &mut out.torque_bounds);
+                ls.sns.solve_with_torque(
+                    &ws.jacobian,
+                    &cmd.accel,
+                    &out.theta_n_ddot,
+                    &out.qdd_bounds,
+                    &ws.mass,
+                    &out.torque_bounds,
+                    &cfg.pinv,
+                    &mut out.qdd_ref,
+                )
+            } else {
+                ls.sns.solve(&ws.jacobian, &cmd.accel, &out.theta_n_ddot, &out.qdd_bounds, &cfg.pinv, &mut out.qdd_ref)
+            };
+        }
+
         out.tau.gemv(1.0, &ws.mass, &out.qdd_ref, 1.0);
         // One pass over the result (the API boundary): finite q, q̇ so large that a product
         // overflowed give NonFiniteResult, not an inf torque.

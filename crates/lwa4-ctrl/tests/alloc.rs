@@ -210,11 +210,13 @@ fn limited_step_allocates_nothing() {
     let robot = Robot::lwa4();
     let traj = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
     let mut limits = lwa4_ctrl::EnforcedLimits::of(&robot);
-    for l in &mut limits.limits {
+    // Derated efforts too (B4): joint 2 just above its gravity load, so torque rows saturate.
+    for (l, e) in limits.limits.iter_mut().zip([20.0, 16.0, 6.0, 8.0, 2.0, 1.0, 0.5]) {
         l.velocity = 0.3;
         l.acceleration = 2.0;
+        l.effort = e;
     }
-    let (mut saturated, mut scaled_task, mut scaled_subtask) = (0, 0, 0);
+    let (mut saturated, mut scaled_task, mut scaled_subtask, mut torques) = (0, 0, 0, 0);
     for (name, obj) in objectives() {
         for pol in [PinvPolicy::Exact, PinvPolicy::damped()] {
             let cfg = ControllerConfig { pinv: pol, model: BiasModel::Full, ..ControllerConfig::thesis(7) };
@@ -238,8 +240,10 @@ fn limited_step_allocates_nothing() {
             saturated += reports.iter().filter(|r| r.saturated > 0).count();
             scaled_task += reports.iter().filter(|r| r.task_scale < 1.0).count();
             scaled_subtask += reports.iter().filter(|r| r.subtask_scale < 1.0 && r.task_scale == 1.0).count();
+            torques += reports.iter().filter(|r| r.saturated_torques > 0).count();
         }
     }
+    assert!(torques > 0, "no torque row saturated");
     // Every constrained step runs the subtask stage first (S1), so a task-scaled step has run
     // both stages.
     assert!(saturated > 0 && scaled_task > 0 && scaled_task < 4000, "{saturated} {scaled_task} {scaled_subtask}");

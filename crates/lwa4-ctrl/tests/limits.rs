@@ -6,7 +6,9 @@ mod common;
 use std::sync::Arc;
 
 use common::Rng;
-use lwa4_ctrl::limits::{AccelerationBounds, DEFAULT_LIMITS_MARGIN, Sns, SnsReport, acceleration_bounds};
+use lwa4_ctrl::limits::{
+    AccelerationBounds, DEFAULT_LIMITS_MARGIN, Sns, SnsReport, TorqueBounds, acceleration_bounds, torque_bounds,
+};
 use lwa4_ctrl::{
     BiasModel, Controller, ControllerConfig, CtrlError, EnforcedLimits, LimitsMode, LimitsSpec, PinvPolicy,
     ReferenceTrajectory, Singularity, names,
@@ -114,6 +116,10 @@ impl Case {
 
     fn jacobian(&mut self, q: &[f64]) -> lwa4_kin::math::Jacobian {
         lwa4_kin::tool_jacobian(&self.robot, &mut self.ws, q).unwrap().clone()
+    }
+
+    fn mass(&mut self, q: &[f64]) -> nalgebra::DMatrix<f64> {
+        lwa4_kin::crba(&self.robot, &mut self.ws, q).unwrap().clone()
     }
 }
 
@@ -232,6 +238,177 @@ fn sns_keeps_a_feasible_task() {
     }
     eprintln!("feasible tasks kept in full: {} of {total}", total - missed);
     assert!(missed * 50 <= total, "SNS kept only {} of {total} feasible tasks", total - missed);
+}
+
+/// Torque rows `t_lo ≤ M q̈ ≤ t_hi` around `center` (N·m), half-widths up to `width`.
+fn random_torque(rng: &mut Rng, center: &DVector<f64>, width: f64) -> TorqueBounds {
+    let mut t = TorqueBounds::new(7);
+    for i in 0..7 {
+        t.lower[i] = center[i] - rng.uniform(0.0, width);
+        t.upper[i] = center[i] + rng.uniform(0.0, width);
+    }
+    t
+}
+
+/// How far `x` lies outside `[lo, hi]`, relative to the bounds' size.
+fn excess_rel(x: f64, lo: f64, hi: f64) -> f64 {
+    (x - hi).max(lo - x).max(0.0) / (1.0 + lo.abs().max(hi.abs()))
+}
+
+/// SNS over the joint box and the torque rows (S0, C = [I; M]) at random configurations,
+/// boxes, torque bounds and subtasks: the command is inside the box exactly and satisfies
+/// every torque row to 1e-9 relative; inside already, it is returned bitwise; kept or
+/// scaled, `J q̈ = s a` with the scale reported in `[0, 1]`; torque rows get saturated.
+#[test]
+fn sns_with_torque_rows_at_random_states() {
+    let mut case = Case::new();
+    let mut rng = Rng::new(12);
+    let mut sns = Sns::new(7);
+    let (mut inside, mut kept, mut scaled, mut infeasible, mut torque_sat) = (0, 0, 0, 0, 0);
+    for k in 0..4000 {
+        let q = rng.config(7);
+        let j = case.jacobian(&q);
+        let m = case.mass(&q);
+        let width = [20.0, 5.0, 2.0, 0.5][k % 4];
+        let bounds = random_box(&mut rng, &DVector::zeros(7), width);
+        // Torque bounds around M·0 (as at rest with N_c inside the effort), from loose to
+        // tighter than the box.
+        let t_width = [1e3, 50.0, 5.0, 0.3][(k / 4) % 4];
+        let torque = random_torque(&mut rng, &DVector::zeros(7), t_width);
+        let (a, b) = if k % 2 == 1 {
+            let star: Vec<f64> = (0..7).map(|i| rng.uniform(bounds.lower[i], bounds.upper[i])).collect();
+            (j_mul(&j, &star), DVector::from_vec(rng.vec(7, -3.0 * width, 3.0 * width)))
+        } else {
+            (rng.vec3(-5.0, 5.0), DVector::from_vec(rng.vec(7, -3.0, 3.0)))
+        };
+        let q0 = unconstrained(&j, &a, &b);
+        let mut qdd = q0.clone();
+        let r = sns.solve_with_torque(&j, &a, &b, &bounds, &m, &torque, &PinvPolicy::Exact, &mut qdd);
+        let mq = &m * &qdd;
+        let worst_tau = (0..7).map(|i| excess_rel(mq[i], torque.lower[i], torque.upper[i])).fold(0.0, f64::max);
+        assert!(worst_tau <= 1e-9, "case {k}: a torque row is {worst_tau:e} outside ({r:?})");
+        let m_q0 = &m * &q0;
+        if bounds.contains(q0.as_slice()) && torque.contains(m_q0.as_slice()) {
+            assert_eq!(r, SnsReport::UNCONSTRAINED);
+            assert!(qdd.iter().zip(q0.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "case {k}: not bitwise");
+            inside += 1;
+            continue;
+        }
+        if !r.feasible {
+            infeasible += 1;
+            continue;
+        }
+        assert!(bounds.contains(qdd.as_slice()), "case {k}: outside the box");
+        assert!((0.0..=1.0).contains(&r.task_scale) && (0.0..=1.0).contains(&r.subtask_scale));
+        assert!(r.saturated_torques <= r.saturated);
+        // J P may be ill-conditioned up to σ_min/σ_max = 10⁻⁴ (RANK_RCOND) with general rows,
+        // which costs up to 8 digits in Ω: 1e-8 relative.
+        let tol = 1e-8 * (1.0 + a.norm() + qdd.norm());
+        let jq = j_mul(&j, qdd.as_slice());
+        assert!((jq - r.task_scale * a).norm() < tol, "case {k}: J q̈ − s a = {:e}", (jq - r.task_scale * a).norm());
+        torque_sat += usize::from(r.saturated_torques > 0);
+        if r.task_scale == 1.0 {
+            kept += 1;
+        } else {
+            scaled += 1;
+        }
+    }
+    eprintln!(
+        "inside {inside}, kept {kept}, task scaled {scaled}, infeasible {infeasible}, torque rows saturated {torque_sat}"
+    );
+    assert!(inside > 50 && kept > 100 && scaled > 100 && torque_sat > 100, "every branch runs");
+}
+
+/// With torque rows, when a command inside the box and the torque rows meets the task
+/// (`a = J q̈*`), SNS keeps the task in full (`s = 1`, the task error unchanged: `J q̈ = a`)
+/// in all but a bounded, reported share of cases (its greedy saturation order).
+#[test]
+fn sns_with_torque_rows_keeps_a_feasible_task() {
+    let mut case = Case::new();
+    let mut rng = Rng::new(13);
+    let mut sns = Sns::new(7);
+    let (mut total, mut missed, mut torque_sat) = (0, 0, 0);
+    for k in 0..4000 {
+        let q = rng.config(7);
+        let j = case.jacobian(&q);
+        let m = case.mass(&q);
+        let width = [5.0, 2.0, 1.0, 0.5][k % 4];
+        let bounds = random_box(&mut rng, &DVector::zeros(7), width);
+        let star = DVector::from_iterator(7, (0..7).map(|i| rng.uniform(bounds.lower[i], bounds.upper[i])));
+        // Torque rows that q̈* satisfies, some of them tight around it.
+        let torque = random_torque(&mut rng, &(&m * &star), [5.0, 1.0, 0.2][k % 3]);
+        let a = j_mul(&j, star.as_slice());
+        let b = DVector::from_vec(rng.vec(7, -10.0, 10.0));
+        let mut qdd = unconstrained(&j, &a, &b);
+        let r = sns.solve_with_torque(&j, &a, &b, &bounds, &m, &torque, &PinvPolicy::Exact, &mut qdd);
+        total += 1;
+        torque_sat += usize::from(r.saturated_torques > 0);
+        if r.task_scale < 1.0 {
+            missed += 1;
+            continue;
+        }
+        assert!(r.feasible);
+        assert!((j_mul(&j, qdd.as_slice()) - a).norm() < 1e-9 * (1.0 + a.norm()), "case {k}");
+    }
+    eprintln!("feasible tasks kept in full: {} of {total} (torque rows saturated in {torque_sat})", total - missed);
+    assert!(torque_sat > 100, "the torque rows bind");
+    assert!(missed * 20 <= total, "SNS kept only {} of {total} feasible tasks", total - missed);
+}
+
+/// (B4): `τ = M q̈ + N_c ∈ [−(1−ε)τ̄, (1−ε)τ̄]` is `M q̈ ∈ [lower, upper]`; infinite efforts
+/// give infinite rows.
+#[test]
+fn torque_bounds_are_the_effort_limits_shifted_by_n_c() {
+    let mut lim = vec![JointLimits { effort: 10.0, ..JointLimits::UNLIMITED }; 2];
+    lim[1].effort = f64::INFINITY;
+    let mut t = TorqueBounds::new(2);
+    torque_bounds(&lim, 0.1, &[3.0, 1.0], &mut t);
+    assert_eq!((t.lower[0], t.upper[0]), (-12.0, 6.0));
+    assert_eq!((t.lower[1], t.upper[1]), (f64::NEG_INFINITY, f64::INFINITY));
+}
+
+/// The controller on a derated arm (effort limits well below what the path asks): every
+/// commanded τ is within the derated effort (1e-9 relative) and its q̈_ref inside the box,
+/// torque rows are saturated, and where nothing binds τ is bitwise the unlimited one's.
+#[test]
+fn controller_keeps_the_torque_of_a_derated_arm() {
+    let robot = Robot::lwa4();
+    let mut free = controller(None);
+    let mut lim = EnforcedLimits::of(&robot);
+    // Enough for gravity at the path's start (about 14 N·m on joint 2), little more.
+    let derate = [20.0, 25.0, 6.0, 8.0, 2.0, 1.0, 0.5];
+    for (l, e) in lim.limits.iter_mut().zip(derate) {
+        l.effort = e;
+    }
+    let mut limited = controller(Some(lim.clone()));
+    let mut rng = Rng::new(21);
+    let (mut same, mut torque_sat, mut infeasible) = (0, 0, 0);
+    for k in 0..2000 {
+        // A quarter at the path's start (nothing binds), the rest anywhere near it.
+        let near = k % 4 == 0;
+        let spread = if near { 1e-4 } else { 0.3 };
+        let q: Vec<f64> = LWA4_Q0.iter().map(|q| q + rng.uniform(-spread, spread)).collect();
+        let s = [1e-4, 0.01, 0.1, 0.3][k % 4];
+        let qd: Vec<f64> = lim.limits.iter().map(|l| rng.uniform(-l.velocity, l.velocity) * s).collect();
+        let t = if near { 0.0 } else { rng.uniform(0.0, 20.0) };
+        let f = free.step(t, &q, &qd).unwrap().clone();
+        let o = limited.step(t, &q, &qd).unwrap();
+        for (i, l) in lim.limits.iter().enumerate() {
+            assert!(o.tau[i].abs() <= l.effort * (1.0 + 1e-9), "case {k}: |τ_{i}| = {} > {}", o.tau[i].abs(), l.effort);
+        }
+        if !o.limits.feasible {
+            infeasible += 1;
+            continue;
+        }
+        assert!(o.qdd_bounds.contains(o.qdd_ref.as_slice()), "case {k}");
+        torque_sat += usize::from(o.limits.saturated_torques > 0);
+        if o.limits == SnsReport::UNCONSTRAINED {
+            assert!(o.tau.iter().zip(f.tau.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "case {k}");
+            same += 1;
+        }
+    }
+    eprintln!("derated: {same} unchanged, torque rows saturated in {torque_sat}, infeasible {infeasible}");
+    assert!(same > 10 && torque_sat > 100, "{same} unchanged, {torque_sat} torque-saturated");
 }
 
 fn controller(limits: Option<EnforcedLimits>) -> Controller {

@@ -125,3 +125,52 @@ pub fn acceleration_bounds(lim: &[JointLimits], h: f64, eps: f64, q: &[f64], qd:
         out.upper[i] = up;
     }
 }
+
+/// The bounds the effort limits put on `M q̈` (length n each): see [`torque_bounds`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueBounds {
+    /// `−(1 − ε) τ̄ − N_c`, N·m.
+    pub lower: DVector<f64>,
+    /// `(1 − ε) τ̄ − N_c`, N·m.
+    pub upper: DVector<f64>,
+}
+
+impl TorqueBounds {
+    /// Unbounded, for `n` joints.
+    pub fn new(n: usize) -> TorqueBounds {
+        TorqueBounds {
+            lower: DVector::from_element(n, f64::NEG_INFINITY),
+            upper: DVector::from_element(n, f64::INFINITY),
+        }
+    }
+
+    /// True when `lower[i] ≤ x[i] ≤ upper[i]` for every joint (`x = M q̈`).
+    pub fn contains(&self, x: &[f64]) -> bool {
+        x.iter().zip(self.lower.iter().zip(self.upper.iter())).all(|(x, (l, u))| *l <= *x && *x <= *u)
+    }
+}
+
+/// True when some joint of `lim` has a finite effort limit (so the torque rows of SNS are
+/// worth their cost).
+pub fn has_torque_limits(lim: &[JointLimits]) -> bool {
+    lim.iter().any(|l| l.effort.is_finite())
+}
+
+/// The torque limits as rows on `q̈`: with the controller's law `τ = M q̈ + N_c` (eq. 5.9)
+/// and effort limits `τ̄`,
+///
+/// ```text
+/// −(1 − ε) τ̄ − N_c ≤ M q̈ ≤ (1 − ε) τ̄ − N_c                                         (B4)
+/// ```
+///
+/// `ε` the same relative margin as the position and speed limits', so rounding in
+/// `M q̈ + N_c` cannot carry the applied torque past `τ̄`. `n_c` is the controller's `N_c`
+/// (gravity, or `C q̇ + G` with the full model) — the torque is the controller's output, so
+/// the rows bound exactly what is applied, whichever model it uses. Allocation-free.
+pub fn torque_bounds(lim: &[JointLimits], eps: f64, n_c: &[f64], out: &mut TorqueBounds) {
+    for (i, l) in lim.iter().enumerate() {
+        let t = (1.0 - eps) * l.effort;
+        out.lower[i] = -t - n_c[i];
+        out.upper[i] = t - n_c[i];
+    }
+}

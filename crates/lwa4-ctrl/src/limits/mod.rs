@@ -39,7 +39,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{CtrlError, Result};
 use crate::spec::GainValue;
 
-pub use bounds::{AccelerationBounds, DEFAULT_LIMITS_HORIZON, DEFAULT_LIMITS_MARGIN, acceleration_bounds};
+pub use bounds::{
+    AccelerationBounds, DEFAULT_LIMITS_HORIZON, DEFAULT_LIMITS_MARGIN, TorqueBounds, acceleration_bounds,
+    has_torque_limits, torque_bounds,
+};
 pub use sns::{Sns, SnsReport};
 
 /// What the limits do. Its names (`"measure"`, `"enforce"`) are its serde names, read and
