@@ -22,8 +22,8 @@
 use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 use lwa4_ctrl::{
-    ConstantTarget, Controller, ControllerSpec, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, SceneSpec,
-    Setpoint, StepOutput, Trajectory,
+    ConstantTarget, Controller, ControllerSpec, LimitsMode, LimitsSpec, Path, PathSegment, ReferenceTrajectory,
+    SampledTrajectory, SceneSpec, Setpoint, StepOutput, Trajectory,
 };
 use lwa4_kin::math::Vec3;
 use numpy::{PyArray1, PyArrayDyn};
@@ -384,6 +384,10 @@ impl PySampledTrajectory {
 ///
 /// ``damping=`` is the old name of ``max_damping=`` (deprecated: a ``DeprecationWarning``).
 ///
+/// ``limits=``: ``None`` or ``"measure"`` (the thesis's controller) or ``"enforce"``: the
+/// robot's joint limits (position, velocity, acceleration, effort; derate them with
+/// ``Robot.set_limits``) are enforced by saturation in the null space (docs/design.md §13).
+///
 /// ``step(t, q, qd)`` returns ``(tau, diag)``; ``torque(t, q, qd)`` only ``tau``.
 ///
 /// >>> import lwa4, numpy as np
@@ -464,6 +468,15 @@ fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDi
     d.set_item(intern!(py, "damping"), o.damping)?;
     d.set_item(intern!(py, "clearance"), v(&o.clearance))?;
     d.set_item(intern!(py, "min_clearance"), o.min_clearance)?;
+    d.set_item(intern!(py, "qdd_lower"), v(o.qdd_bounds.lower.as_slice()))?;
+    d.set_item(intern!(py, "qdd_upper"), v(o.qdd_bounds.upper.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_lower"), v(o.torque_bounds.lower.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_upper"), v(o.torque_bounds.upper.as_slice()))?;
+    d.set_item(intern!(py, "task_scale"), o.limits.task_scale)?;
+    d.set_item(intern!(py, "subtask_scale"), o.limits.subtask_scale)?;
+    d.set_item(intern!(py, "saturated"), o.limits.saturated)?;
+    d.set_item(intern!(py, "saturated_torques"), o.limits.saturated_torques)?;
+    d.set_item(intern!(py, "limits_feasible"), o.limits.feasible)?;
     Ok(d)
 }
 
@@ -473,7 +486,7 @@ impl PyController {
     #[pyo3(signature = (
         robot, trajectory, kp=None, kv=None, kn=None, objective=None, model=None, pinv=None,
         threshold=None, max_damping=None, compatibility_direction=None, clearance=None, clearance_link_radius=0.0,
-        *, damping=None
+        *, damping=None, limits=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -492,6 +505,7 @@ impl PyController {
         clearance: Option<&Bound<'_, PyAny>>,
         clearance_link_radius: f64,
         damping: Option<f64>,
+        limits: Option<&str>,
     ) -> PyResult<Self> {
         let robot = class_arg::<PyRobot>(robot, "robot", "Robot")?;
         let trajectory = class_arg::<PyTrajectory>(trajectory, "trajectory", "Trajectory")?;
@@ -533,6 +547,9 @@ impl PyController {
             let spheres = list_of(list, "clearance", "Sphere", false, |s: &Bound<'_, PySphere>| s.get().spec.clone())?;
             spec.clearance = Some(SceneSpec { spheres, link_radius: clearance_link_radius });
         }
+        if let Some(m) = limits {
+            spec.limits = Some(LimitsSpec { mode: enum_arg("limits", m)?, ..LimitsSpec::enforce() });
+        }
         let r = robot.model();
         let c = spec.build_tracking(&r, Arc::clone(&trajectory.inner)).map_err(ctrl_err)?;
         Ok(PyController { dof: r.dof(), template: Mutex::new(c.clone()), state: Mutex::new(c), spec })
@@ -544,7 +561,11 @@ impl PyController {
     /// ``e_dot`` (3,); ``qdd_ref``, ``g``, ``g_dot``, ``e_n_dot``, ``theta_n_dot``,
     /// ``theta_n_ddot`` (n,); ``objective`` (NaN where undefined), ``manipulability``,
     /// ``det_jjt``, ``compatibility``, ``sigma_min``, ``damping`` (floats); ``clearance``
-    /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles).
+    /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles); with limits enforced,
+    /// the bounds of the step, ``qdd_lower ≤ qdd_ref ≤ qdd_upper`` and ``mqdd_lower ≤ M
+    /// qdd_ref ≤ mqdd_upper`` (n,) (``±inf`` otherwise), and what SNS did: ``task_scale``,
+    /// ``subtask_scale`` (floats in [0, 1]), ``saturated``, ``saturated_torques`` (ints),
+    /// ``limits_feasible`` (bool).
     // Deliberate repetition (`step`, `torque`): pyo3 needs one method per Python name with
     // its own signature and docstring; their body is `step_then`.
     fn step<'py>(
@@ -637,6 +658,12 @@ impl PyController {
     #[getter]
     fn model(&self) -> String {
         enum_name(&self.spec.model)
+    }
+
+    /// ``"measure"`` or ``"enforce"`` (``controller.limits.mode``).
+    #[getter]
+    fn limits(&self) -> String {
+        enum_name(&self.spec.limits.as_ref().map_or(LimitsMode::Measure, |l| l.mode))
     }
 
     /// ``"exact"``, ``"damped"`` or ``"svd"``.

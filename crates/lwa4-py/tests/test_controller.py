@@ -46,6 +46,15 @@ STEP_FIELDS = {
     "damping",
     "clearance",
     "min_clearance",
+    "qdd_lower",
+    "qdd_upper",
+    "mqdd_lower",
+    "mqdd_upper",
+    "task_scale",
+    "subtask_scale",
+    "saturated",
+    "saturated_torques",
+    "limits_feasible",
 }
 
 

@@ -71,7 +71,8 @@ def _finite_everywhere(x, path: str = "result"):
                 return p
     if isinstance(x, dict):
         for k, v in x.items():
-            if k in ("objective", "min_clearance"):  # documented NaN / inf
+            # documented NaN / inf (the limits' bounds are ±inf when not enforced)
+            if k in ("objective", "min_clearance", "qdd_lower", "qdd_upper", "mqdd_lower", "mqdd_upper"):
                 continue
             p = _finite_everywhere(v, f"{path}[{k!r}]")
             if p:
