@@ -41,10 +41,10 @@
 //!    so `J q̈ = s a`: the task acceleration is shortened along its own direction.
 //! 4. If that too fails (a state outside its limits, where even `q̈ = 0` is not in the
 //!    box, or one the torque limits cannot brake in time), the command is infeasible
-//!    (`s = s_N = 0`): `q̈₀` clipped to the box, then shrunk towards 0 (`q̈ ← λ q̈`, the
-//!    largest `λ ∈ [0, 1]`) until the torque rows hold — torque first, since the drives
-//!    saturate anyway; if even `q̈ = 0` breaks them (`|N_c| > τ̄`: gravity alone exceeds the
-//!    effort) the command is 0.
+//!    (`s = s_N = 0`): `q̈₀` clipped to the box; if that breaks a torque row, `M q̈` is
+//!    clamped into the torque rows and `q̈` solved from it (`M` positive definite: any
+//!    torque is reachable) — torque first, since the drives saturate anyway; the box may
+//!    then be left.
 //!
 //! Every feasible result is finally clipped to the box, which only removes rounding (the
 //! property tests check the clip moves nothing beyond 1e-9 relative), so the command
@@ -163,6 +163,8 @@ pub struct Sns {
     best_fixed: DVector<f64>,
     best_dir: DVector<f64>,
     best: Option<(f64, usize, usize)>,
+    /// Step 4's Cholesky factor of `M`.
+    chol: DMatrix<f64>,
 }
 
 impl Sns {
@@ -185,6 +187,7 @@ impl Sns {
             best_fixed: z(),
             best_dir: z(),
             best: None,
+            chol: DMatrix::zeros(n, n),
         }
     }
 
@@ -248,17 +251,20 @@ impl Sns {
         } else if let Some(r) = self.iterate(Scaled::Task, j, a, b, rows, policy, qdd) {
             r
         } else {
-            // Step 4: the box, then the torque rows first (shrink towards q̈ = 0).
+            // Step 4: the box, then the torque rows first: M q̈ clamped into them and q̈
+            // re-solved from it (Cholesky of M, in place), so the torque holds whatever the box.
             clip(rows.bounds, qdd);
             if let Some((m, t)) = rows.torque {
-                // λ: the largest scale of `0 + λ (M q̈)` inside the torque rows.
-                self.m_dir.gemv(1.0, m, qdd, 0.0);
-                self.m_fixed.fill(0.0);
-                let mut scan = ScaleScan::new();
-                self.saturated.fill(false);
-                let n = qdd.len();
-                scan.rows(&self.m_fixed, &self.m_dir, &t.lower, &t.upper, &self.saturated[n..], n);
-                *qdd *= scan.result().0.unwrap_or(0.0);
+                self.m_fixed.gemv(1.0, m, qdd, 0.0);
+                if !t.contains(self.m_fixed.as_slice()) {
+                    for c in 0..qdd.len() {
+                        self.m_fixed[c] = self.m_fixed[c].clamp(t.lower[c], t.upper[c]);
+                    }
+                    self.chol.copy_from(m);
+                    if cholesky_solve(&mut self.chol, &mut self.m_fixed) {
+                        qdd.copy_from(&self.m_fixed);
+                    }
+                }
             }
             return SnsReport::INFEASIBLE;
         };
@@ -519,6 +525,46 @@ impl Sns {
         }
         worst.map(|(r, _)| r)
     }
+}
+
+/// Solves `A x = b` in place for a symmetric positive-definite `A` (its lower triangle
+/// becomes the Cholesky factor `L`, `b` becomes `x`); false (nothing usable) when `A` is
+/// not positive definite. Allocation-free.
+fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let n = b.len();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for k in 0..j {
+                v -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = v / d;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[(i, k)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= a[(k, i)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    true
 }
 
 /// Clamps `x` into the box.
