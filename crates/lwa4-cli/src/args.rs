@@ -47,7 +47,8 @@ pub struct OverrideArgs {
     pub plant: Option<PlantEngine>,
     /// Joint limits: measure = count violations only (the thesis's controller, the
     /// default); enforce = the controller keeps q̈ inside the position, velocity and
-    /// acceleration limits (saturation in the null space, docs/design.md §13).
+    /// acceleration limits and τ inside the effort limits (saturation in the null space,
+    /// docs/design.md §13).
     #[arg(long, value_parser = names::parser::<LimitsMode>())]
     pub limits: Option<LimitsMode>,
 }

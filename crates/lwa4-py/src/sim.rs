@@ -561,7 +561,8 @@ impl PyScenario {
 
     /// Joint limits (``controller.limits.mode``): ``"measure"`` (the default: violations are
     /// counted, the controller is the thesis's) or ``"enforce"`` (the controller keeps q̈
-    /// inside the position, velocity and acceleration limits; docs/design.md §13).
+    /// inside the position, velocity and acceleration limits and τ inside the effort
+    /// limits; docs/design.md §13).
     #[getter]
     fn get_limits(&self) -> String {
         enum_name(&self.inner.controller.limits.as_ref().map_or(lwa4_ctrl::LimitsMode::Measure, |l| l.mode))

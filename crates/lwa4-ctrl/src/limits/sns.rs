@@ -81,7 +81,8 @@ use crate::pinv::{PinvPolicy, symmetric_eigenvalues3, weights};
 const RANK_RCOND: f64 = 1e-8;
 
 /// A row whose length left after projection on the saturated rows' null space is below
-/// this fraction of its own depends on them (its value is already fixed): SNS stops there.
+/// this fraction of its own depends on them (its value is already fixed, and the new basis
+/// vector's rounding would grow like the inverse of that fraction): SNS stops there.
 const ROW_RCOND: f64 = 1e-3;
 
 /// What the last [`Sns::solve`] did.
