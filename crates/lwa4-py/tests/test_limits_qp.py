@@ -105,13 +105,11 @@ def test_sns_matches_a_qp_at_random_states(derated):
         qdd0, qdd = d0["qdd_ref"], d["qdd_ref"]
         m = r.mass_matrix(q)
         j = r.jacobian(q)[:3]
-        # The command: every torque within its effort (torque rows first) — unless no
-        # command is feasible and gravity and Coriolis alone exceed an effort (q̈ = 0
-        # outside the torque rows): then nothing can keep it.
-        if d["limits_feasible"] or np.all((mlo <= 0.0) & (0.0 <= mhi)):
-            assert (np.abs(tau) <= effort * (1 + 1e-9)).all(), k
-        else:
-            counts["overloaded"] += 1
+        # The command: every torque within its effort, always — infeasible states too (the
+        # torque rows first: M q̈ clamped into them, q̈ solved from it), including those
+        # where gravity and Coriolis alone exceed an effort (q̈ = 0 outside the rows).
+        assert (np.abs(tau) <= effort * (1 + 1e-9)).all(), k
+        counts["overloaded"] += not np.all((mlo <= 0.0) & (0.0 <= mhi))
         if np.all((lo <= qdd0) & (qdd0 <= hi)) and np.all((mlo <= m @ qdd0) & (m @ qdd0 <= mhi)):
             # Unconstrained inside the bounds: bitwise unchanged.
             assert d["task_scale"] == 1.0 and d["saturated"] == 0
