@@ -198,6 +198,18 @@ impl StackConfig {
     }
 }
 
+/// A level's weight in weighted mode: finite and `≥ 0` (the one check, used by
+/// [`TaskController::new`] and [`crate::task::LevelSpec::check`]).
+pub fn check_weight(weight: f64) -> Result<()> {
+    if !weight.is_finite() || weight < 0.0 {
+        return Err(CtrlError::InvalidParameter {
+            what: "level weight",
+            reason: format!("must be finite and ≥ 0, got {weight}"),
+        });
+    }
+    Ok(())
+}
+
 /// A task-stack controller; see the [module docs](self). One allocation-free
 /// [`TaskController::step`] per control instant.
 #[derive(Debug, Clone)]
@@ -236,12 +248,7 @@ impl TaskController {
         let mut bufs = Vec::with_capacity(levels.len());
         for l in &mut levels {
             l.pinv.validate()?;
-            if !l.weight.is_finite() || l.weight < 0.0 {
-                return Err(CtrlError::InvalidParameter {
-                    what: "level weight",
-                    reason: format!("must be finite and ≥ 0, got {}", l.weight),
-                });
-            }
+            check_weight(l.weight)?;
             let mut m = 0;
             for t in &mut l.tasks {
                 t.prepare(robot)?;

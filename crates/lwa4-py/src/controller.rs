@@ -22,8 +22,8 @@
 use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 use lwa4_ctrl::{
-    ConstantTarget, Controller, ControllerSpec, Path, PathSegment, ReferenceTrajectory, SampledTrajectory, SceneSpec,
-    Setpoint, StepOutput, Trajectory,
+    ConstantTarget, Controller, ControllerSpec, CtrlError, Path, PathSegment, ReferenceTrajectory, SampledTrajectory,
+    SceneSpec, Setpoint, StackOutput, StepOutput, TaskController, Trajectory,
 };
 use lwa4_kin::math::Vec3;
 use numpy::{PyArray1, PyArrayDyn};
@@ -39,6 +39,7 @@ use crate::conversion::{
 use crate::error::{self, ctrl_err, ctrl_err_at};
 use crate::objectives::{PySphere, objective_arg, objective_object};
 use crate::robot::PyRobot;
+use crate::tasks::levels_arg;
 
 type Vector1<'py> = Bound<'py, PyArray1<f64>>;
 type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
@@ -384,6 +385,19 @@ impl PySampledTrajectory {
 ///
 /// ``damping=`` is the old name of ``max_damping=`` (deprecated: a ``DeprecationWarning``).
 ///
+/// **A task stack** (docs/design.md §12; ``lwa4_ctrl::TaskController``): ``Controller(robot,
+/// tasks=[...], objective=None, kn=None, model=None, mode=None, q0=None)`` in place of the
+/// trajectory — the levels, highest priority first, each an ``lwa4.tasks`` task, an
+/// ``lwa4.tasks.Level``, a list of tasks (one level) or its scenario dict; ``mode``
+/// ``"strict"`` (default) or ``"weighted"``; ``objective``, ``kn`` and ``model`` the
+/// gradient subtask in the null space of the whole stack (eqs. 5.13–5.14) and ``N_c``;
+/// ``q0`` where the stack starts (its references' defaults: the start pose held, the
+/// thesis's path for the tool point; default ``lwa4.LWA4_Q0`` for a 7-joint robot). It is
+/// the controller a scenario with ``controller.tasks`` builds: ``kp``, ``kv``, ``pinv``
+/// (per task and per level instead), ``compatibility_direction`` and ``clearance`` belong
+/// to the one-task controller and raise ``lwa4.ParameterError`` with ``tasks``, as does a
+/// trajectory; ``mode`` and ``q0`` need ``tasks``.
+///
 /// ``step(t, q, qd)`` returns ``(tau, diag)``; ``torque(t, q, qd)`` only ``tau``.
 ///
 /// >>> import lwa4, numpy as np
@@ -395,10 +409,48 @@ impl PySampledTrajectory {
 #[pyclass(module = "lwa4", name = "Controller", frozen)]
 pub struct PyController {
     dof: usize,
-    template: Mutex<Controller>,
-    state: Mutex<Controller>,
+    template: Mutex<Inner>,
+    state: Mutex<Inner>,
     /// The spec the controller was built from (its trajectory field unused).
     spec: ControllerSpec,
+}
+
+/// The controller behind a `lwa4.Controller`: the thesis's, or a task stack (`tasks=`).
+#[derive(Clone)]
+enum Inner {
+    Thesis(Box<Controller>),
+    Stack(Box<TaskController>),
+}
+
+/// The output of one step of either kind.
+enum Output<'a> {
+    Thesis(&'a StepOutput),
+    Stack(&'a StackOutput),
+}
+
+impl Output<'_> {
+    fn tau(&self) -> &[f64] {
+        match self {
+            Output::Thesis(o) => o.tau.as_slice(),
+            Output::Stack(o) => o.tau.as_slice(),
+        }
+    }
+}
+
+impl Inner {
+    fn step(&mut self, t: f64, q: &[f64], qd: &[f64]) -> Result<Output<'_>, CtrlError> {
+        Ok(match self {
+            Inner::Thesis(c) => Output::Thesis(c.step(t, q, qd)?),
+            Inner::Stack(c) => Output::Stack(c.step(t, q, qd)?),
+        })
+    }
+
+    fn robot(&self) -> &lwa4_kin::Robot {
+        match self {
+            Inner::Thesis(c) => c.robot(),
+            Inner::Stack(c) => c.robot(),
+        }
+    }
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -410,7 +462,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 impl PyController {
     /// Runs `f` with the working controller when free, else with a fresh clone of the
     /// template (see the module docs).
-    fn with_ctrl<T>(&self, f: impl FnOnce(&mut Controller) -> T) -> T {
+    fn with_ctrl<T>(&self, f: impl FnOnce(&mut Inner) -> T) -> T {
         match self.state.try_lock() {
             Ok(mut c) => f(&mut c),
             Err(TryLockError::Poisoned(p)) => f(&mut p.into_inner()),
@@ -428,11 +480,11 @@ impl PyController {
         t: f64,
         q: &Bound<'_, PyAny>,
         qd: &Bound<'_, PyAny>,
-        f: impl FnOnce(&StepOutput) -> PyResult<T>,
+        f: impl FnOnce(&Output<'_>) -> PyResult<T>,
     ) -> PyResult<T> {
         let q = vector(q, "q", self.dof)?;
         let qd = vector(qd, "qd", self.dof)?;
-        self.with_ctrl(|c| f(c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?))
+        self.with_ctrl(|c| f(&c.step(t, q.as_slice(), qd.as_slice()).map_err(ctrl_err)?))
     }
 }
 
@@ -467,19 +519,50 @@ fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
+/// Every field of a task stack's step as a dict; ``levels`` a list of one dict per level.
+fn stack_diagnostics<'py>(py: Python<'py>, o: &StackOutput) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let v = |s: &[f64]| vec_out(py, s);
+    d.set_item(intern!(py, "t"), o.t)?;
+    d.set_item(intern!(py, "tau"), v(o.tau.as_slice()))?;
+    d.set_item(intern!(py, "qdd_ref"), v(o.qdd_ref.as_slice()))?;
+    d.set_item(intern!(py, "g"), v(o.g.as_slice()))?;
+    d.set_item(intern!(py, "g_dot"), v(o.g_dot.as_slice()))?;
+    d.set_item(intern!(py, "e_n_dot"), v(o.e_n_dot.as_slice()))?;
+    d.set_item(intern!(py, "theta_n_dot"), v(o.theta_n_dot.as_slice()))?;
+    d.set_item(intern!(py, "theta_n_ddot"), v(o.theta_n_ddot.as_slice()))?;
+    d.set_item(intern!(py, "objective"), o.objective)?;
+    d.set_item(intern!(py, "null_dim"), o.null_dim)?;
+    let levels = pyo3::types::PyList::empty(py);
+    for l in &o.levels {
+        let ld = PyDict::new(py);
+        ld.set_item(intern!(py, "dim"), l.dim)?;
+        ld.set_item(intern!(py, "e"), v(l.e.as_slice()))?;
+        ld.set_item(intern!(py, "e_dot"), v(l.e_dot.as_slice()))?;
+        ld.set_item(intern!(py, "commanded"), v(l.commanded.as_slice()))?;
+        ld.set_item(intern!(py, "achieved"), v(l.achieved.as_slice()))?;
+        ld.set_item(intern!(py, "rank"), l.rank)?;
+        ld.set_item(intern!(py, "sigma_min"), l.sigma_min)?;
+        ld.set_item(intern!(py, "damping"), l.damping)?;
+        levels.append(ld)?;
+    }
+    d.set_item(intern!(py, "levels"), levels)?;
+    Ok(d)
+}
+
 #[pymethods]
 impl PyController {
     #[new]
     #[pyo3(signature = (
-        robot, trajectory, kp=None, kv=None, kn=None, objective=None, model=None, pinv=None,
+        robot, trajectory=None, kp=None, kv=None, kn=None, objective=None, model=None, pinv=None,
         threshold=None, max_damping=None, compatibility_direction=None, clearance=None, clearance_link_radius=0.0,
-        *, damping=None
+        *, damping=None, tasks=None, mode=None, q0=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         robot: &Bound<'_, PyAny>,
-        trajectory: &Bound<'_, PyAny>,
+        trajectory: Option<&Bound<'_, PyAny>>,
         kp: Option<&Bound<'_, PyAny>>,
         kv: Option<&Bound<'_, PyAny>>,
         kn: Option<&Bound<'_, PyAny>>,
@@ -492,10 +575,38 @@ impl PyController {
         clearance: Option<&Bound<'_, PyAny>>,
         clearance_link_radius: f64,
         damping: Option<f64>,
+        tasks: Option<&Bound<'_, PyAny>>,
+        mode: Option<&str>,
+        q0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let robot = class_arg::<PyRobot>(robot, "robot", "Robot")?;
-        let trajectory = class_arg::<PyTrajectory>(trajectory, "trajectory", "Trajectory")?;
+        let tasks = tasks.filter(|t| !t.is_none());
+        let trajectory = match (trajectory.filter(|t| !t.is_none()), tasks) {
+            (Some(_), Some(_)) => {
+                return Err(error::parameter(
+                    "trajectory: a task stack (tasks=) takes its references per task, not a trajectory".into(),
+                ));
+            }
+            (Some(t), None) => Some(class_arg::<PyTrajectory>(t, "trajectory", "Trajectory")?),
+            (None, Some(_)) => None,
+            (None, None) => {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "Controller: give a trajectory (the thesis's controller) or tasks=[...] (a task stack)",
+                ));
+            }
+        };
         let mut spec = ControllerSpec::default();
+        if let Some(t) = tasks {
+            spec.tasks = Some(levels_arg(t)?);
+            if compatibility_direction.is_some_and(|u| !u.is_none()) {
+                return Err(error::parameter(
+                    "compatibility_direction: the uᵀ J Jᵀ u diagnostic belongs to the thesis's one-task controller, not to tasks=".into(),
+                ));
+            }
+        }
+        if let Some(m) = mode {
+            spec.mode = enum_arg("mode", m)?;
+        }
         for (field, ob, what) in
             [(&mut spec.gains.kp, kp, "kp"), (&mut spec.gains.kv, kv, "kv"), (&mut spec.gains.kn, kn, "kn")]
         {
@@ -534,7 +645,32 @@ impl PyController {
             spec.clearance = Some(SceneSpec { spheres, link_radius: clearance_link_radius });
         }
         let r = robot.model();
-        let c = spec.build_tracking(&r, Arc::clone(&trajectory.inner)).map_err(ctrl_err)?;
+        let c = match trajectory {
+            Some(trajectory) => {
+                if q0.is_some_and(|q| !q.is_none()) {
+                    return Err(error::parameter(
+                        "q0: the thesis's controller starts where its trajectory does; q0 is for tasks=".into(),
+                    ));
+                }
+                Inner::Thesis(Box::new(spec.build_tracking(&r, Arc::clone(&trajectory.inner)).map_err(ctrl_err)?))
+            }
+            None => {
+                let q0 = match q0.filter(|q| !q.is_none()) {
+                    Some(q) => vector(q, "q0", r.dof())?.as_slice().to_vec(),
+                    None if r.dof() == lwa4_kin::LWA4_Q0.len() => lwa4_kin::LWA4_Q0.to_vec(),
+                    None => {
+                        return Err(error::dimension(format!("q0: required for a robot with {} joints", r.dof())));
+                    }
+                };
+                if spec.clearance.is_some() {
+                    return Err(error::parameter(
+                        "clearance: a task-stack controller reports no clearances (clearance= belongs to the thesis's one-task controller)"
+                            .into(),
+                    ));
+                }
+                Inner::Stack(Box::new(spec.build_stack(&r, &q0).map_err(ctrl_err)?))
+            }
+        };
         Ok(PyController { dof: r.dof(), template: Mutex::new(c.clone()), state: Mutex::new(c), spec })
     }
 
@@ -544,7 +680,12 @@ impl PyController {
     /// ``e_dot`` (3,); ``qdd_ref``, ``g``, ``g_dot``, ``e_n_dot``, ``theta_n_dot``,
     /// ``theta_n_ddot`` (n,); ``objective`` (NaN where undefined), ``manipulability``,
     /// ``det_jjt``, ``compatibility``, ``sigma_min``, ``damping`` (floats); ``clearance``
-    /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles).
+    /// (pairs,) m and ``min_clearance`` (``inf`` without obstacles). For a task stack:
+    /// ``t``, ``tau``, ``qdd_ref``, ``g``, ``g_dot``, ``e_n_dot``, ``theta_n_dot``,
+    /// ``theta_n_ddot``, ``objective``, ``null_dim`` (the dimension left to the subtask) and
+    /// ``levels``, one dict per level: ``dim``, ``e``, ``e_dot``, ``commanded`` (``a_k``),
+    /// ``achieved`` (``J_k q̈``) (dim,), ``rank``, ``sigma_min`` of its projected Jacobian
+    /// and ``damping`` (λ² of its policy).
     // Deliberate repetition (`step`, `torque`): pyo3 needs one method per Python name with
     // its own signature and docstring; their body is `step_then`.
     fn step<'py>(
@@ -554,7 +695,13 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<(Vector1<'py>, Bound<'py, PyDict>)> {
-        self.step_then(t, q, qd, |out| Ok((vec_out(py, out.tau.as_slice()), diagnostics(py, out)?)))
+        self.step_then(t, q, qd, |out| {
+            let diag = match out {
+                Output::Thesis(o) => diagnostics(py, o)?,
+                Output::Stack(o) => stack_diagnostics(py, o)?,
+            };
+            Ok((vec_out(py, out.tau()), diag))
+        })
     }
 
     /// The torque of ``step`` alone (n,), without the diagnostics dict.
@@ -565,7 +712,7 @@ impl PyController {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Vector1<'py>> {
-        self.step_then(t, q, qd, |out| Ok(vec_out(py, out.tau.as_slice())))
+        self.step_then(t, q, qd, |out| Ok(vec_out(py, out.tau())))
     }
 
     /// ``torque`` for every row: times ``t`` (N,), ``q`` and ``qd`` (N, n); returns
@@ -594,8 +741,8 @@ impl PyController {
             inputs,
             n,
             || lock(template).clone(),
-            |c: &mut Controller, [t, q, qd], o| {
-                o.copy_from_slice(c.step(t[0], q, qd)?.tau.as_slice());
+            |c: &mut Inner, [t, q, qd], o| {
+                o.copy_from_slice(c.step(t[0], q, qd)?.tau());
                 Ok(())
             },
             ctrl_err_at,
@@ -667,7 +814,11 @@ impl PyController {
     /// Bound on ‖J⁺‖₂ of the policy (``inf`` for ``"exact"``).
     #[getter]
     fn pinv_norm_bound(&self) -> f64 {
-        lock(&self.template).config().pinv.pinv_norm_bound()
+        match &*lock(&self.template) {
+            Inner::Thesis(c) => c.config().pinv.pinv_norm_bound(),
+            // Per level in a stack: the largest of its levels' bounds.
+            Inner::Stack(c) => c.levels().iter().map(|l| l.pinv.pinv_norm_bound()).fold(0.0, f64::max),
+        }
     }
 
     /// The objective (None: free self-motion).
@@ -679,11 +830,36 @@ impl PyController {
     /// ``(link, obstacle)`` of every entry of ``diag["clearance"]``.
     #[getter]
     fn clearance_pairs(&self) -> Vec<(usize, usize)> {
-        lock(&self.template).clearance_pairs()
+        match &*lock(&self.template) {
+            Inner::Thesis(c) => c.clearance_pairs(),
+            Inner::Stack(_) => Vec::new(),
+        }
+    }
+
+    /// The task stack's levels (``lwa4.tasks.Level``, highest priority first), None for the
+    /// thesis's one-task controller.
+    #[getter]
+    fn tasks(&self) -> Option<Vec<crate::tasks::PyLevel>> {
+        self.spec.tasks.as_ref().map(|t| t.iter().map(|l| crate::tasks::PyLevel { spec: l.clone() }).collect())
+    }
+
+    /// ``"strict"`` or ``"weighted"`` (the stack's priority mode).
+    #[getter]
+    fn mode(&self) -> String {
+        enum_name(&self.spec.mode)
     }
 
     fn __repr__(&self) -> String {
         let obj = self.spec.objective.as_ref().map_or_else(|| "None".to_string(), enum_name);
+        if let Some(t) = &self.spec.tasks {
+            return format!(
+                "Controller(dof={}, tasks={} levels, mode='{}', objective={obj}, model='{}')",
+                self.dof,
+                t.len(),
+                enum_name(&self.spec.mode),
+                enum_name(&self.spec.model)
+            );
+        }
         format!(
             "Controller(dof={}, objective={obj}, model='{}', pinv='{}')",
             self.dof,

@@ -159,6 +159,11 @@ pub fn ctrl_err_at(e: CtrlError, row: usize) -> PyErr {
     classed(e, &format!("row {row}: "), ctrl_class)
 }
 
+/// [`ctrl_err`] with the message prefixed by `prefix` (which argument: `tasks[1]: `).
+pub fn ctrl_err_in(e: CtrlError, prefix: &str) -> PyErr {
+    classed(e, prefix, ctrl_class)
+}
+
 /// The class of a `CtrlError`, raised with the message `msg`.
 fn ctrl_class(e: &CtrlError, msg: String) -> PyErr {
     match e {

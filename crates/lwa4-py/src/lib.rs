@@ -17,12 +17,14 @@
 //! | `robot.rs` | `lwa4.Robot` (kinematics, dynamics, measures) |
 //! | `controller.rs` | `lwa4.Controller` and the trajectories (`ReferenceTrajectory`, ...) |
 //! | `objectives.rs` | `lwa4.objectives.*` (thesis §5.5) and `lwa4.Sphere` |
+//! | `tasks.rs` | `lwa4.tasks.*`: the tasks and levels of a task stack (docs/design.md §12) |
 //! | `sim.rs` | `lwa4.Scenario`, `lwa4.Run`, `lwa4.run`, `lwa4.run_many` |
 //! | `pickle.rs` | the exact bytes of `lwa4.Robot` and `lwa4.Run` (`to_bytes`, `from_bytes`, pickling): versioned CBOR, checked on the way in |
 //! | `sweep.rs` | `lwa4.Sweep`: a sweep and the rows of any of its indices (`lwa4.sweep` in `python/lwa4/sweep.py` runs it locally or on Ray) |
 //!
-//! The objective classes are exported here and re-exported by `python/lwa4/objectives.py`
-//! as the public `lwa4.objectives` (their `__module__`).
+//! The objective and task classes are exported here and re-exported by
+//! `python/lwa4/objectives.py` and `python/lwa4/tasks.py` as the public `lwa4.objectives`
+//! and `lwa4.tasks` (their `__module__`).
 
 #![warn(missing_docs)]
 
@@ -36,6 +38,7 @@ pub mod pickle;
 pub mod robot;
 pub mod sim;
 pub mod sweep;
+pub mod tasks;
 
 use pyo3::prelude::*;
 
@@ -66,6 +69,9 @@ pub mod lwa4_module {
 
     #[pymodule_export]
     use crate::sweep::PySweep;
+
+    #[pymodule_export]
+    use crate::tasks::{Orientation, Pose, Position, Posture, PyLevel, PyTask};
 
     /// The thesis start configuration q0 = (0, −25, 0, −35, 0, 0, 0)° in rad.
     #[pymodule_export]

@@ -728,6 +728,47 @@ impl PyRun {
     fn joint_names(&self) -> Vec<String> {
         self.result.info.joint_names.clone()
     }
+    /// A task stack's levels, highest priority first (empty for the thesis's controller):
+    /// one dict per level with ``label``, ``parts`` (each ``label``, ``unit``, ``start``,
+    /// ``len``: the rows of one task, or half a pose), ``e`` (N, rows) the task error (m
+    /// for position rows, rad for orientation ``2 sin(θ/2)`` and joint rows), ``rank``,
+    /// ``sigma_min`` (N,) of the projected Jacobian and ``residual`` (N,)
+    /// ``‖J_k q̈ − a_k‖``.
+    #[getter]
+    fn levels<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let s = &self.result.series;
+        let n = s.len();
+        s.levels
+            .iter()
+            .map(|l| {
+                let d = PyDict::new(py);
+                d.set_item("label", &l.label)?;
+                d.set_item("parts", crate::conversion::to_py(py, &l.parts, "parts")?)?;
+                d.set_item("e", read_only(trace_array(py, &l.e, n, None)?)?)?;
+                d.set_item("rank", read_only(vec_out(py, &l.rank).into_any())?)?;
+                d.set_item("sigma_min", read_only(vec_out(py, &l.sigma_min).into_any())?)?;
+                d.set_item("residual", read_only(vec_out(py, &l.residual).into_any())?)?;
+                Ok(d)
+            })
+            .collect()
+    }
+    /// A task stack's orientation and pose task frames: one dict per task with ``label``,
+    /// ``reference`` and ``actual`` (N, 7) world poses ``x y z qx qy qz qw``.
+    #[getter]
+    fn task_frames<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let s = &self.result.series;
+        let n = s.len();
+        s.task_frames
+            .iter()
+            .map(|f| {
+                let d = PyDict::new(py);
+                d.set_item("label", &f.label)?;
+                d.set_item("reference", read_only(trace_array(py, &f.reference, n, None)?)?)?;
+                d.set_item("actual", read_only(trace_array(py, &f.actual, n, None)?)?)?;
+                Ok(d)
+            })
+            .collect()
+    }
     /// Number of samples N.
     fn __len__(&self) -> usize {
         self.result.series.len()
@@ -848,10 +889,11 @@ impl PyRun {
 
 // --------------------------------------------------------------------------- functions
 
-/// Names of the built-in scenarios (docs/design.md §6), in the thesis's order.
+/// Names of the built-in scenarios: the thesis's (docs/design.md §6, in its order), then
+/// the task-stack experiments (docs/design.md §12).
 #[pyfunction]
 pub fn scenarios() -> Vec<&'static str> {
-    lwa4_sim::BUILTIN.to_vec()
+    lwa4_sim::BUILTIN.iter().chain(&lwa4_sim::STACK_SCENARIOS).copied().collect()
 }
 
 /// The scenario ``name``: a built-in one (``lwa4.scenarios()``) or a ``.json``/``.toml``

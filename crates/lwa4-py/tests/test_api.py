@@ -16,7 +16,7 @@ Q0 = np.array(lwa4.LWA4_Q0)
 
 def test_docstring_examples_run():
     """The ``>>>`` examples in the module and class docstrings are correct."""
-    for obj in (lwa4, lwa4.Robot, lwa4.Controller, lwa4.Sphere, lwa4.Scenario, lwa4.objectives, lwa4.run, lwa4.Sweep, lwa4.sweep):
+    for obj in (lwa4, lwa4.Robot, lwa4.Controller, lwa4.Sphere, lwa4.Scenario, lwa4.objectives, lwa4.tasks, lwa4.run, lwa4.Sweep, lwa4.sweep):
         finder = doctest.DocTestFinder(recurse=False)
         runner = doctest.DocTestRunner()
         tests = finder.find(obj, obj.__name__, globs={"lwa4": lwa4})
@@ -47,6 +47,12 @@ PUBLIC_CLASSES = [
     lwa4.objectives.JointLimits,
     lwa4.objectives.PotentialEnergy,
     lwa4.objectives.Sum,
+    lwa4.tasks.Task,
+    lwa4.tasks.Position,
+    lwa4.tasks.Orientation,
+    lwa4.tasks.Pose,
+    lwa4.tasks.Posture,
+    lwa4.tasks.Level,
 ]
 
 

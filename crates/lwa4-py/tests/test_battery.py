@@ -571,6 +571,49 @@ CASES = [
     Case("cli_unknown_scenario", "cli('run', 'nope')"),
     Case("cli_negative_dt", "cli('run', 'free_motion', '--dt', '-1')"),
     Case("cli_nan_duration", "cli('run', 'free_motion', '--duration', 'nan')"),
+    # Task stacks (issue 11): lwa4.tasks, Controller(tasks=...), stack scenarios.
+    Case("task_bad_axes", "typed(lambda: lwa4.tasks.Position(axes='zx'), lwa4.ParameterError, match='axes')"),
+    Case("task_no_axes", "typed(lambda: lwa4.tasks.Position(axes=''), lwa4.ParameterError, match='axes')"),
+    Case("task_negative_gain", "typed(lambda: lwa4.tasks.Pose(kp_rot=-1), lwa4.ParameterError, match='kp_rot')"),
+    Case("task_nan_gain", "typed(lambda: lwa4.tasks.Posture(kp=float('nan')), lwa4.Error)"),
+    Case("task_nan_rpy", "typed(lambda: lwa4.tasks.Orientation(reference=[0, float('nan'), 0]), lwa4.Error)"),
+    Case("task_bad_keyframes", "typed(lambda: lwa4.tasks.Orientation(reference={'type': 'keyframes', 'times': [1, 0], 'rpy': [[0, 0, 0], [0, 0, 1]]}), lwa4.ParameterError, match='increasing')"),
+    Case("task_unknown_reference", "typed(lambda: lwa4.tasks.Position(reference={'type': 'spiral'}), lwa4.ScenarioError, match='spiral')"),
+    Case("task_from_bad_dict", "typed(lambda: lwa4.tasks.Task.from_dict({'type': 'pose', 'bogus': 1}), lwa4.ScenarioError, match='bogus')"),
+    Case("task_offset_on_tool", "typed(lambda: lwa4.tasks.Pose(offset=[0, 0, 0.1]), lwa4.InputError, match='link name')"),
+    Case("level_empty", "typed(lambda: lwa4.tasks.Level([]), lwa4.ParameterError, match='at least one task')"),
+    Case("level_not_a_task", "typed(lambda: lwa4.tasks.Level([1]), lwa4.InputError, match='tasks\\[0\\]')"),
+    Case("level_bad_pinv", "typed(lambda: lwa4.tasks.Level([lwa4.tasks.Posture()], pinv='magic'), lwa4.ParameterError, match='magic')"),
+    Case("level_negative_weight", "typed(lambda: lwa4.tasks.Level([lwa4.tasks.Posture()], weight=-1), lwa4.ParameterError, match='weight')"),
+    Case("stack_unknown_link", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Position('elbow')]), lwa4.UnknownLinkError, match='elbow')"),
+    Case("stack_tasks_not_a_list", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=lwa4.tasks.Pose()), lwa4.InputError, match='list')"),
+    Case("stack_and_trajectory", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), lwa4.ReferenceTrajectory(lwa4.Robot.lwa4()), tasks=[lwa4.tasks.Pose()]), lwa4.ParameterError, match='trajectory')"),
+    Case("stack_with_kp", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()], kp=5), lwa4.ParameterError, match='gains.kp')"),
+    Case("stack_bad_mode", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()], mode='lexical'), lwa4.ParameterError, match='lexical')"),
+    Case("stack_posture_wrong_length", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Posture([0, 0])]), lwa4.DimensionError)"),
+    Case("stack_q0_wrong_length", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()], q0=[0, 0]), lwa4.DimensionError, match='q0')"),
+    Case("controller_neither", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4()), TypeError, match='tasks')"),
+    Case("stack_step_huge_velocity", "finite(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose(), lwa4.tasks.Posture()]).step(0.0, q0, [1e200] * 7), lwa4.NonFiniteError)"),
+    Case("stack_step_nan", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()]).step(0.0, q0, [float('nan')] * 7), lwa4.NonFiniteError)"),
+    Case("stack_scenario_bad_task", "typed(lambda: lwa4.Scenario.from_dict({'name': 'x', 'controller': {'tasks': [{'type': 'pose', 'kpp': 1}]}}), lwa4.ScenarioError, match='kpp')"),
+    Case("stack_scenario_mode_alone", "typed(lambda: lwa4.run({'name': 'x', 'controller': {'mode': 'weighted'}, 'sim': {'duration': 0.01}}), lwa4.Error, match='controller.mode')"),
+    Case("stack_level_bad_item", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[3]), lwa4.InputError, match='tasks\\[0\\]')"),
+    Case("stack_with_clearance", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()], clearance=[lwa4.Sphere([0.3, 0, 0.5])]), lwa4.ParameterError, match='clearance')"),
+    Case("stack_with_pinv", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), tasks=[lwa4.tasks.Pose()], pinv='damped'), lwa4.ParameterError, match='per level')"),
+    Case("thesis_with_mode", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), lwa4.ReferenceTrajectory(lwa4.Robot.lwa4()), mode='weighted'), lwa4.ParameterError, match='task stack only')"),
+    Case("thesis_with_q0", "typed(lambda: lwa4.Controller(lwa4.Robot.lwa4(), lwa4.ReferenceTrajectory(lwa4.Robot.lwa4()), q0=q0), lwa4.ParameterError, match='q0')"),
+    Case("task_nan_offset", "typed(lambda: lwa4.tasks.Pose('link_7', offset=[0, float('nan'), 0]), lwa4.NonFiniteError)"),
+    Case("task_bad_frame_type", "typed(lambda: lwa4.tasks.Position(frame=3), lwa4.ScenarioError)"),
+    Case("level_dict_bad", "typed(lambda: lwa4.tasks.Level.from_dict({'tasks': [], 'weight': 1}), lwa4.ParameterError, match='at least one task')"),
+    Case(
+        "cli_run_bad_stack_file",
+        """
+with tempfile.TemporaryDirectory() as tmp:
+    p = scenario_file(tmp, {"name": "x", "controller": {"tasks": [{"type": "position", "frame": "nowhere"}]}, "sim": {"duration": 0.01}})
+    cli('run', p, '--no-plots', '--no-mcap', '--out', tmp)
+""",
+    ),
+    Case("cli_run_stack_nan_dt", "cli('run', 'priorities', '--dt', 'nan')"),
 ]
 
 

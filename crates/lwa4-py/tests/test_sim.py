@@ -51,8 +51,13 @@ METRIC_KEYS = {
 SERIES = ["t", "q", "qd", "tau", "x", "x_d", "e", "e_n", "manipulability", "impact_index", "objective", "clearance", "frames", "obstacles"]
 
 
+# Deliberate repetition of lwa4_sim::STACK_SCENARIOS (docs/design.md §12), listed after
+# the thesis's eight as `lwa4 list` does.
+STACKS = ["pose", "priorities", "panda_pose", "linear_axis"]
+
+
 def test_scenarios_lists_the_builtins():
-    assert lwa4.scenarios() == BUILTIN
+    assert lwa4.scenarios() == BUILTIN + STACKS
     with pytest.raises(lwa4.ScenarioError, match="unknown scenario 'nope'.*free_motion"):
         lwa4.scenario("nope")
 

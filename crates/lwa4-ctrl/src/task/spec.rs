@@ -82,7 +82,30 @@ pub struct LevelSpec {
 impl LevelSpec {
     /// A level of one task, exact policy, weight 1 (the short form).
     pub fn single(task: TaskSpec) -> LevelSpec {
-        LevelSpec { tasks: vec![task], pinv: PinvPolicy::default(), weight: 1.0 }
+        LevelSpec::new(vec![task])
+    }
+
+    /// A level of `tasks` with the default policy (exact) and weight (1).
+    pub fn new(tasks: Vec<TaskSpec>) -> LevelSpec {
+        LevelSpec { tasks, pinv: PinvPolicy::default(), weight: 1.0 }
+    }
+
+    /// Checks what can be checked without a robot: at least one task, each task's
+    /// [`TaskSpec::check`], the policy ([`PinvPolicy::validate`]) and the weight
+    /// ([`crate::stack::check_weight`]) — the checks [`TaskController::new`] makes, so a
+    /// level that passes fails later only on the robot (link names, joint counts).
+    pub fn check(&self) -> Result<()> {
+        if self.tasks.is_empty() {
+            return Err(CtrlError::InvalidParameter {
+                what: "tasks",
+                reason: "a stack needs at least one level, each with at least one task".into(),
+            });
+        }
+        for t in &self.tasks {
+            t.check()?;
+        }
+        self.pinv.validate()?;
+        crate::stack::check_weight(self.weight)
     }
 
     fn is_short(&self) -> bool {

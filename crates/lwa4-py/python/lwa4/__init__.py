@@ -20,7 +20,17 @@ objectives (``lwa4.objectives``, thesis §5.5):
 >>> tau.shape, sorted(diag)[:3]
 ((7,), ['clearance', 'compatibility', 'damping'])
 
-Closed-loop simulations of the thesis experiments (``lwa4.scenarios()``):
+Task stacks (``lwa4.tasks``, docs/design.md §12): position, orientation, pose and posture
+tasks on any link, strictly prioritised, the thesis's subtask underneath:
+
+>>> stack = lwa4.Controller(r, tasks=[lwa4.tasks.Position(), lwa4.tasks.Orientation()],
+...                         objective=lwa4.objectives.Singularity(k=50))
+>>> tau, diag = stack.step(0.0, lwa4.LWA4_Q0, [0.0] * 7)
+>>> [level["dim"] for level in diag["levels"]], diag["null_dim"]
+([3, 3], 1)
+
+Closed-loop simulations of the thesis experiments and the task-stack ones
+(``lwa4.scenarios()``):
 
 >>> run = lwa4.run("singularity", duration=0.2)
 >>> run.q.shape, run.metrics["max_abs_error_m"]["norm"] < 1e-3
@@ -43,6 +53,7 @@ raises ``FileNotFoundError`` (an ``OSError``).
 """
 
 from lwa4 import objectives as objectives
+from lwa4 import tasks as tasks
 from lwa4._sweep import sweep as sweep, sweep_batch as sweep_batch, sweep_many as sweep_many
 from lwa4._lwa4 import (
     LWA4_Q0 as LWA4_Q0,

@@ -37,13 +37,18 @@ __all__ = [
     "JointMotion",
     "LWA4_Q0",
     "LWA4_TOOL",
+    "Level",
     "ModelError",
     "NonFiniteError",
     "Objective",
     "Obstacles",
+    "Orientation",
     "ParameterError",
     "PathSegment",
     "PathTrajectory",
+    "Pose",
+    "Position",
+    "Posture",
     "PotentialEnergy",
     "ReferenceTrajectory",
     "Robot",
@@ -55,8 +60,9 @@ __all__ = [
     "SingularError",
     "Singularity",
     "Sphere",
-    "Sweep",
     "Sum",
+    "Sweep",
+    "Task",
     "Trajectory",
     "UnknownLinkError",
     "UrdfError",
@@ -447,6 +453,108 @@ class Sum(Objective):
     @property
     def terms(self) -> list[tuple[float, Objective]]: ...
 
+# ------------------------------------------------------------------------------ tasks
+
+@disjoint_base
+class Task:
+    """Base class of the tasks of a task stack (docs/design.md §12)."""
+
+    @property
+    def kind(self) -> str: ...
+    @property
+    def frame(self) -> str | dict[str, Any] | None: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Task: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
+
+@final
+class Position(Task):
+    """The position of a point on any subset of the world axes."""
+
+    def __new__(
+        cls,
+        frame: str | dict[str, Any] | None = None,
+        axes: str | None = None,
+        reference: str | dict[str, Any] | npt.ArrayLike | None = None,
+        kp: _Gain | None = None,
+        kv: _Gain | None = None,
+        *,
+        offset: npt.ArrayLike | None = None,
+        rpy: npt.ArrayLike | None = None,
+    ) -> Position: ...
+
+@final
+class Orientation(Task):
+    """The orientation of a frame (quaternion error)."""
+
+    def __new__(
+        cls,
+        frame: str | dict[str, Any] | None = None,
+        reference: str | dict[str, Any] | npt.ArrayLike | None = None,
+        kp: float | None = None,
+        kv: _Gain | None = None,
+        *,
+        offset: npt.ArrayLike | None = None,
+        rpy: npt.ArrayLike | None = None,
+    ) -> Orientation: ...
+
+@final
+class Pose(Task):
+    """Position and orientation of a frame (6 rows)."""
+
+    def __new__(
+        cls,
+        frame: str | dict[str, Any] | None = None,
+        position: str | dict[str, Any] | npt.ArrayLike | None = None,
+        orientation: str | dict[str, Any] | npt.ArrayLike | None = None,
+        kp: _Gain | None = None,
+        kv: _Gain | None = None,
+        kp_rot: float | None = None,
+        kv_rot: _Gain | None = None,
+        *,
+        offset: npt.ArrayLike | None = None,
+        rpy: npt.ArrayLike | None = None,
+    ) -> Pose: ...
+
+@final
+class Posture(Task):
+    """Joint positions q_ref(t)."""
+
+    def __new__(
+        cls,
+        reference: str | dict[str, Any] | npt.ArrayLike | None = None,
+        kp: _Gain | None = None,
+        kv: _Gain | None = None,
+    ) -> Posture: ...
+
+@final
+class Level:
+    """One level of a task stack: tasks, pseudo-inverse policy, weight."""
+
+    def __new__(
+        cls,
+        tasks: Task | Sequence[Task],
+        pinv: str | None = None,
+        threshold: float | None = None,
+        max_damping: float | None = None,
+        weight: float | None = None,
+    ) -> Level: ...
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Level: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    @property
+    def tasks(self) -> list[Task]: ...
+    @property
+    def pinv(self) -> str: ...
+    @property
+    def threshold(self) -> float | None: ...
+    @property
+    def max_damping(self) -> float | None: ...
+    @property
+    def weight(self) -> float: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
+
 # -------------------------------------------------------------------------- controller
 
 @final
@@ -456,7 +564,7 @@ class Controller:
     def __new__(
         cls,
         robot: Robot,
-        trajectory: Trajectory,
+        trajectory: Trajectory | None = None,
         kp: _Gain | None = None,
         kv: _Gain | None = None,
         kn: _Gain | None = None,
@@ -470,6 +578,9 @@ class Controller:
         clearance_link_radius: float = 0.0,
         *,
         damping: float | None = None,
+        tasks: Sequence[Task | Level | Sequence[Task] | dict[str, Any]] | None = None,
+        mode: str | None = None,
+        q0: npt.ArrayLike | None = None,
     ) -> Controller: ...
     def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> tuple[_F64, dict[str, Any]]: ...
     def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _F64: ...
@@ -501,6 +612,10 @@ class Controller:
     def objective(self) -> Objective | None: ...
     @property
     def clearance_pairs(self) -> list[tuple[int, int]]: ...
+    @property
+    def tasks(self) -> list[Level] | None: ...
+    @property
+    def mode(self) -> str: ...
 
 # ---------------------------------------------------------------------------- simulation
 
@@ -663,6 +778,10 @@ class Run:
     def clearance_labels(self) -> list[str]: ...
     @property
     def joint_names(self) -> list[str]: ...
+    @property
+    def levels(self) -> list[dict[str, Any]]: ...
+    @property
+    def task_frames(self) -> list[dict[str, Any]]: ...
     def __len__(self) -> int: ...
     @property
     def metrics(self) -> dict[str, Any]: ...
