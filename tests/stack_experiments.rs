@@ -24,15 +24,8 @@ use lwa4::sim::{Metrics, RunResult, Scenario};
 fn runs() -> &'static BTreeMap<String, RunResult> {
     static RUNS: OnceLock<BTreeMap<String, RunResult>> = OnceLock::new();
     RUNS.get_or_init(|| {
-        let mut list: Vec<Scenario> =
-            lwa4::sim::STACK_SCENARIOS.iter().map(|n| Scenario::builtin(n).unwrap()).collect();
-        for name in ["pose", "panda_pose"] {
-            list.push(Scenario::builtin(name).unwrap().free_motion_baseline());
-        }
-        let mut one = Scenario::builtin("priorities").unwrap();
-        one.name = "priorities_level1".into();
-        one.controller.tasks.as_mut().unwrap().truncate(1);
-        list.push(one);
+        // The report's list (lwa4_report::stacks): the experiments and their baselines.
+        let list = lwa4_report::stacks::stack_scenarios().unwrap();
         std::thread::scope(|s| {
             let handles: Vec<_> = list
                 .iter()

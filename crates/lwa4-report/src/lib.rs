@@ -5,6 +5,8 @@
 //! | the runs: the eight experiments, their baselines, the free-motion study | this module: [`run_all`] |
 //! | the thesis's claims and when each holds, as data | `claims.toml`, read by [`claims`] |
 //! | why our free motion leaves the thesis's figures (prose over the study's numbers) | this module |
+//! | the task-stack experiments, their baselines and their section | [`stacks`] |
+//! | the thesis's runs on the real arm's limits (`NAME_limited`) and their section | this module: `limits_section` |
 //! | the Markdown report and its figures | this module: [`write_report`] |
 //!
 //! [`run_all`] runs the eight built-in scenarios and the baselines the thesis compares
@@ -15,6 +17,8 @@
 //! - `<obstacle run>_free` — free self-motion measured against the same obstacles;
 //! - `obstacle_moving_calm` — joint-motion minimisation (a calm arm that does not avoid)
 //!   against the moving sphere;
+//! - `NAME_limited` — each of the eight with the LWA4D's limits enforced;
+//! - the task-stack experiments and their baselines ([`stacks::stack_scenarios`]);
 //!
 //! and the [`free_motion_study`]: free motion with every mass of controller and plant
 //! scaled together, and along the reference slowed down ([`slowed_reference`]), which the
@@ -46,6 +50,7 @@ use lwa4_sim::{BUILTIN, Overrides, RunResult, SaveOptions, Scenario, SimError, S
 pub mod claims;
 pub mod error;
 pub mod impact;
+pub mod stacks;
 
 pub use claims::Claims;
 pub use error::{ReportError, Result};
@@ -70,6 +75,9 @@ pub struct Reproduction {
     pub study: Vec<StudyRun>,
     /// The impact experiments ([`lwa4_sim::impact`]: `impact_push`, `impact_strike`).
     pub impacts: Vec<ImpactResult>,
+    /// Task-stack runs that failed (name, error): a stack or its free-motion baseline may
+    /// diverge (at a coarse `--dt`, say), which the report states instead of failing.
+    pub failed: Vec<(String, String)>,
 }
 
 /// One run of the free-motion study: the thesis's free-motion set-up with one thing changed.
@@ -208,12 +216,24 @@ pub fn scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
     Ok(list)
 }
 
+/// The task-stack experiments and their baselines ([`stacks::stack_scenarios`]) with
+/// `overrides` applied; [`run_all`] runs them beside [`scenarios`], and a failure is
+/// reported, not fatal.
+pub fn stack_scenarios(overrides: &Overrides) -> Result<Vec<Scenario>> {
+    let mut list = stacks::stack_scenarios()?;
+    for s in &mut list {
+        overrides.apply(s)?;
+    }
+    Ok(list)
+}
+
 /// Runs every scenario of [`scenarios`] and the [`free_motion_study`] in parallel.
 ///
 /// The claims table is read first, so a bad row fails before anything runs.
 pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
     Claims::builtin()?;
     let list = scenarios(overrides)?;
+    let stack_list = stack_scenarios(overrides)?;
     let plan = study_plan(overrides)?;
     let impacts: Vec<ImpactSpec> =
         IMPACT_BUILTIN.iter().map(|n| ImpactSpec::builtin(n)).collect::<std::result::Result<_, SimError>>()?;
@@ -230,7 +250,16 @@ pub fn run_all(overrides: &Overrides) -> Result<Reproduction> {
         },
         || impacts.par_iter().map(|s| run_impact(s, overrides)).collect::<std::result::Result<Vec<_>, SimError>>(),
     );
-    Ok(Reproduction { runs: runs?, study: study?, impacts: impacts? })
+    let mut runs = runs?;
+    let mut failed = Vec::new();
+    let stacks: Vec<_> = stack_list.into_par_iter().map(|scenario| (run(&scenario), scenario)).collect();
+    for (result, scenario) in stacks {
+        match result {
+            Ok(result) => runs.push(Experiment { scenario, result }),
+            Err(e) => failed.push((scenario.name, e.to_string())),
+        }
+    }
+    Ok(Reproduction { runs, study: study?, impacts: impacts?, failed })
 }
 
 /// The "hard limits" section: each thesis run beside its `_limited` variant — the limit
@@ -902,6 +931,7 @@ pub fn write_report(r: &Reproduction, out_dir: &Path, report: &Path, options: &S
             }
         }
     }
+    md.push_str(&stacks::section(r)?);
     md.push_str(&limits_section(r)?);
     if let Some(dir) = report.parent()
         && !dir.as_os_str().is_empty()
@@ -934,7 +964,7 @@ mod tests {
 
     #[test]
     fn a_missing_run_or_an_unwritable_figure_directory_is_a_typed_error() {
-        let empty = Reproduction { runs: vec![], study: vec![], impacts: vec![] };
+        let empty = Reproduction { runs: vec![], study: vec![], impacts: vec![], failed: vec![] };
         let dir = std::env::temp_dir().join(format!("lwa4-report-errors-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let no_plots = SaveOptions { mcap: false, plots: false };
@@ -978,5 +1008,11 @@ mod tests {
             assert!(names.contains(&extra), "{extra}");
         }
         assert!(list.iter().all(|s| s.validate().is_ok()));
+        let stacks = stack_scenarios(&Overrides::default()).unwrap();
+        let names: Vec<_> = stacks.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["pose", "priorities", "panda_pose", "linear_axis", "pose_free", "panda_pose_free", "priorities_level1"]
+        );
     }
 }

@@ -1,0 +1,110 @@
+//! The task-stack experiments of the report (docs/design.md §12): `pose`, `priorities`,
+//! `panda_pose`, `linear_axis` and the baselines their claims compare with, and the
+//! report's section on them — every level's error per part, the rank and smallest singular
+//! value of its projected Jacobian, and how far the achieved `J_k q̈` was from the
+//! commanded `a_k`. The claims themselves are asserted in `tests/stack_experiments.rs`,
+//! which runs these very scenarios ([`stack_scenarios`]).
+
+use std::fmt::Write as _;
+
+use lwa4_sim::{STACK_SCENARIOS, Scenario};
+
+use crate::{Reproduction, Result};
+
+/// The four stack experiments, then their baselines: `pose_free` and `panda_pose_free`
+/// (the same stack, free self-motion underneath) and `priorities_level1` (its level 1
+/// alone, the same objective).
+pub fn stack_scenarios() -> Result<Vec<Scenario>> {
+    let mut list = STACK_SCENARIOS.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>, _>>()?;
+    for name in ["pose", "panda_pose"] {
+        list.push(Scenario::builtin(name)?.free_motion_baseline());
+    }
+    let mut one = Scenario::builtin("priorities")?;
+    one.name = "priorities_level1".into();
+    one.description = "priorities with its level 1 alone (the tool point), the same objective".into();
+    if let Some(levels) = one.controller.tasks.as_mut() {
+        levels.truncate(1);
+    }
+    list.push(one);
+    Ok(list)
+}
+
+/// What each experiment shows, and which rows to read side by side.
+const READ: [(&str, &str); 4] = [
+    (
+        "pose",
+        "Against `pose_free` (the same task, free self-motion underneath): the objective keeps the one \
+         degree of self-motion away from the singular configurations (σ_min, and the manipulability in the \
+         summary table), and with it the tracking under the gravity-only model",
+    ),
+    (
+        "priorities",
+        "Against `priorities_level1` (level 1 alone): level 1's error should be the one-task run's and its \
+         residual zero whatever level 2 asks. Level 2 yields (its residual is large); at q0 the elbow height \
+         sits at an extremum of the self-motion the tool point leaves (rank 0 at t = 0), so it is degraded \
+         from the start, not only while its rise conflicts: this scenario does not show \"degrades only when \
+         it conflicts\". The weighted mode of this stack diverges and is not shown",
+    ),
+    (
+        "panda_pose",
+        "Against `panda_pose_free` (free self-motion underneath): the joint-limit objective's effect is in \
+         the mean of its measure (`tests/stack_experiments.rs`); both runs stay inside the position limits",
+    ),
+    ("linear_axis", "Both levels are met at every step (the residual column): 8 joints, two levels, one objective"),
+];
+
+/// The report's task-stack section: one table per experiment and its baselines.
+pub(crate) fn section(r: &Reproduction) -> Result<String> {
+    let mut md = String::new();
+    let _ = writeln!(md, "## Task stacks: 6-D pose, strict priorities, a second arm, a linear axis\n");
+    let _ = writeln!(
+        md,
+        "Strict priorities at acceleration level by recursive null-space projection (docs/design.md §12), the \
+         thesis's gradient subtask (eqs. 5.13–5.14) in the null space of the whole stack; RK3 at 1 ms, 20 s, \
+         N_c = G(q). Per level and part: the error norm's maximum, RMS and final value (orientation as \
+         2 sin(θ/2), mrad), the rank range and smallest σ_min of the level's projected Jacobian, and the largest \
+         ‖J_k q̈ − a_k‖ (zero: the level was met). `tests/stack_experiments.rs` asserts the claims.\n"
+    );
+    for (name, read) in READ {
+        let _ = writeln!(md, "### `{name}`\n");
+        let description = stack_scenarios()?.into_iter().find(|s| s.name == name).map(|s| s.description);
+        let _ = writeln!(md, "{}. {read}.\n", description.unwrap_or_default());
+        let _ = writeln!(
+            md,
+            "| run | level | part | max | RMS | final | rank | min σ_min | max ‖J q̈ − a‖ | limit steps (pos / vel) |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+        let names = [name.to_string(), format!("{name}_free"), format!("{name}_level1")];
+        for run in names {
+            if let Some((_, e)) = r.failed.iter().find(|(n, _)| *n == run) {
+                let _ = writeln!(md, "| `{run}` | failed: {} | | | | | | | | |", e.replace('|', "\\|"));
+                continue;
+            }
+            let Some(x) = r.get(&run) else { continue };
+            let m = &x.result.metrics;
+            let lv = &m.limit_violations;
+            for l in &m.levels {
+                for p in &l.parts {
+                    let (f, u) = if p.unit == "m" { (1e3, "mm") } else { (1e3, "mrad") };
+                    let _ = writeln!(
+                        md,
+                        "| `{run}` | {} | {} | {:.3} {u} | {:.3} {u} | {:.3} {u} | {}–{} | {:.2e} | {:.1e} | {} / {} |",
+                        l.label,
+                        p.label,
+                        f * p.max_error,
+                        f * p.rms_error,
+                        f * p.final_error,
+                        l.rank_min,
+                        l.rank_max,
+                        l.sigma_min_min,
+                        l.residual_max,
+                        lv.position.steps,
+                        lv.velocity.steps
+                    );
+                }
+            }
+        }
+        let _ = writeln!(md);
+    }
+    Ok(md)
+}
