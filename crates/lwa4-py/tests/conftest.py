@@ -1,5 +1,6 @@
 """pytest hooks and shared fixtures: the table of largest errors against the oracles,
-printed at the end; the ``lwa4`` binary for the CLI tests (``lwa4_bin``).
+printed at the end; the ``lwa4`` binary for the CLI tests (``lwa4_bin``); SIGINT
+delivered to the processes the Ctrl-C tests start, however the suite was launched.
 
 Every oracle comparison calls ``pin_models.record(model, quantity, err)``; the summary lists
 the largest relative error per (model, quantity), so a report can quote measured numbers
@@ -10,12 +11,20 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
+
+# A shell without job control starts a background job with SIGINT ignored, and an ignored
+# signal stays ignored across exec: every Python and `lwa4` process the Ctrl-C tests start
+# would then never see the interrupt they send (test_robust.py, the battery's ctrl_c
+# cases). A handler of our own is reset to the default in a child, so one here is enough.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
