@@ -65,10 +65,11 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
          2 sin(θ/2), mrad), the rank range and smallest σ_min of the level's projected Jacobian, and the largest \
          ‖J_k q̈ − a_k‖ (zero: the level was met). `tests/stack_experiments.rs` asserts the claims.\n"
     );
+    let scenarios = stack_scenarios()?;
     for (name, read) in READ {
         let _ = writeln!(md, "### `{name}`\n");
-        let description = stack_scenarios()?.into_iter().find(|s| s.name == name).map(|s| s.description);
-        let _ = writeln!(md, "{}. {read}.\n", description.unwrap_or_default());
+        let description = scenarios.iter().find(|s| s.name == name).map_or("", |s| s.description.as_str());
+        let _ = writeln!(md, "{description}. {read}.\n");
         let _ = writeln!(
             md,
             "| run | level | part | max | RMS | final | rank | min σ_min | max ‖J q̈ − a‖ | limit steps (pos / vel) |"
