@@ -1,10 +1,12 @@
 //! The task-stack experiments (docs/design.md §12), each with its claim as assertions.
 //!
 //! Every run is the full 20 s (RK3 at 1 ms, controller at every stage, the thesis's
-//! gravity-only `N_c`); they run once, in parallel, with their baselines:
+//! gravity-only `N_c` but for `priorities`' exact model); they run once, in parallel, with
+//! their baselines:
 //!
 //! - `pose` and `pose_free` (the same stack, free self-motion underneath);
-//! - `priorities` and `priorities_level1` (its level 1 alone, the same objective);
+//! - `priorities`, `priorities_weighted` (its levels summed) and `priorities_level1` (its
+//!   level 1 alone, the same objective);
 //! - `panda_pose` and `panda_pose_free`;
 //! - `linear_axis`.
 //!
@@ -106,32 +108,48 @@ fn pose_holds_the_tool_orientation_and_the_objective_keeps_it_trackable() {
     assert!(fl.parts[0].max_error > 50.0 * l.parts[0].max_error, "free position {}", fl.parts[0].max_error);
 }
 
-/// `priorities`: level 1 (the tool point) is untouched by level 2 (the elbow height,
-/// damped): its commanded acceleration is met at every step (residual ≤ 6e-13) and its
-/// error is the one-task run's up to what the different joint motion does to the
-/// gravity-only model's error (max 0.282 mm vs 0.273 mm, pointwise within 0.041 mm).
+/// `priorities` (the exact model, so that level 1's error shows the priorities alone):
+/// level 1 (the tool point) is untouched by level 2 (the elbow height, damped) — its
+/// commanded acceleration is met at every step (residual 1.3e-12) and its error is the
+/// one-task run's (`priorities_level1`): both stay at the integrator's 1.4e-10 m / 0.9e-10 m,
+/// pointwise within 1e-9.
 ///
-/// Level 2 yields: its residual reaches 4.7 m/s² and its error 38 mm of the 50-mm rise,
-/// but not *only* while the rise conflicts — at q0 the elbow height is (to first order) at
-/// an extremum of the self-motion left by the tool point (rank 0 at t = 0, σ_min of `J̃_2`
-/// about 1e-3 throughout), so the level is degraded from 0.5 s on, before the rise (19 mm
-/// at 4 s). That half of the claim does not hold for this scenario and is not
-/// asserted; the level returns to its reference at the end (14 µm).
+/// Level 2 degrades only while it conflicts: the elbow follows its reference (within
+/// 0.1 mm) until the rise, 3.5 s in, outgrows the highest elbow the tool point leaves (it
+/// sinks to about 2 cm above the start while the tool goes along +y); then the level
+/// yields (34.5 mm at most, residual up to 6.6 m/s²) and, once the reference is lowered
+/// into reach again, comes back (0.12 µm at the end).
+///
+/// The same levels summed with weights (`priorities_weighted`) are a compromise: level 1
+/// leaves the path by 13 mm, and level 2 gets closer to its unreachable reference (14.3 mm)
+/// in exchange.
 #[test]
 fn priorities_leave_level_1_as_the_one_task_run() {
     let (p, one) = (m("priorities"), m("priorities_level1"));
     let (l1, l2) = (&p.levels[0], &p.levels[1]);
     assert!(l1.residual_max < 1e-9, "level 1 residual {}", l1.residual_max);
     let (e1, e1_one) = (l1.parts[0].max_error, one.levels[0].parts[0].max_error);
-    assert!((e1 - e1_one).abs() < 0.1 * e1_one, "level 1 {e1} vs one-task {e1_one}");
+    assert!(e1 < 1e-9 && e1_one < 1e-9, "level 1 {e1} vs one-task {e1_one}");
     let (a, b) = (part_norms("priorities", 0, 0), part_norms("priorities_level1", 0, 0));
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-    assert!(worst < 0.25 * e1_one, "level 1 pointwise {worst} vs one-task max {e1_one}");
-    // Level 2 gives way (never level 1), stays within the rise and comes back.
-    assert!(l2.residual_max > 1.0, "level 2 residual {}", l2.residual_max);
+    assert!(worst < 1e-9, "level 1 pointwise {worst} from the one-task run");
+    // Level 2: met while feasible, yields in the conflict, comes back.
     let e2 = part_norms("priorities", 1, 0);
+    let t = &run("priorities").series.t;
+    let window = |lo: f64, hi: f64| {
+        max(&e2.iter().zip(t).filter(|(_, t)| **t >= lo && **t < hi).map(|(e, _)| *e).collect::<Vec<_>>())
+    };
+    assert!(window(0.0, 3.5) < 1e-4, "level 2 before the conflict {}", window(0.0, 3.5));
+    assert!(window(4.0, 8.0) > 0.02, "level 2 in the conflict {}", window(4.0, 8.0));
     assert!(max(&e2) < lwa4::sim::scenario::ELBOW_RISE, "level 2 error {}", max(&e2));
+    assert!(l2.residual_max > 1.0, "level 2 residual {}", l2.residual_max);
     assert!(l2.parts[0].final_error < 1e-4, "level 2 at the end {}", l2.parts[0].final_error);
+    // Weighted: the conflict moves level 1.
+    let w = m("priorities_weighted");
+    let (w1, w2) = (w.levels[0].parts[0].max_error, w.levels[1].parts[0].max_error);
+    assert!(w1 > 5e-3, "weighted level 1 {w1} (strict {e1})");
+    assert!(w.levels[0].residual_max > 1e-3, "weighted level 1 residual {}", w.levels[0].residual_max);
+    assert!(w2 < max(&e2), "weighted level 2 {w2} vs strict {}", max(&e2));
 }
 
 /// `panda_pose`: the Panda's 6-D flange pose with joint-limit avoidance underneath:

@@ -33,8 +33,16 @@
 //! # Weighted mode (for comparison)
 //!
 //! `q̈ = argmin Σ_k w_k ‖J_k q̈ − a_k‖²` (minimum norm): `q̈ = H^# b` with
-//! `H = Σ w_k J_kᵀJ_k`, `b = Σ w_k J_kᵀ a_k`, `P = I − H^# H`; `H^#` by the first level's
-//! policy. No level is protected: every conflict is a compromise.
+//! `H = Σ w_k J_kᵀJ_k`, `b = Σ w_k J_kᵀ a_k`, `P = I − H^# H`. No level is protected: every
+//! conflict is a compromise. `H^#` is one pseudo-inverse for all levels, so its policy is
+//! the most protective one asked: damped if any level is (the largest `threshold` and
+//! `max_damping` among the damped levels), else svd if any level is (the largest
+//! threshold), else exact. The damping schedule runs on the smallest singular value of the
+//! weighted stacked Jacobian `W^{1/2} J` (the `r`-th largest eigenvalue of `H`,
+//! `r = min(n, Σ m_k)`), not on `H`'s zero eigenvalues: a stack of fewer rows than joints
+//! is damped only near its own singularities. With an exact `H^#`, two levels that become
+//! dependent (a conflict: the lower level's row tends to the higher ones' span) give an
+//! unbounded `q̈`; `priorities_weighted` diverges that way with an exact level 2.
 //!
 //! # The gradient subtask at the bottom (thesis eqs. 5.13–5.14)
 //!
@@ -591,7 +599,18 @@ fn gram(j: &DMatrix<f64>, m: usize, n: usize, g: &mut DMatrix<f64>) {
 /// relative to `‖J_k‖`, not to the (possibly vanishing) `σ_max(J̃_k)`.
 fn policy_weights(pinv: &PinvPolicy, lam: &mut DVector<f64>, m: usize, scale: f64) -> (usize, f64, f64) {
     let lmin = (0..m).map(|i| lam[i]).fold(f64::INFINITY, f64::min).max(0.0);
-    let sigma_min = lmin.sqrt();
+    policy_weights_at(pinv, lam, m, scale, lmin.sqrt())
+}
+
+/// [`policy_weights`] with the damping schedule run on `sigma_min` (the weighted mode's:
+/// the smallest singular value of the stacked rows, not of all of `H`).
+fn policy_weights_at(
+    pinv: &PinvPolicy,
+    lam: &mut DVector<f64>,
+    m: usize,
+    scale: f64,
+    sigma_min: f64,
+) -> (usize, f64, f64) {
     let floor = (RANK_RCOND * scale).max(RANK_ATOL);
     let zero = |l: f64| l.is_nan() || l <= floor * floor;
     let rank = (0..m).filter(|&i| !zero(lam[i])).count();
@@ -719,6 +738,28 @@ fn strict_level(b: &mut LevelBuf, pinv: &PinvPolicy, first: bool, s: &mut Scratc
     }
 }
 
+/// The policy of the weighted mode's one `H^#` (module docs): damped if any level is, else
+/// svd if any level is, else exact, with the largest parameters among those levels.
+fn weighted_policy(levels: &[Level]) -> PinvPolicy {
+    let mut damped: Option<(f64, f64)> = None;
+    let mut svd: Option<f64> = None;
+    for l in levels {
+        match l.pinv {
+            PinvPolicy::Damped { threshold, max_damping } => {
+                let (t, d) = damped.unwrap_or((0.0, 0.0));
+                damped = Some((t.max(threshold), d.max(max_damping)));
+            }
+            PinvPolicy::Svd { threshold } => svd = Some(svd.unwrap_or(0.0).max(threshold)),
+            PinvPolicy::Exact => {}
+        }
+    }
+    match (damped, svd) {
+        (Some((threshold, max_damping)), _) => PinvPolicy::Damped { threshold, max_damping },
+        (None, Some(threshold)) => PinvPolicy::Svd { threshold },
+        (None, None) => PinvPolicy::Exact,
+    }
+}
+
 /// Weighted mode: `q̈ = H^# b`, `P = I − H^# H`.
 fn weighted(levels: &[Level], bufs: &[LevelBuf], s: &mut Scratch, outs: &mut [LevelOutput]) {
     let n = s.qdd.len();
@@ -761,7 +802,17 @@ fn weighted(levels: &[Level], bufs: &[LevelBuf], s: &mut Scratch, outs: &mut [Le
         s.tmp[i] = s.lam[i];
     }
     let floor = (RANK_RCOND * h_scale.max(0.0).sqrt()).max(RANK_ATOL).powi(2);
-    let (_, _, damping) = policy_weights(&levels[0].pinv, &mut s.lam, n, h_scale.max(0.0).sqrt());
+    // σ_min of W^{1/2} J: the r-th largest eigenvalue of H, r = min(n, Σ m_k) (ties by index).
+    let r = bufs.iter().map(|b| b.m).sum::<usize>().min(n);
+    let mut lr = 0.0;
+    for i in 0..n {
+        let above = (0..n).filter(|&j| s.lam[j] > s.lam[i] || (s.lam[j] == s.lam[i] && j < i)).count();
+        if above + 1 == r {
+            lr = s.lam[i];
+        }
+    }
+    let policy = weighted_policy(levels);
+    let (_, _, damping) = policy_weights_at(&policy, &mut s.lam, n, h_scale.max(0.0).sqrt(), lr.max(0.0).sqrt());
     for o in outs.iter_mut() {
         o.damping = damping;
     }

@@ -53,7 +53,7 @@ SERIES = ["t", "q", "qd", "tau", "x", "x_d", "e", "e_n", "manipulability", "impa
 
 # Deliberate repetition of lwa4_sim::STACK_SCENARIOS (docs/design.md §12), listed after
 # the thesis's eight as `lwa4 list` does.
-STACKS = ["pose", "priorities", "panda_pose", "linear_axis"]
+STACKS = ["pose", "priorities", "priorities_weighted", "panda_pose", "linear_axis"]
 
 
 def test_scenarios_lists_the_builtins():

@@ -1012,7 +1012,16 @@ mod tests {
         let names: Vec<_> = stacks.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(
             names,
-            ["pose", "priorities", "panda_pose", "linear_axis", "pose_free", "panda_pose_free", "priorities_level1"]
+            [
+                "pose",
+                "priorities",
+                "priorities_weighted",
+                "panda_pose",
+                "linear_axis",
+                "pose_free",
+                "panda_pose_free",
+                "priorities_level1"
+            ]
         );
     }
 }

@@ -1,5 +1,5 @@
-//! The task-stack experiments of the report (docs/design.md §12): `pose`, `priorities`,
-//! `panda_pose`, `linear_axis` and the baselines their claims compare with, and the
+//! The task-stack experiments of the report (docs/design.md §12): `pose`, `priorities`
+//! (strict, and `priorities_weighted` for contrast), `panda_pose`, `linear_axis` and the baselines their claims compare with, and the
 //! report's section on them — every level's error per part, the rank and smallest singular
 //! value of its projected Jacobian, and how far the achieved `J_k q̈` was from the
 //! commanded `a_k`. The claims themselves are asserted in `tests/stack_experiments.rs`,
@@ -11,7 +11,7 @@ use lwa4_sim::{STACK_SCENARIOS, Scenario};
 
 use crate::{Reproduction, Result};
 
-/// The four stack experiments, then their baselines: `pose_free` and `panda_pose_free`
+/// The stack experiments ([`STACK_SCENARIOS`], `priorities_weighted` among them), then their baselines: `pose_free` and `panda_pose_free`
 /// (the same stack, free self-motion underneath) and `priorities_level1` (its level 1
 /// alone, the same objective).
 pub fn stack_scenarios() -> Result<Vec<Scenario>> {
@@ -39,11 +39,13 @@ const READ: [(&str, &str); 4] = [
     ),
     (
         "priorities",
-        "Against `priorities_level1` (level 1 alone): level 1's error should be the one-task run's and its \
-         residual zero whatever level 2 asks. Level 2 yields (its residual is large); at q0 the elbow height \
-         sits at an extremum of the self-motion the tool point leaves (rank 0 at t = 0), so it is degraded \
-         from the start, not only while its rise conflicts: this scenario does not show \"degrades only when \
-         it conflicts\". The weighted mode of this stack diverges and is not shown",
+        "Against `priorities_level1` (level 1 alone) and `priorities_weighted` (the same levels summed), all \
+         three with the exact model, so that level 1's error shows the priorities alone: level 1's error is \
+         the one-task run's (the integrator's, 1e-10 m) and its residual zero whatever level 2 asks. Level 2 follows \
+         its reference while the rise is feasible (the first 3.5 s), yields while it is not (the reference \
+         above the highest elbow the tool point leaves, 4–8 s: the error and residual columns), and comes \
+         back. Summed with weights, the same conflict is a compromise: level 1 leaves the path by an order \
+         of magnitude more, in exchange for a smaller level-2 error",
     ),
     (
         "panda_pose",
@@ -61,7 +63,7 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
         md,
         "Strict priorities at acceleration level by recursive null-space projection (docs/design.md §12), the \
          thesis's gradient subtask (eqs. 5.13–5.14) in the null space of the whole stack; RK3 at 1 ms, 20 s, \
-         N_c = G(q). Per level and part: the error norm's maximum, RMS and final value (orientation as \
+         N_c = G(q) (`priorities`: the full model). Per level and part: the error norm's maximum, RMS and final value (orientation as \
          2 sin(θ/2), mrad), the rank range and smallest σ_min of the level's projected Jacobian, and the largest \
          ‖J_k q̈ − a_k‖ (zero: the level was met). `tests/stack_experiments.rs` asserts the claims.\n"
     );
@@ -75,7 +77,7 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
             "| run | level | part | max | RMS | final | rank | min σ_min | max ‖J q̈ − a‖ | limit steps (pos / vel) |"
         );
         let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-        let names = [name.to_string(), format!("{name}_free"), format!("{name}_level1")];
+        let names = [name.to_string(), format!("{name}_weighted"), format!("{name}_free"), format!("{name}_level1")];
         for run in names {
             if let Some((_, e)) = r.failed.iter().find(|(n, _)| *n == run) {
                 let _ = writeln!(md, "| `{run}` | failed: {} | | | | | | | | |", e.replace('|', "\\|"));

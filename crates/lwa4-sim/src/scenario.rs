@@ -54,11 +54,9 @@ pub const BUILTIN: [&str; 8] = [
 pub const LIMITED_SUFFIX: &str = "_limited";
 /// Names of the task-stack experiments (docs/design.md §12, docs/reproduction.md): built in
 /// like [`BUILTIN`], but not the thesis's (`lwa4 reproduce` runs the thesis's eight).
-///
-/// `priorities` in weighted mode (`"mode": "weighted"` in its file) diverges 0.1 s into the
-/// run (the joint-motion subtask in the null space left by the weighted sum); until that is
-/// understood it is not built in.
-pub const STACK_SCENARIOS: [&str; 4] = ["pose", "priorities", "panda_pose", "linear_axis"];
+/// `priorities_weighted` is `priorities` with its levels summed (`"mode": "weighted"`), the
+/// contrast of strict priorities.
+pub const STACK_SCENARIOS: [&str; 5] = ["pose", "priorities", "priorities_weighted", "panda_pose", "linear_axis"];
 
 /// `models/panda/panda.urdf` (Franka Emika, Apache-2.0, models/panda/README.md), shipped in
 /// the binary for [`RobotSpec::Panda`].
@@ -815,11 +813,17 @@ pub const PANDA_READY: [f64; 7] = [
 /// - `pose`: the LWA4's tool pose — the reference path and the orientation it starts with —
 ///   as one 6-D level (one degree of self-motion left on 7 joints), singularity avoidance
 ///   (k = 50) underneath.
-/// - `priorities`: level 1 the tool point on the path, level 2 the elbow's height (the
-///   origin of `link_4`, axis z, damped pseudo-inverse) raised from its start by
-///   [`ELBOW_RISE`] between 4 and 8 s, held, and lowered back between 13 and 17 s;
-///   joint-motion minimisation underneath. High up, the elbow cannot follow without
-///   moving the tool: level 2 conflicts with level 1 and yields.
+/// - `priorities`: from [`PRIORITIES_Q0`] (the tool near the thesis's start, the elbow swung
+///   3.2 cm below the highest point the tool point leaves it), level 1 the tool point on the
+///   path, level 2 the elbow's height (the origin of `link_4`, axis z, damped
+///   pseudo-inverse) raised from its start by [`ELBOW_RISE`] between 3 and 5 s, held for
+///   1 s and lowered back between 6 and 8 s; joint-motion minimisation underneath. While
+///   the tool goes along +y (0–4 s) the highest elbow it leaves sinks to about 2 cm above
+///   the start: the rise is feasible at first and then conflicts with level 1, which wins.
+///   Near that highest point the elbow height is at an extremum of the self-motion
+///   (`J̃_2 → 0`, an algorithmic singularity), which the damped level crosses with a
+///   bounded `J̃_2^#`. The exact model (`"model": "full"`), so that level 1's error shows
+///   the priorities alone. `priorities_weighted`: the same stack in weighted mode.
 /// - `panda_pose`: the Panda's flange pose (path and start orientation) from
 ///   [`PANDA_READY`], joint-limit avoidance (k = 1) underneath.
 /// - `linear_axis`: the LWA4 on its linear axis (8 joints): level 1 the tool point on the
@@ -856,13 +860,18 @@ fn stack_scenario(name: &str) -> Scenario {
             c.tasks = Some(vec![pose()]);
             c.objective = Some(ObjectiveSpec::Singularity { k: 50.0 });
         }
-        "priorities" => {
+        "priorities" | "priorities_weighted" => {
             let line = |dz: f64, duration: f64| PathSegment::Line { to: Vec3::new(0.0, 0.0, dz), duration };
             let hold = |duration: f64| PathSegment::Hold { duration };
             let elbow = TrajectorySpec::Path {
                 origin: None,
-                segments: vec![hold(4.0), line(ELBOW_RISE, 4.0), hold(5.0), line(0.0, 4.0), hold(3.0)],
+                segments: vec![hold(3.0), line(ELBOW_RISE, 2.0), hold(1.0), line(0.0, 2.0), hold(12.0)],
             };
+            s.q0 = Some(PRIORITIES_Q0.iter().map(|d| d.to_radians()).collect());
+            // The exact model: level 1's error then shows the priorities alone (under the
+            // thesis's gravity-only N_c the elbow's unmodelled Coriolis torques move the tool
+            // point by up to 1 mm, the model's effect, not the stack's).
+            c.model = lwa4_ctrl::BiasModel::Full;
             let level2 = LevelSpec {
                 tasks: vec![position("link_4", "z", Some(elbow))],
                 pinv: PinvPolicy::Damped { threshold: 0.04, max_damping: 0.04 },
@@ -871,7 +880,7 @@ fn stack_scenario(name: &str) -> Scenario {
             c.tasks = Some(vec![LevelSpec::single(position("tool", "xyz", None)), level2]);
             c.objective = Some(ObjectiveSpec::JointMotion { k: 50.0 });
             if name == "priorities" {
-                s.description = "level 1 tool point on the path, level 2 elbow height raised beyond what level 1 leaves, joint-motion minimisation underneath".into();
+                s.description = "level 1 tool point on the path, level 2 elbow height raised beyond what level 1 leaves (damped), joint-motion minimisation underneath".into();
             } else {
                 c.mode = lwa4_ctrl::PriorityMode::Weighted;
                 s.description =
@@ -907,6 +916,13 @@ fn stack_scenario(name: &str) -> Scenario {
 
 /// How far the `priorities` elbow reference rises above the elbow's height at `q0`, m.
 pub const ELBOW_RISE: f64 = 0.05;
+
+/// The start of `priorities`, degrees: the tool point 2.2 mm from the thesis's start
+/// ([`lwa4_kin::LWA4_Q0`]'s) with the elbow swung along the self-motion: 3.2 cm below the
+/// highest point the tool point leaves it (there the elbow height is at an extremum of the
+/// self-motion and `J̃_2 = 0`, as at the thesis's own q0), `σ(J̃_2) ≈ 0.063`, above the
+/// level's damping threshold.
+pub const PRIORITIES_Q0: [f64; 7] = [-28.0, -38.0, 83.0, -35.0, 0.0, 0.0, 0.0];
 
 /// `obstacle_moving` (ours; docs/design.md §6: the thesis's title promises moving obstacles, its
 /// runs are static).
