@@ -112,6 +112,128 @@ fn orientation_keyframes_have_analytic_derivatives() {
     assert!(OrientationReference::keyframes(&[0.0], &[]).is_err());
 }
 
+/// A world orientation turning 4 rad about a tilted axis (past π from the start: the
+/// sampled reference's branch choice) with a wobble, at time `t`.
+fn turning(t: f64) -> UnitQuaternion<f64> {
+    let base = UnitQuaternion::from_scaled_axis(Vec3::new(0.3, -0.2, 0.5));
+    let spin = UnitQuaternion::from_scaled_axis(Vec3::new(0.2, 0.1, 1.0).normalize() * (4.0 * t / 3.0));
+    let wobble = UnitQuaternion::from_scaled_axis(Vec3::new(0.3 * t.sin(), 0.0, 0.0));
+    spin * wobble * base
+}
+
+/// The sampled orientation reference (orientation.rs (O1)–(O2)): through every sample, ω_d
+/// and ω̇_d against central differences on both sides of θ = 1 (series and closed forms)
+/// and past π from the first sample, continuous at the samples, at rest outside; bad
+/// samples are typed errors.
+#[test]
+fn orientation_samples_pass_through_with_analytic_derivatives() {
+    let times: Vec<f64> = (0..=12).map(|i| 0.25 * i as f64).collect();
+    let frames: Vec<_> = times.iter().map(|&t| turning(t)).collect();
+    let r = OrientationReference::samples(&times, &frames).unwrap();
+    for (t, f) in times.iter().zip(&frames) {
+        assert!(r.sample(*t).q.angle_to(f) < 1e-12, "t = {t}: {}", r.sample(*t).q.angle_to(f));
+    }
+    let h = 1e-5;
+    let mut worst_w: f64 = 0.0;
+    let mut worst_wd: f64 = 0.0;
+    for k in 0..=290 {
+        let t = 0.005 + 0.01 * k as f64 + 1e-4;
+        let s = r.sample(t);
+        let (a, b) = (r.sample(t + h), r.sample(t - h));
+        let w_fd = rot_vector(&(a.q * b.q.inverse())) / (2.0 * h);
+        worst_w = worst_w.max((s.w - w_fd).norm() / (1.0 + s.w.norm()));
+        let wd_fd = (a.w - b.w) / (2.0 * h);
+        worst_wd = worst_wd.max((s.w_dot - wd_fd).norm() / (1.0 + s.w_dot.norm()));
+        // Inside, the spline follows the motion it was sampled from (the clamped ends start
+        // and stop at rest where the motion does not).
+        if (0.5..2.5).contains(&t) {
+            assert!(s.q.angle_to(&turning(t)) < 5e-3, "t = {t}: {}", s.q.angle_to(&turning(t)));
+        }
+    }
+    eprintln!("sampled orientation: ω vs central differences {worst_w:e}, ω̇ {worst_wd:e}");
+    assert!(worst_w < 1e-8, "ω {worst_w:e}");
+    assert!(worst_wd < 1e-6, "ω̇ {worst_wd:e}");
+    // Past π from the first sample (the other branch of the rotation vector).
+    let OrientationReference::Samples { spline, .. } = &r else { panic!("samples") };
+    let turn = spline.eval(3.0).x.norm();
+    assert!(turn > 3.5 && frames[12].angle_to(&frames[0]) < 2.5, "turned {turn} rad");
+    // C²: ω and ω̇ continuous at the samples.
+    for &t in &times[1..12] {
+        let (a, b) = (r.sample(t - 1e-9), r.sample(t + 1e-9));
+        assert!((a.w - b.w).norm() < 1e-7 && (a.w_dot - b.w_dot).norm() < 1e-6, "t = {t}");
+    }
+    // At rest outside the samples.
+    for t in [-1.0, 0.0, 3.0, 7.0] {
+        let s = r.sample(t);
+        assert_eq!((s.w, s.w_dot), (Vec3::zeros(), Vec3::zeros()), "t = {t}");
+    }
+    assert!(r.sample(-1.0).q.angle_to(&frames[0]) < 1e-15 && r.sample(9.0).q.angle_to(&frames[12]) < 1e-12);
+    // Bad samples.
+    let msg = |e: lwa4_ctrl::CtrlError| e.to_string();
+    assert!(msg(OrientationReference::samples(&[0.0], &frames[..1]).unwrap_err()).contains("at least 2"));
+    assert!(OrientationReference::samples(&[0.0, 1.0], &frames[..3]).is_err());
+    assert!(msg(OrientationReference::samples(&[0.0, 0.0], &frames[..2]).unwrap_err()).contains("increase"));
+    let far: Vec<_> =
+        (0..=8).map(|i| UnitQuaternion::from_scaled_axis(Vec3::z() * (0.8 * i as f64))).collect::<Vec<_>>();
+    let ts: Vec<f64> = (0..=8).map(|i| i as f64).collect();
+    let e = msg(OrientationReference::samples(&ts, &far).unwrap_err());
+    assert!(e.contains("turns") && e.contains("342"), "{e}");
+    // From the scenario data.
+    let spec: lwa4_ctrl::task::OrientationSpec =
+        serde_json::from_str(r#"{"type": "samples", "times": [0, 1, 2], "rpy": [[0, 0, 0], [0, 0, 1], [0, 0.5, 1]]}"#)
+            .unwrap();
+    assert!(matches!(spec, lwa4_ctrl::task::OrientationSpec::Samples { .. }));
+}
+
+/// A pose task on a sampled orientation reference, started on it (exact model, full N_c):
+/// the feed-forward ω_d, ω̇_d keeps the error at the integrator's round-off; an error in
+/// either would show at its size over k_p.
+#[test]
+fn a_sampled_orientation_is_tracked_in_closed_loop() {
+    let robot = Robot::lwa4();
+    let q0 = [0.2, -0.5, 0.3, -0.9, 0.2, 0.6, 0.1];
+    let mut ws = Workspace::new(&robot);
+    let (r0, p0, ..) = frame_kinematics(&robot, &mut ws, &q0, &[0.0; 7], &BodyFrame::tool(&robot)).unwrap();
+    let start = quat_of(&r0);
+    let times: Vec<f64> = (0..=8).map(|i| 0.25 * i as f64).collect();
+    let frames: Vec<_> = times
+        .iter()
+        .map(|&t| UnitQuaternion::from_scaled_axis(Vec3::new(0.3 * t.sin(), 0.2 * t, -0.25 * t * t)) * start)
+        .collect();
+    let g = Vec3::repeat(25.0);
+    let pose = Task::Pose(PoseTask::new(
+        FrameTarget::Tool,
+        Arc::new(ConstantTarget::new(p0).unwrap()),
+        OrientationReference::samples(&times, &frames).unwrap(),
+        g,
+        Vec3::repeat(10.0),
+        25.0,
+        Vec3::repeat(10.0),
+    ));
+    let mut cfg = StackConfig::thesis(7);
+    cfg.model = BiasModel::Full;
+    let mut c = TaskController::new(&robot, vec![level(vec![pose])], None, cfg).unwrap();
+    let (mut q, mut qd) = (q0.to_vec(), vec![0.0; 7]);
+    let dt = 1e-3;
+    let mut worst: f64 = 0.0;
+    let mut turned: f64 = 0.0;
+    for k in 0..2000 {
+        let t = k as f64 * dt;
+        let out = c.step(t, &q, &qd).unwrap().clone();
+        worst = worst.max(out.levels[0].e.iter().fold(0.0, |m: f64, x| m.max(x.abs())));
+        let (r, ..) = frame_kinematics(&robot, &mut ws, &q, &qd, &BodyFrame::tool(&robot)).unwrap();
+        turned = turned.max(quat_of(&r).angle_to(&start));
+        // ω̇_d jumps at the first sample (at rest before it, the spline's after: the clamped
+        // spline's one discontinuity, as for sampled positions). Evaluating the controller
+        // 1e-12 s late puts RK4's first stage on the spline's side, so the integrator sees one
+        // smooth reference (at t = 0 it would add an O(dt) kick, ~5e-5 here).
+        rk4(&robot, &mut q, &mut qd, t, dt, &mut ws, |t, q, qd| c.step(t + 1e-12, q, qd).unwrap().tau.clone());
+    }
+    eprintln!("sampled orientation in closed loop: max |e| {worst:e}, turned {turned} rad");
+    assert!(turned > 0.8, "the reference turns the tool ({turned} rad)");
+    assert!(worst < 1e-8, "max |e| {worst:e}");
+}
+
 #[test]
 fn orientation_error_is_the_rotation_to_second_order() {
     let q = UnitQuaternion::from_scaled_axis(Vec3::new(0.3, -0.7, 0.2));
@@ -722,7 +844,11 @@ fn linear_axis_two_level_stack() {
         worst_pose = worst_pose.max(out.levels[0].e.amax());
         let want = -0.02 * (1.0 + 5.0 * t) * (-5.0 * t).exp();
         worst_elbow = worst_elbow.max((out.levels[1].e[0] - want).abs());
-        rk4(&robot, &mut q, &mut qd, t, dt, &mut ws, |t, q, qd| c.step(t, q, qd).unwrap().tau.clone());
+        // ω̇_d jumps at the first sample (at rest before it, the spline's after: the clamped
+        // spline's one discontinuity, as for sampled positions). Evaluating the controller
+        // 1e-12 s late puts RK4's first stage on the spline's side, so the integrator sees one
+        // smooth reference (at t = 0 it would add an O(dt) kick, ~5e-5 here).
+        rk4(&robot, &mut q, &mut qd, t, dt, &mut ws, |t, q, qd| c.step(t + 1e-12, q, qd).unwrap().tau.clone());
     }
     eprintln!("linear axis: pose error ≤ {worst_pose:e}, elbow off its analytic solution by ≤ {worst_elbow:e}");
     assert!(worst_pose < 1e-9, "pose error {worst_pose:e}");

@@ -453,6 +453,17 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl PyController {
+    /// `Ok` for the thesis's one-task controller; for a task stack the `AttributeError` of a
+    /// getter that only the one-task controller has (`name`: `kp`, `kv`, `pinv`, …).
+    fn one_task(&self, name: &str) -> PyResult<()> {
+        match self.spec.tasks {
+            None => Ok(()),
+            Some(_) => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                "Controller.{name}: a task-stack controller has no single {name}: each task (level) has its own, read Controller.tasks"
+            ))),
+        }
+    }
+
     /// Runs `f` with the working controller when free, else with a fresh clone of the
     /// template (see the module docs).
     fn with_ctrl<T>(&self, f: impl FnOnce(&mut Inner) -> T) -> T {
@@ -773,15 +784,18 @@ impl PyController {
         PyRobot::new(lock(&self.template).robot().clone())
     }
 
-    /// ``K_p`` as given (a float or an array).
+    /// ``K_p`` as given (a float or an array). A task stack has no single ``K_p`` (each
+    /// task has its own, ``Controller.tasks``): ``AttributeError``.
     #[getter]
     fn kp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.one_task("kp")?;
         gain_out(py, &self.spec.gains.kp)
     }
 
-    /// ``K_v`` as given (a float or an array).
+    /// ``K_v`` as given (a float or an array); ``AttributeError`` for a task stack, as ``kp``.
     #[getter]
     fn kv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.one_task("kv")?;
         gain_out(py, &self.spec.gains.kv)
     }
 
@@ -803,29 +817,34 @@ impl PyController {
         enum_name(&self.spec.limits.as_ref().map_or(LimitsMode::Measure, |l| l.mode))
     }
 
-    /// ``"exact"``, ``"damped"`` or ``"svd"``.
+    /// ``"exact"``, ``"damped"`` or ``"svd"``. A task stack has a policy per level
+    /// (``Controller.tasks``): ``AttributeError``.
     #[getter]
-    fn pinv(&self) -> String {
-        enum_name(&self.spec.pinv)
+    fn pinv(&self) -> PyResult<String> {
+        self.one_task("pinv")?;
+        Ok(enum_name(&self.spec.pinv))
     }
 
-    /// The policy's threshold (ε or σ_c), None for ``"exact"``.
+    /// The policy's threshold (ε or σ_c), None for ``"exact"``; ``AttributeError`` for a task
+    /// stack, as ``pinv``.
     #[getter]
-    fn threshold(&self) -> Option<f64> {
-        tagged_field(&self.spec.pinv, "threshold")
+    fn threshold(&self) -> PyResult<Option<f64>> {
+        self.one_task("threshold")?;
+        Ok(tagged_field(&self.spec.pinv, "threshold"))
     }
 
-    /// ``λ_max`` of ``"damped"``, else None.
+    /// ``λ_max`` of ``"damped"``, else None; ``AttributeError`` for a task stack, as ``pinv``.
     #[getter]
-    fn max_damping(&self) -> Option<f64> {
-        tagged_field(&self.spec.pinv, "max_damping")
+    fn max_damping(&self) -> PyResult<Option<f64>> {
+        self.one_task("max_damping")?;
+        Ok(tagged_field(&self.spec.pinv, "max_damping"))
     }
 
     /// The old name of ``max_damping`` (deprecated: a ``DeprecationWarning``).
     #[getter]
     fn damping(&self, py: Python<'_>) -> PyResult<Option<f64>> {
         error::deprecated(py, "Controller.damping is deprecated: read Controller.max_damping (its scenario name)")?;
-        Ok(self.max_damping())
+        self.max_damping()
     }
 
     /// Bound on ‖J⁺‖₂ of the policy (``inf`` for ``"exact"``).

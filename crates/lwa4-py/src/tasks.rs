@@ -239,7 +239,9 @@ impl Position {
 ///
 /// ``frame`` as for ``Position``; ``reference``: ``"initial"`` (default: the frame's
 /// orientation at q0, held), world roll-pitch-yaw (3,) rad, or ``{"type": "keyframes",
-/// "times": [...], "rpy": [[...], ...]}`` (slerp with quintic timing); ``kp`` a number
+/// "times": [...], "rpy": [[...], ...]}`` (slerp with quintic timing, at rest at each key) or
+/// ``{"type": "samples", "times": [...], "rpy": [[...], ...]}`` (through every sample without
+/// stopping: a C² spline of the rotation vector, within 342° of the first); ``kp`` a number
 /// (scalar, for the convergence property), ``kv`` a number or 3 values (default 100).
 #[pyclass(module = "lwa4.tasks", name = "Orientation", extends = PyTask, frozen)]
 pub struct Orientation;

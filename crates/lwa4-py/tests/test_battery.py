@@ -597,6 +597,7 @@ CASES = [
     Case("task_nan_gain", "typed(lambda: lwa4.tasks.Posture(kp=float('nan')), lwa4.Error)"),
     Case("task_nan_rpy", "typed(lambda: lwa4.tasks.Orientation(reference=[0, float('nan'), 0]), lwa4.Error)"),
     Case("task_bad_keyframes", "typed(lambda: lwa4.tasks.Orientation(reference={'type': 'keyframes', 'times': [1, 0], 'rpy': [[0, 0, 0], [0, 0, 1]]}), lwa4.ParameterError, match='increasing')"),
+    Case("task_samples_too_far", "typed(lambda: lwa4.tasks.Orientation(reference={'type': 'samples', 'times': list(range(9)), 'rpy': [[0, 0, 0.8 * i] for i in range(9)]}), lwa4.ParameterError, match='342')"),
     Case("task_unknown_reference", "typed(lambda: lwa4.tasks.Position(reference={'type': 'spiral'}), lwa4.ScenarioError, match='spiral')"),
     Case("task_from_bad_dict", "typed(lambda: lwa4.tasks.Task.from_dict({'type': 'pose', 'bogus': 1}), lwa4.ScenarioError, match='bogus')"),
     Case("task_offset_on_tool", "typed(lambda: lwa4.tasks.Pose(offset=[0, 0, 0.1]), lwa4.InputError, match='link name')"),

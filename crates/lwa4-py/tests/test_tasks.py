@@ -40,6 +40,7 @@ def test_tasks_are_their_scenario_data():
     [
         tasks.Position("link_4", axes="xz", reference={"type": "constant", "point": [0.1, 0.0, 0.6]}),
         tasks.Orientation("link_6", reference={"type": "keyframes", "times": [0, 1], "rpy": [[0, 0, 0], [0, 0, 1]]}),
+        tasks.Orientation(reference={"type": "samples", "times": [0, 0.5, 1], "rpy": [[0, 0, 0], [0, 0.1, 0.5], [0, 0, 1]]}),
         tasks.Pose(kv=[1, 2, 3]),
         tasks.Posture(kp=[1.0] * 7),
         tasks.Level([tasks.Pose(), tasks.Posture()], pinv="damped", threshold=0.05),
@@ -68,6 +69,11 @@ def test_a_one_level_tool_stack_is_the_thesis_controller():
     ]
     assert stack.mode == "strict" and thesis.tasks is None
     assert "tasks=1 levels" in repr(stack)
+    # The one-task getters have no meaning on a stack: each level has its own (stack.tasks).
+    for name in ["kp", "kv", "pinv", "threshold", "max_damping"]:
+        with pytest.raises(AttributeError, match=f"Controller.{name}: a task-stack controller has no single {name}"):
+            getattr(stack, name)
+        getattr(thesis, name)
 
 
 def test_stack_diagnostics_per_level():
@@ -109,7 +115,7 @@ def test_stack_scenarios_run_from_python():
     names = lwa4.scenarios()
     assert names[:8] == ["free_motion", "joint_motion_min", "singularity", "impact_max", "impact_min",
                          "obstacle_one", "obstacle_two", "obstacle_moving"]
-    assert set(names[8:]) == {"pose", "priorities", "panda_pose", "linear_axis"}
+    assert set(names[8:]) == {"pose", "priorities", "priorities_weighted", "panda_pose", "linear_axis"}
     run = lwa4.run("priorities", duration=0.2)
     assert [lv["label"] for lv in run.levels] == ["1: position tool", "2: position link_4 (z)"]
     assert run.levels[0]["e"].shape == (21, 3) and run.levels[1]["e"].shape == (21, 1)

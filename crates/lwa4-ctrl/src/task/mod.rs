@@ -25,7 +25,9 @@ mod posture;
 pub mod spec;
 
 pub use frame::{FrameTarget, OrientationTask, PoseTask, PositionTask};
-pub use orientation::{OrientationReference, OrientationSetpoint, orientation_error, quat_of, rot_vector};
+pub use orientation::{
+    MAX_SAMPLED_TURN, OrientationReference, OrientationSetpoint, orientation_error, quat_of, rot_vector,
+};
 pub use posture::{JointReference, PostureTask};
 pub use spec::{FrameSpec, LevelSpec, OrientationSpec, PostureSpec, StackSpec, TaskSpec};
 

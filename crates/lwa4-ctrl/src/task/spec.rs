@@ -185,11 +185,19 @@ pub enum OrientationSpec {
         /// Roll, pitch, yaw.
         rpy: [f64; 3],
     },
-    /// Key frames, slerp with quintic timing.
+    /// Key frames, slerp with quintic timing (at rest at every key frame).
     Keyframes {
         /// Times, s.
         times: Vec<f64>,
         /// Roll, pitch, yaw of each key frame.
+        rpy: Vec<[f64; 3]>,
+    },
+    /// Samples passed through without stopping (a C² spline of the rotation vector,
+    /// `OrientationReference::samples`).
+    Samples {
+        /// Times, s.
+        times: Vec<f64>,
+        /// Roll, pitch, yaw of each sample.
         rpy: Vec<[f64; 3]>,
     },
 }
@@ -364,6 +372,10 @@ fn orientation_reference(
             let frames = rpy.iter().map(quat_rpy).collect::<Result<Vec<_>>>()?;
             OrientationReference::keyframes(times, &frames)
         }
+        OrientationSpec::Samples { times, rpy } => {
+            let frames = rpy.iter().map(quat_rpy).collect::<Result<Vec<_>>>()?;
+            OrientationReference::samples(times, &frames)
+        }
     }
 }
 
@@ -422,6 +434,10 @@ impl OrientationSpec {
             OrientationSpec::Keyframes { times, rpy } => {
                 let frames = rpy.iter().map(quat_rpy).collect::<Result<Vec<_>>>()?;
                 OrientationReference::keyframes(times, &frames).map(|_| ())
+            }
+            OrientationSpec::Samples { times, rpy } => {
+                let frames = rpy.iter().map(quat_rpy).collect::<Result<Vec<_>>>()?;
+                OrientationReference::samples(times, &frames).map(|_| ())
             }
         }
     }

@@ -26,7 +26,7 @@ elbow sideways, so the elbow height has no direction left there: rank 0.)
 | class | rows | error | reference (None: the default) |
 |---|---|---|---|
 | ``Position(frame="tool", axes="xyz", reference, kp, kv)`` | 1–3 | ``x_d − x`` (m) | the thesis's path for the tool, the point held for a link; trajectory data or a point (3,) |
-| ``Orientation(frame="tool", reference, kp, kv)`` | 3 | ``2 sgn(η̃) ε̃`` (rad) | the start held; roll-pitch-yaw (3,) or ``{"type": "keyframes", ...}`` |
+| ``Orientation(frame="tool", reference, kp, kv)`` | 3 | ``2 sgn(η̃) ε̃`` (rad) | the start held; roll-pitch-yaw (3,), ``{"type": "keyframes", ...}`` or ``{"type": "samples", ...}`` |
 | ``Pose(frame="tool", position, orientation, kp, kv, kp_rot, kv_rot)`` | 6 | both | both |
 | ``Posture(reference, kp, kv)`` | n | ``q_ref − q`` (rad) | q0 held; ``q`` (n,) or ``{"type": "keyframes", ...}`` |
 
