@@ -23,20 +23,30 @@
 //! general QP; SNS is a finite sequence of dense projections (no solver).
 //!
 //! Measured (criterion median, `LWA4_BENCH_CLOCK=thread`, `--warm-up-time 1
-//! --measurement-time 3`, 2026-12-21, the 2-core machine heavily loaded: load average 9.6,
-//! a cargo build running beside it):
+//! --measurement-time 3`), 2026-12-25 by h12s, main 4ccb1d6 ("before") and this SNS
+//! ("after") run alternately in the same two minutes, twice each, on the 2-core machine
+//! heavily loaded by other builds (load average 11–12.7); the range is over the two runs:
 //!
-//! | case | SNS report | µs | target |
-//! |---|---|---|---|
-//! | unlimited | — | 1.82 | — |
-//! | none_saturated | unconstrained | 1.96 | ≤ 4 |
-//! | three_saturated | s = 0.087, 3 joints saturated | 8.08 | ≤ 4: **not met** |
-//! | torque_active | s = 0.034, 2 joints + 1 torque row | 10.43 | ≤ 10: **not met** (by 4 %) |
+//! | case | SNS report | before, µs | after, µs | target |
+//! |---|---|---|---|---|
+//! | unlimited | — | 1.42–1.57 | 1.40 | — |
+//! | none_saturated | unconstrained | 1.59–1.69 | 1.65–1.70 | ≤ 4: met |
+//! | three_saturated | s = 0.087, 3 joints saturated | 6.32–6.74 | 3.60–3.72 | ≤ 4: met |
+//! | torque_active | s = 0.034, 2 joints + 1 torque row | 6.98–7.14 | 4.82–5.48 | ≤ 10: met |
 //!
-//! Both saturated states scale the task, so both SNS stages run in full (S1 up to its rank
-//! limit, then S2), each iteration with a 3×3 eigen-decomposition and the policy's `Ω`; the
-//! torque case adds two 7×7 products per iteration. Not yet optimised (e.g. starting S2 from
-//! S1's saturated rows, or one eigen-decomposition per iteration instead of two).
+//! Instruction counts (callgrind, robust to load; the same states stepped 3000 times, per
+//! step): unlimited 16.8 k; three_saturated 69.6 k before, 40.9 k after; torque_active
+//! 72.2 k before, 58.1 k after (divisions, saved in the scale scan, count little here and
+//! cost more time). On an idle machine main measured 1.36, 2.23, 6.02, 6.56 µs.
+//!
+//! Both saturated states scale the task, so both SNS stages run (S1 up to its rank limit,
+//! then S2). What made the difference (sns.rs module docs, "Cost"; every shortcut bitwise the
+//! plain computation's): `J P` updated by one rank-one term per saturated row, not re-formed;
+//! joint rows projected by zeroing; `Ω` formed once per set of saturated rows and reused by
+//! S2 while it saturates S1's rows; the rank test and `Ω` read off `det` and the 2×2 minors
+//! of `(JP)(JP)ᵀ` (no eigenvalues) when those decide them; the torque products skipped when
+//! a bound proves every torque row clear; divisions in the scale scan only where a quotient
+//! can bind.
 
 mod common;
 

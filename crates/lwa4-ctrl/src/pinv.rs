@@ -210,7 +210,11 @@ pub fn symmetric_eigenvalues3(a: &Mat3) -> Vec3 {
     Vec3::new(e[0], e[1], e[2])
 }
 
-fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {
+/// `A⁻¹` of a symmetric positive-definite `A` (Cholesky), or [`CtrlError::Singular`]
+/// (reporting `sigma_min`) when the factorisation fails. The exact and damped policies'
+/// `W`; saturation in the null space calls it directly when the rank test is already
+/// decided.
+pub(crate) fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {
     match a.cholesky() {
         Some(ch) => Ok(ch.inverse()),
         None => Err(CtrlError::Singular { sigma_min }),
@@ -220,8 +224,19 @@ fn inverse_spd(a: &Mat3, sigma_min: f64) -> Result<Mat3> {
 /// Computes `W` for `A = J Jᵀ` under `policy` (allocation-free).
 pub fn weights(policy: &PinvPolicy, a: &Mat3) -> Result<PinvWeights> {
     match *policy {
+        PinvPolicy::Svd { .. } => weights_given(policy, a, &Vec3::zeros()),
+        _ => weights_given(policy, a, &symmetric_eigenvalues3(a)),
+    }
+}
+
+/// [`weights`] when the ascending eigenvalues `lam` of `A` are already known
+/// ([`symmetric_eigenvalues3`]`(a)`, bitwise; the SVD policy decomposes `A` itself and
+/// ignores them): saturation in the null space checks the rank of `A` with them first, and
+/// so computes them once per iteration, not twice.
+pub(crate) fn weights_given(policy: &PinvPolicy, a: &Mat3, lam: &Vec3) -> Result<PinvWeights> {
+    match *policy {
         PinvPolicy::Exact => {
-            let lam = symmetric_eigenvalues3(a);
+            let lam = *lam;
             let sigma = lam.map(|l| l.max(0.0).sqrt());
             // NaN-safe: anything not clearly positive-definite is singular.
             if lam[0].partial_cmp(&(EXACT_SINGULAR_RCOND * lam[2])) != Some(std::cmp::Ordering::Greater) {
@@ -230,7 +245,7 @@ pub fn weights(policy: &PinvPolicy, a: &Mat3) -> Result<PinvWeights> {
             Ok(PinvWeights { w: inverse_spd(a, sigma[0])?, damping: 0.0, sigma })
         }
         PinvPolicy::Damped { threshold, max_damping } => {
-            let lam = symmetric_eigenvalues3(a);
+            let lam = *lam;
             let sigma = lam.map(|l| l.max(0.0).sqrt());
             let s = sigma[0];
             let damping = if s < threshold {

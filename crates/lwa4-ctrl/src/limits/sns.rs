@@ -60,6 +60,17 @@
 //! `(JP)(JP)ᵀ` ([`crate::pinv::weights`]). All buffers are allocated once ([`Sns::new`]);
 //! a step with `k` saturations costs `O(k n²)` — dense 7×7 arithmetic, no solver.
 //!
+//! **Cost.** Nothing unchanged is recomputed, and every shortcut gives the plain
+//! computation's numbers bitwise: `J P` is updated by one rank-one term per saturated row
+//! (`J P ← J P − (J u) uᵀ`, for a joint row its column zeroed); while every saturated row is
+//! a joint row, `P x` zeroes entries instead of projecting; the `Ω` of a set of saturated
+//! rows is formed once per solve and reused by the second stage (S2) while it saturates the
+//! first stage's (S1) rows in the same order; the rank test of `(JP)(JP)ᵀ` and `Ω` are read
+//! off its determinant and 2×2 minors when those decide them, without its eigenvalues
+//! (`rank_decided`); `M fixed`, `M dir` are formed only when the bound
+//! `(Σ_c |M_rc|)(‖fixed‖_∞ + ‖dir‖_∞)` does not prove every torque row clear; and the scale
+//! scan divides only for the quotients that can bind.
+//!
 //! **Why not a QP.** A dense QP (e.g. `clarabel`, interior point) would solve
 //! `min ‖q̈ − q̈₀‖` under (S0) exactly as well, but iterates to a tolerance (its answer
 //! moves with the solver's settings and is not bitwise `q̈₀` when `q̈₀` is feasible), costs
@@ -70,10 +81,10 @@
 //! the Python check (docs/design.md §13).
 
 use lwa4_kin::math::{Jacobian, Mat3, Vec3};
-use nalgebra::{DMatrix, DVector, Matrix3xX};
+use nalgebra::{DMatrix, DVector};
 
 use super::bounds::{AccelerationBounds, TorqueBounds};
-use crate::pinv::{PinvPolicy, symmetric_eigenvalues3, weights};
+use crate::pinv::{PinvPolicy, inverse_spd, symmetric_eigenvalues3, weights_given};
 
 /// Below this `λ_min/λ_max` of `(JP)(JP)ᵀ` (`σ_min/σ_max < 10⁻⁴`), `J P` is taken as
 /// rank-deficient: saturating on towards a singular `J P` would ask huge accelerations of
@@ -84,6 +95,13 @@ const RANK_RCOND: f64 = 1e-8;
 /// this fraction of its own depends on them (its value is already fixed, and the new basis
 /// vector's rounding would grow like the inverse of that fraction): SNS stops there.
 const ROW_RCOND: f64 = 1e-3;
+
+/// The rank test of `A = (JP)(JP)ᵀ` is decided without its eigenvalues when
+/// `det A / c₂` (`c₂` the sum of the principal 2×2 minors) is clearly above
+/// `DECIDED_ABOVE · tr A` or, times 3, clearly below `DECIDED_BELOW · tr A / 3` (see
+/// [`rank_decided`]); in between (and when `c₂` is at rounding level) they are computed.
+const DECIDED_ABOVE: f64 = 2.0 * RANK_RCOND;
+const DECIDED_BELOW: f64 = 0.5 * RANK_RCOND;
 
 /// What the last [`Sns::solve`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,10 +165,30 @@ pub struct Sns {
     basis: DMatrix<f64>,
     /// Its size `k`.
     k: usize,
+    /// True while every saturated row is a joint row: the basis is then `k` unit vectors
+    /// `e_r` (`r = joints[i]`), `P x` zeroes those entries of `x` and `J P` those columns of
+    /// `J` — what the general products give, exactly, at a fraction of their cost.
+    unit: bool,
+    /// The joint of each unit basis vector (first `k` used while `unit`).
+    joints: Vec<usize>,
     /// `q̈_S = C_S⁺ v_S`.
     qs: DVector<f64>,
-    /// `J P`.
-    jp: Matrix3xX<f64>,
+    /// The position rows of `J` (3 per column, column-major), copied once per solve.
+    jpos: Vec<f64>,
+    /// `J P`, likewise: updated by one rank-one term per saturated row
+    /// (`J P ← J P − (J u)(u)ᵀ`, `u` the new basis vector), not recomputed.
+    jp: Vec<f64>,
+    /// The rows saturated so far in this solve's first stage that reached them, in order
+    /// (`seq[..seq_len]`), and `omegas[k]` the `Ω` (None: `J P` rank-deficient) of `J P`
+    /// after the first `k` of them (`k < omega_len`). `J P`, hence `Ω`, depends on the rows
+    /// only, not on their values: the second stage (S2) reuses `Ω` while it saturates the
+    /// same rows in the same order as the first (S1), instead of re-forming it.
+    seq: Vec<usize>,
+    seq_len: usize,
+    omegas: Vec<Option<Mat3>>,
+    omega_len: usize,
+    /// This stage has saturated `seq[..k]` so far (it may read and extend the cache).
+    on_prefix: bool,
     /// Scratch: a row of `C`, its projection, `P θ̈_N`.
     row: DVector<f64>,
     proj: DVector<f64>,
@@ -160,6 +198,11 @@ pub struct Sns {
     dir: DVector<f64>,
     m_fixed: DVector<f64>,
     m_dir: DVector<f64>,
+    /// `Σ_c |M_rc|` of every torque row, once per solve: `|(M x)_r| ≤ (Σ_c |M_rc|) ‖x‖_∞`.
+    m_abs: DVector<f64>,
+    /// This iteration's torque rows are all strictly inside their bounds for every scale
+    /// in `[0, 1]` by that bound, so `M fixed`, `M dir` were not formed (see [`Sns::scale`]).
+    torque_clear: bool,
     /// The best iterate seen: fixed, dir, scale, saturated rows and torque rows.
     best_fixed: DVector<f64>,
     best_dir: DVector<f64>,
@@ -176,8 +219,16 @@ impl Sns {
             saturated: vec![false; 2 * n],
             basis: DMatrix::zeros(n, n),
             k: 0,
+            unit: true,
+            joints: vec![0; n],
             qs: z(),
-            jp: Matrix3xX::zeros(n),
+            jpos: vec![0.0; 3 * n],
+            jp: vec![0.0; 3 * n],
+            seq: vec![0; n],
+            seq_len: 0,
+            omegas: vec![None; n + 1],
+            omega_len: 0,
+            on_prefix: true,
             row: z(),
             proj: z(),
             pb: z(),
@@ -185,6 +236,8 @@ impl Sns {
             dir: z(),
             m_fixed: z(),
             m_dir: z(),
+            m_abs: z(),
+            torque_clear: false,
             best_fixed: z(),
             best_dir: z(),
             best: None,
@@ -239,24 +292,37 @@ impl Sns {
         let inside_torque = match rows.torque {
             None => true,
             Some((m, t)) => {
-                self.m_fixed.gemv(1.0, m, qdd, 0.0);
+                mat_vec(m, qdd.as_slice(), self.m_fixed.as_mut_slice());
                 t.contains(self.m_fixed.as_slice())
             }
         };
         if inside_torque && rows.bounds.contains(qdd.as_slice()) {
             return SnsReport::UNCONSTRAINED;
         }
+        let n = self.qs.len();
+        for c in 0..n {
+            for r in 0..3 {
+                self.jpos[3 * c + r] = j[(r, c)];
+            }
+        }
+        self.seq_len = 0;
+        self.omega_len = 0;
+        if let Some((m, _)) = rows.torque {
+            for (r, s) in self.m_abs.as_mut_slice().iter_mut().enumerate() {
+                *s = (0..n).map(|c| m[(r, c)].abs()).sum();
+            }
+        }
         // Steps 2 and 3.
-        let report = if let Some(r) = self.iterate(Scaled::Subtask, j, a, b, rows, policy, qdd) {
+        let report = if let Some(r) = self.iterate(Scaled::Subtask, a, b, rows, policy, qdd) {
             r
-        } else if let Some(r) = self.iterate(Scaled::Task, j, a, b, rows, policy, qdd) {
+        } else if let Some(r) = self.iterate(Scaled::Task, a, b, rows, policy, qdd) {
             r
         } else {
             // Step 4: the box, then the torque rows first: M q̈ clamped into them and q̈
             // re-solved from it (Cholesky of M, in place), so the torque holds whatever the box.
             clip(rows.bounds, qdd);
             if let Some((m, t)) = rows.torque {
-                self.m_fixed.gemv(1.0, m, qdd, 0.0);
+                mat_vec(m, qdd.as_slice(), self.m_fixed.as_mut_slice());
                 if !t.contains(self.m_fixed.as_slice()) {
                     for c in 0..qdd.len() {
                         self.m_fixed[c] = self.m_fixed[c].clamp(t.lower[c], t.upper[c]);
@@ -275,11 +341,9 @@ impl Sns {
 
     /// One SNS run scaling `which`; writes the command into `qdd` and returns the report,
     /// or None when no feasible scale was found.
-    #[allow(clippy::too_many_arguments)]
     fn iterate(
         &mut self,
         which: Scaled,
-        j: &Jacobian,
         a: &Vec3,
         b: &DVector<f64>,
         rows: Rows<'_>,
@@ -289,12 +353,15 @@ impl Sns {
         let n = self.qs.len();
         self.saturated.fill(false);
         self.k = 0;
+        self.unit = true;
         self.qs.fill(0.0);
+        self.jp.copy_from_slice(&self.jpos);
         self.best = None;
+        self.on_prefix = true;
         let mut torques = 0;
         for _ in 0..=n {
-            let Some(w) = self.null_space_weight(j, policy) else { break };
-            self.terms(which, j, &w, a, b);
+            let Some(w) = self.null_space_weight(policy) else { break };
+            self.terms(which, &w, a, b);
             let (scale, critical) = self.scale(rows);
             if let Some(s) = scale {
                 if s >= 1.0 {
@@ -310,10 +377,17 @@ impl Sns {
             // Saturate the most critical row at the bound it crosses at full scale.
             let Some(r) = critical.or_else(|| self.most_violating(rows)) else { break };
             let (l, u) = rows.limits(r, n);
-            self.load_row(r, rows);
-            let v = (self.row.dot(&self.fixed) + self.row.dot(&self.dir)).clamp(l, u);
-            if !self.saturate(v) {
+            let k = self.k;
+            if !self.saturate(r, l, u, rows) {
                 break;
+            }
+            if self.on_prefix {
+                if k < self.seq_len {
+                    self.on_prefix = self.seq[k] == r;
+                } else {
+                    self.seq[k] = r;
+                    self.seq_len = k + 1;
+                }
             }
             self.saturated[r] = true;
             torques += usize::from(r >= n);
@@ -327,8 +401,8 @@ impl Sns {
 
     /// `qdd = fixed + s·dir`.
     fn finish(&self, s: f64, qdd: &mut DVector<f64>) {
-        for c in 0..qdd.len() {
-            qdd[c] = self.fixed[c] + s * self.dir[c];
+        for ((q, f), d) in qdd.as_mut_slice().iter_mut().zip(self.fixed.as_slice()).zip(self.dir.as_slice()) {
+            *q = f + s * d;
         }
     }
 
@@ -359,103 +433,132 @@ impl Sns {
         }
     }
 
-    /// `self.proj = P x` for the current basis: `x − U (Uᵀ x)`, twice for a row that is
-    /// to join the basis (classical Gram–Schmidt with re-orthogonalisation).
-    fn project_into(basis: &DMatrix<f64>, k: usize, x: &DVector<f64>, out: &mut DVector<f64>) {
-        out.copy_from(x);
-        for i in 0..k {
-            let u = basis.column(i);
-            let c = u.dot(x);
-            out.axpy(-c, &u, 1.0);
-        }
-    }
-
-    /// Adds `self.row` at value `v` to the saturated rows: a new basis vector and
-    /// `q̈_S ← q̈_S + y u` with `y = (v − rowᵀ q̈_S)/ρ`. False when the row depends on the
-    /// saturated ones or no direction would be left for the task.
-    fn saturate(&mut self, v: f64) -> bool {
+    /// Saturates row `r` of (S0) at the bound it crosses at full scale (its value at
+    /// `fixed + dir` clamped into `[l, u]`): a new basis vector `u`, `q̈_S ← q̈_S + y u` with
+    /// `y = (v − rowᵀ q̈_S)/ρ`, and `J P ← J P − (J u) uᵀ`. False when the row depends on
+    /// the saturated ones or no direction would be left for the task.
+    fn saturate(&mut self, r: usize, l: f64, u: f64, rows: Rows<'_>) -> bool {
         let n = self.row.len();
         if self.k + 3 > n {
             return false;
         }
-        let norm = self.row.norm();
-        Self::project_into(&self.basis, self.k, &self.row, &mut self.proj);
+        let k = self.k;
+        if self.unit && r < n {
+            // A joint row on unit vectors: u = e_r, ρ = 1, J P loses column r (the numbers
+            // of the general branch below for these vectors, without their products).
+            let v = (self.fixed[r] + self.dir[r]).clamp(l, u);
+            let y = v - self.qs[r];
+            let col = &mut self.basis.as_mut_slice()[k * n..(k + 1) * n];
+            col.fill(0.0);
+            col[r] = 1.0;
+            self.qs[r] += y;
+            self.joints[k] = r;
+            self.jp[3 * r..3 * r + 3].fill(0.0);
+            self.k += 1;
+            return true;
+        }
+        self.load_row(r, rows);
+        let row = self.row.as_slice();
+        let v = (dot(row, self.fixed.as_slice()) + dot(row, self.dir.as_slice())).clamp(l, u);
+        let norm = dot(row, row).sqrt();
+        let (basis, rest) = self.basis.as_mut_slice().split_at_mut(k * n);
+        let proj = self.proj.as_mut_slice();
+        let pb = self.pb.as_mut_slice();
+        project_with(basis, k, self.unit.then_some(&self.joints[..k]), row, pb);
         // Second pass: the projection of the projection.
-        self.pb.copy_from(&self.proj);
-        Self::project_into(&self.basis, self.k, &self.pb, &mut self.proj);
-        let rho = self.proj.norm();
+        project_with(basis, k, self.unit.then_some(&self.joints[..k]), pb, proj);
+        let rho = dot(proj, proj).sqrt();
         if rho.partial_cmp(&(ROW_RCOND * norm)) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
-        let y = (v - self.row.dot(&self.qs)) / rho;
+        let y = (v - dot(row, self.qs.as_slice())) / rho;
+        let col = &mut rest[..n];
         for c in 0..n {
-            let u = self.proj[c] / rho;
-            self.basis[(c, self.k)] = u;
+            let u = proj[c] / rho;
+            col[c] = u;
             self.qs[c] += y * u;
         }
+        // J P ← J P − (J u) uᵀ: the terms of J P = J − (J U) Uᵀ, one basis vector at a time.
+        let mut ju = [0.0; 3];
+        for c in 0..n {
+            for (r, x) in ju.iter_mut().enumerate() {
+                *x += self.jpos[3 * c + r] * col[c];
+            }
+        }
+        for c in 0..n {
+            for (r, x) in ju.iter().enumerate() {
+                self.jp[3 * c + r] -= x * col[c];
+            }
+        }
+        self.unit = false;
         self.k += 1;
         true
     }
 
-    /// `J P` into `self.jp` and `Ω` with `(JP)⁺ = (JP)ᵀ Ω` under `policy`, or None when
-    /// `J P` has rank < 3.
-    fn null_space_weight(&mut self, j: &Jacobian, policy: &PinvPolicy) -> Option<Mat3> {
+    /// `Ω` with `(JP)⁺ = (JP)ᵀ Ω` under `policy` for the current `J P`, or None when `J P`
+    /// has rank < 3. The eigenvalues of `(JP)(JP)ᵀ` serve both the rank test and the
+    /// policy; while the stage saturates the rows of the first, its `Ω` is reused.
+    fn null_space_weight(&mut self, policy: &PinvPolicy) -> Option<Mat3> {
         let n = self.qs.len();
         if self.k + 3 > n {
             return None;
         }
-        for c in 0..n {
-            for r in 0..3 {
-                self.jp[(r, c)] = j[(r, c)];
-            }
+        let k = self.k;
+        if self.on_prefix && k < self.omega_len {
+            return self.omegas[k];
         }
-        // J P = J − (J U) Uᵀ: for joint rows (unit u) it zeroes the saturated columns exactly.
-        for i in 0..self.k {
-            let u = self.basis.column(i);
-            let mut ju = Vec3::zeros();
-            for c in 0..n {
-                ju += Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]) * u[c];
-            }
-            for c in 0..n {
-                for r in 0..3 {
-                    self.jp[(r, c)] -= ju[r] * u[c];
+        let (mut a00, mut a01, mut a02, mut a11, mut a12, mut a22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for v in self.jp.chunks_exact(3) {
+            a00 += v[0] * v[0];
+            a01 += v[0] * v[1];
+            a02 += v[0] * v[2];
+            a11 += v[1] * v[1];
+            a12 += v[1] * v[2];
+            a22 += v[2] * v[2];
+        }
+        let a = Mat3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
+        let w = match omega_decided(policy, &a) {
+            Some(w) => w,
+            None => {
+                let lam = symmetric_eigenvalues3(&a);
+                if lam[0].partial_cmp(&(RANK_RCOND * lam[2])) != Some(std::cmp::Ordering::Greater) {
+                    None
+                } else {
+                    weights_given(policy, &a, &lam).ok().map(|pw| pw.w)
                 }
             }
+        };
+        if self.on_prefix && k == self.omega_len {
+            self.omegas[k] = w;
+            self.omega_len = k + 1;
         }
-        let mut a = Mat3::zeros();
-        for c in 0..n {
-            let v = Vec3::new(self.jp[(0, c)], self.jp[(1, c)], self.jp[(2, c)]);
-            a += v * v.transpose();
-        }
-        let lam = symmetric_eigenvalues3(&a);
-        if lam[0].partial_cmp(&(RANK_RCOND * lam[2])) != Some(std::cmp::Ordering::Greater) {
-            return None;
-        }
-        weights(policy, &a).ok().map(|pw| pw.w)
+        w
     }
 
     /// The fixed and scaled parts of (S1) or (S2) for the current saturated rows.
-    fn terms(&mut self, which: Scaled, j: &Jacobian, w: &Mat3, a: &Vec3, b: &DVector<f64>) {
+    fn terms(&mut self, which: Scaled, w: &Mat3, a: &Vec3, b: &DVector<f64>) {
         let n = self.qs.len();
         let mut j_qs = Vec3::zeros();
-        for c in 0..n {
-            j_qs += Vec3::new(j[(0, c)], j[(1, c)], j[(2, c)]) * self.qs[c];
+        for (v, q) in self.jpos.chunks_exact(3).zip(self.qs.as_slice()) {
+            j_qs += Vec3::new(v[0], v[1], v[2]) * *q;
         }
+        let joints = self.unit.then_some(&self.joints[..self.k]);
+        let basis = &self.basis.as_slice()[..self.k * n];
         match which {
             Scaled::Subtask => {
                 // fixed = q̈_S + (JP)⁺ (a − J q̈_S);  dir = P θ̈_N − (JP)⁺ (J P θ̈_N)   (S1)
-                Self::project_into(&self.basis, self.k, b, &mut self.pb);
+                project_with(basis, self.k, joints, b.as_slice(), self.pb.as_mut_slice());
                 let mut jp_b = Vec3::zeros();
-                for c in 0..n {
-                    jp_b += self.jp_col(c) * self.pb[c];
+                for (v, p) in self.jp.chunks_exact(3).zip(self.pb.as_slice()) {
+                    jp_b += Vec3::new(v[0], v[1], v[2]) * *p;
                 }
                 let y = w * (a - j_qs);
                 let z = w * jp_b;
-                self.pinv_term(&y);
+                pinv_term(&self.jp, basis, self.k, joints, &y, self.row.as_mut_slice(), self.proj.as_mut_slice());
                 for c in 0..n {
                     self.fixed[c] = self.qs[c] + self.proj[c];
                 }
-                self.pinv_term(&z);
+                pinv_term(&self.jp, basis, self.k, joints, &z, self.row.as_mut_slice(), self.proj.as_mut_slice());
                 for c in 0..n {
                     self.dir[c] = self.pb[c] - self.proj[c];
                 }
@@ -464,41 +567,50 @@ impl Sns {
                 // fixed = q̈_S − (JP)⁺ (J q̈_S);  dir = (JP)⁺ a                          (S2)
                 let y = w * j_qs;
                 let z = w * a;
-                self.pinv_term(&y);
+                pinv_term(&self.jp, basis, self.k, joints, &y, self.row.as_mut_slice(), self.proj.as_mut_slice());
                 for c in 0..n {
                     self.fixed[c] = self.qs[c] - self.proj[c];
                 }
-                self.pinv_term(&z);
-                self.dir.copy_from(&self.proj);
+                pinv_term(&self.jp, basis, self.k, joints, &z, self.row.as_mut_slice(), self.dir.as_mut_slice());
             }
         }
     }
 
-    /// `self.proj = P (JP)ᵀ y` (= `(JP)⁺ x` for `y = Ω x`). `P (JP)ᵀ = (JP)ᵀ` in exact
-    /// arithmetic; projecting once more removes what rounding leaves in the saturated rows'
-    /// span, which `Ω` amplifies (up to `1/RANK_RCOND`) near a rank loss of `J P`. For joint
-    /// rows it changes nothing (those columns of `J P` are exactly zero).
-    fn pinv_term(&mut self, y: &Vec3) {
-        for c in 0..self.row.len() {
-            self.row[c] = self.jp_col(c).dot(y);
-        }
-        Self::project_into(&self.basis, self.k, &self.row, &mut self.proj);
-    }
-
-    #[inline]
-    fn jp_col(&self, c: usize) -> Vec3 {
-        Vec3::new(self.jp[(0, c)], self.jp[(1, c)], self.jp[(2, c)])
-    }
-
     /// The largest feasible scale over every unsaturated row of (S0), and the row that
     /// limits it.
+    ///
+    /// The torque rows are formed (`M fixed`, `M dir`: two `n×n` products) only when one of
+    /// them may bind: with `X = ‖fixed‖_∞ + ‖dir‖_∞`, every `|(M (fixed + s·dir))_r| ≤
+    /// (Σ_c |M_rc|) X` for `s ∈ [0, 1]`; if that is inside `(l_r, u_r)` (with a margin far
+    /// above the products' rounding) for every unsaturated torque row, none of them can
+    /// limit the scale or be the most violated, and the scan's answer is the same without
+    /// them.
     fn scale(&mut self, rows: Rows<'_>) -> (Option<f64>, Option<usize>) {
         let n = self.qs.len();
         let mut scan = ScaleScan::new();
         scan.rows(&self.fixed, &self.dir, &rows.bounds.lower, &rows.bounds.upper, &self.saturated[..n], 0);
-        if let Some((m, t)) = rows.torque {
-            self.m_fixed.gemv(1.0, m, &self.fixed, 0.0);
-            self.m_dir.gemv(1.0, m, &self.dir, 0.0);
+        self.torque_clear = false;
+        if let Some((_, t)) = rows.torque {
+            // ‖fixed‖_∞ + ‖dir‖_∞ (a NaN entry, which `f64::max` skips, rules the bound out).
+            let inf = |x: &DVector<f64>| x.as_slice().iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let finite = self.fixed.iter().chain(self.dir.iter()).all(|v| v.is_finite());
+            let x = (inf(&self.fixed) + inf(&self.dir)) * (1.0 + 1e-9);
+            self.torque_clear = finite
+                && (0..n).all(|r| {
+                    self.saturated[n + r] || {
+                        let reach = self.m_abs[r] * x;
+                        reach < -t.lower[r] && reach < t.upper[r]
+                    }
+                });
+        }
+        if let Some((m, t)) = rows.torque
+            && !self.torque_clear
+        {
+            mat_vec2(
+                m,
+                (self.fixed.as_slice(), self.dir.as_slice()),
+                (self.m_fixed.as_mut_slice(), self.m_dir.as_mut_slice()),
+            );
             scan.rows(&self.m_fixed, &self.m_dir, &t.lower, &t.upper, &self.saturated[n..], n);
         }
         scan.result()
@@ -509,22 +621,199 @@ impl Sns {
     fn most_violating(&mut self, rows: Rows<'_>) -> Option<usize> {
         let n = self.qs.len();
         let mut worst: Option<(usize, f64)> = None;
-        for r in 0..rows.count(n) {
+        let count = if self.torque_clear { n } else { rows.count(n) };
+        for r in 0..count {
             if self.saturated[r] {
                 continue;
             }
-            let (l, u, x, len) = if r < n {
-                (rows.bounds.lower[r], rows.bounds.upper[r], self.fixed[r] + self.dir[r], 1.0)
+            let (l, u, x) = if r < n {
+                (rows.bounds.lower[r], rows.bounds.upper[r], self.fixed[r] + self.dir[r])
             } else {
-                let (m, t) = rows.torque?;
-                (t.lower[r - n], t.upper[r - n], self.m_fixed[r - n] + self.m_dir[r - n], m.row(r - n).norm())
+                let (_, t) = rows.torque?;
+                (t.lower[r - n], t.upper[r - n], self.m_fixed[r - n] + self.m_dir[r - n])
             };
-            let excess = (x - u).max(l - x) / len;
-            if excess > 0.0 && worst.is_none_or(|(_, e)| excess > e) {
-                worst = Some((r, excess));
+            let over = (x - u).max(l - x);
+            // The row's length only for a row that is exceeded (M is positive definite: > 0).
+            if over > 0.0 {
+                let excess = match rows.torque {
+                    Some((m, _)) if r >= n => over / m.row(r - n).norm(),
+                    _ => over,
+                };
+                if excess > 0.0 && worst.is_none_or(|(_, e)| excess > e) {
+                    worst = Some((r, excess));
+                }
             }
         }
         worst.map(|(r, _)| r)
+    }
+}
+
+/// The rank test `λ_min > RANK_RCOND · λ_max` of a symmetric 3×3 `A` when it can be read
+/// off `det A` and `c₂ = Σ` principal 2×2 minors, without the eigenvalues: `Some(true)`
+/// holds, `Some(false)` fails, None undecided.
+///
+/// For a positive semi-definite `A`, `c₂ = λ₀λ₁ + λ₀λ₂ + λ₁λ₂ ∈ [λ₁λ₂, 3λ₁λ₂]` and
+/// `det A = λ₀λ₁λ₂`, so `det A/c₂ ≤ λ₀ ≤ 3 det A/c₂`, and `tr A/3 ≤ λ₂ ≤ tr A`. With the
+/// rounding of `det` and `c₂` bounded (`ε_d = 10⁻¹³ m³`, `ε_c = 10⁻¹³ m²`, `m = max |a_ij|`;
+/// the cofactor expansion's six triple products sum to at most `6m³`, its rounding to below
+/// `40 ε m³ < 10⁻¹⁴ m³`, `ε` the unit roundoff: a factor 10 to spare):
+/// `(det − ε_d)/(c₂ + ε_c) > 2 · RANK_RCOND · tr A` proves the test holds and
+/// `3 (det + ε_d)/(c₂ − ε_c) < 0.5 · RANK_RCOND · tr A/3` that it fails, each by a factor 2
+/// that the eigenvalues' own rounding (`≲ 10⁻¹³ tr A`, [`symmetric_eigenvalues3`]) cannot
+/// bridge. So the answer is the one the eigenvalues give; also returns the lower bound on
+/// `λ₀` for the policy.
+fn rank_decided(a: &Mat3) -> Option<(bool, f64)> {
+    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
+    let (a01, a02, a12) = (a[(0, 1)], a[(0, 2)], a[(1, 2)]);
+    let tr = a00 + a11 + a22;
+    let m = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    let c2 = (a00 * a11 - a01 * a01) + (a00 * a22 - a02 * a02) + (a11 * a22 - a12 * a12);
+    let (e_d, e_c) = (1e-13 * m * m * m, 1e-13 * m * m);
+    // NaN-safe: every comparison below is false for NaN, and then nothing is decided.
+    if !(tr > 0.0 && c2 - e_c > 1e-6 * m * m) {
+        return None;
+    }
+    let lower = (det - e_d) / (c2 + e_c);
+    if lower > DECIDED_ABOVE * tr {
+        Some((true, lower))
+    } else if 3.0 * (det + e_d) / (c2 - e_c) < DECIDED_BELOW * tr / 3.0 {
+        Some((false, 0.0))
+    } else {
+        None
+    }
+}
+
+/// `Ω` of `policy` for `A = (JP)(JP)ᵀ` when [`rank_decided`] settles the rank test and
+/// the policy's `W` needs no eigenvalue: None when undecided, `Some(None)` for a
+/// rank-deficient `A`, `Some(Some(W))` with the very `W` of [`crate::pinv::weights`] —
+/// the exact policy's `A⁻¹`, and the damped policy's when `λ₀ ≥ 2 threshold²` (plus the
+/// eigenvalues' rounding) so that no damping applies.
+fn omega_decided(policy: &PinvPolicy, a: &Mat3) -> Option<Option<Mat3>> {
+    let (full, lower) = rank_decided(a)?;
+    if !full {
+        return Some(None);
+    }
+    match *policy {
+        PinvPolicy::Exact => Some(inverse_spd(a, 0.0).ok()),
+        PinvPolicy::Damped { threshold, .. } if lower >= 2.0 * threshold * threshold + 1e-12 * a.trace() => {
+            Some(inverse_spd(&(a + Mat3::from_diagonal_element(0.0)), 0.0).ok())
+        }
+        _ => None,
+    }
+}
+
+/// `out = P x` for the basis `basis` (`k` columns of length `x.len()`, column-major):
+/// `x − U (Uᵀ x)`, classical Gram–Schmidt (every coefficient from `x`). With `joints`
+/// (every basis vector `e_r`, `r` listed) the same numbers by zeroing those entries.
+fn project_with(basis: &[f64], k: usize, joints: Option<&[usize]>, x: &[f64], out: &mut [f64]) {
+    match joints {
+        Some(joints) => {
+            out.copy_from_slice(x);
+            for &r in joints {
+                out[r] = 0.0;
+            }
+        }
+        None => project_slices(basis, k, x, out),
+    }
+}
+
+/// The general branch of [`project_with`].
+fn project_slices(basis: &[f64], k: usize, x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    out.copy_from_slice(x);
+    for u in basis[..k * n].chunks_exact(n) {
+        let c = dot(u, x);
+        for (o, u) in out.iter_mut().zip(u) {
+            *o -= c * u;
+        }
+    }
+}
+
+/// `out = P (JP)ᵀ y` (= `(JP)⁺ x` for `y = Ω x`), `row` scratch. `P (JP)ᵀ = (JP)ᵀ` in exact
+/// arithmetic; projecting once more removes what rounding leaves in the saturated rows'
+/// span, which `Ω` amplifies (up to `1/RANK_RCOND`) near a rank loss of `J P`. For joint
+/// rows it changes nothing (those columns of `J P` are exactly zero).
+fn pinv_term(
+    jp: &[f64],
+    basis: &[f64],
+    k: usize,
+    joints: Option<&[usize]>,
+    y: &Vec3,
+    row: &mut [f64],
+    out: &mut [f64],
+) {
+    for (r, v) in row.iter_mut().zip(jp.chunks_exact(3)) {
+        *r = v[0] * y[0] + v[1] * y[1] + v[2] * y[2];
+    }
+    project_with(basis, k, joints, row, out);
+}
+
+/// `x · y`, summed in nalgebra's order for a dynamic vector (8 partial sums over blocks of
+/// 8, then the rest in turn), so the numbers are those of `DVector::dot`.
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0; 8];
+    let mut i = 0;
+    while n - i >= 8 {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += x[i + l] * y[i + l];
+        }
+        i += 8;
+    }
+    let mut res = 0.0;
+    res += acc[0] + acc[4];
+    res += acc[1] + acc[5];
+    res += acc[2] + acc[6];
+    res += acc[3] + acc[7];
+    for l in i..n {
+        res += x[l] * y[l];
+    }
+    res
+}
+
+/// `out = m x` (column by column, as nalgebra's `gemv`), `m` square of `x`'s size.
+#[inline]
+fn mat_vec(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    let data = m.as_slice();
+    for (o, m) in out.iter_mut().zip(&data[..n]) {
+        *o = m * x[0];
+    }
+    for (c, col) in data.chunks_exact(n).enumerate().skip(1) {
+        let xc = x[c];
+        for (o, m) in out.iter_mut().zip(col) {
+            *o += m * xc;
+        }
+    }
+}
+
+/// [`mat_vec`] of two vectors in one pass over `m`: `(out.0, out.1) = (m x.0, m x.1)`.
+#[inline]
+fn mat_vec2(m: &DMatrix<f64>, x: (&[f64], &[f64]), out: (&mut [f64], &mut [f64])) {
+    let n = out.0.len();
+    let data = &m.as_slice()[..n * n];
+    let (x0, x1) = (&x.0[..n], &x.1[..n]);
+    let (o0, o1) = (&mut out.0[..n], &mut out.1[..n]);
+    for (c, col) in data.chunks_exact(n.max(1)).enumerate() {
+        let col = &col[..n];
+        let (a, b) = (x0[c], x1[c]);
+        if c == 0 {
+            for i in 0..n {
+                o0[i] = col[i] * a;
+                o1[i] = col[i] * b;
+            }
+        } else {
+            for i in 0..n {
+                o0[i] += col[i] * a;
+                o1[i] += col[i] * b;
+            }
+        }
     }
 }
 
@@ -570,7 +859,7 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
 
 /// Clamps `x` into the box.
 fn clip(bounds: &AccelerationBounds, x: &mut DVector<f64>) {
-    for ((x, l), u) in x.iter_mut().zip(bounds.lower.iter()).zip(bounds.upper.iter()) {
+    for ((x, l), u) in x.as_mut_slice().iter_mut().zip(bounds.lower.as_slice()).zip(bounds.upper.as_slice()) {
         *x = x.clamp(*l, *u);
     }
 }
@@ -600,25 +889,37 @@ impl ScaleScan {
         skip: &[bool],
         offset: usize,
     ) {
-        for c in 0..fixed.len() {
+        let n = fixed.len();
+        let (fixed, dir) = (&fixed.as_slice()[..n], &dir.as_slice()[..n]);
+        let (lower, upper, skip) = (&lower.as_slice()[..n], &upper.as_slice()[..n], &skip[..n]);
+        for c in 0..n {
             if skip[c] {
                 continue;
             }
-            let lo = lower[c] - fixed[c];
-            let up = upper[c] - fixed[c];
-            let d = dir[c];
+            let (f, d, l, u) = (fixed[c], dir[c], lower[c], upper[c]);
+            let lo = l - f;
+            let up = u - f;
+            // The row holds for `s ∈ [s_lo, s_hi]`. Only `s_lo > 0` can matter (the scale is
+            // ≥ 0 anyway) and only `s_hi < 1` (it is ≤ 1, and a row is critical only below
+            // 1). A correctly rounded `x/d` has the sign of `x/d`, and is ≥ 1 when
+            // `x ≥ d > 0` or `x ≤ d < 0`: a quotient is formed only when it may be such a
+            // bound, and `(s, critical)` is bitwise the full scan's, with fewer divisions.
             let (s_lo, s_hi) = if d > 0.0 {
-                (lo / d, up / d)
+                ((lo > 0.0).then(|| lo / d), (up < d).then(|| up / d))
             } else if d < 0.0 {
-                (up / d, lo / d)
+                ((up < 0.0).then(|| up / d), (lo > d).then(|| lo / d))
             } else if lo <= 0.0 && 0.0 <= up {
                 continue;
             } else {
                 self.empty = true;
                 continue;
             };
-            self.smin = self.smin.max(s_lo);
-            if s_hi < self.smax {
+            if let Some(s_lo) = s_lo {
+                self.smin = self.smin.max(s_lo);
+            }
+            if let Some(s_hi) = s_hi
+                && s_hi < self.smax
+            {
                 self.smax = s_hi;
                 self.critical = Some(offset + c);
             }
