@@ -480,14 +480,14 @@ impl Sns {
         }
         // J P ← J P − (J u) uᵀ: the terms of J P = J − (J U) Uᵀ, one basis vector at a time.
         let mut ju = [0.0; 3];
-        for c in 0..n {
-            for (r, x) in ju.iter_mut().enumerate() {
-                *x += self.jpos[3 * c + r] * col[c];
+        for (v, u) in self.jpos.chunks_exact(3).zip(col.iter()) {
+            for (x, j) in ju.iter_mut().zip(v) {
+                *x += j * u;
             }
         }
-        for c in 0..n {
-            for (r, x) in ju.iter().enumerate() {
-                self.jp[3 * c + r] -= x * col[c];
+        for (v, u) in self.jp.chunks_exact_mut(3).zip(col.iter()) {
+            for (p, x) in v.iter_mut().zip(&ju) {
+                *p -= x * u;
             }
         }
         self.unit = false;
