@@ -56,8 +56,47 @@ pub fn zeros(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
         if ptr.is_null() {
             return Err(PyMemoryError::new_err(format!("{what}: cannot allocate {bytes} bytes")));
         }
+        advise_huge_pages(ptr.cast(), bytes);
         Ok(Vec::from_raw_parts(ptr, len, len))
     }
+}
+
+/// Buffers from this size on (one x86-64 huge page) are backed by transparent huge pages
+/// where the system offers them (numpy advises the same for its own arrays from 4 MiB).
+pub const HUGE_PAGE_BYTES: usize = 2 << 20;
+
+/// Asks Linux to back the whole 2-MiB pages inside `[ptr, ptr + bytes)` by transparent
+/// huge pages (`madvise(MADV_HUGEPAGE)`), for a fresh buffer of at least
+/// [`HUGE_PAGE_BYTES`] that nothing has touched yet.
+///
+/// Why: a large `calloc` is a fresh `mmap`, whose pages the kernel maps and zeroes one
+/// 4-KiB page at a time when first written. For `mass_matrix_batch` (392 bytes a row on
+/// the 7-DOF arm) those faults and the unmapping cost about 230 ns a row, as much as half
+/// the computation, measured by `perf` at N = 10⁵ (a third of the CPU time in the
+/// kernel); with huge pages there is one fault per 2 MiB. Advice only: the memory stays
+/// zeroed and owned by the allocator, and a refusal (huge pages disabled, another OS)
+/// changes nothing but the speed.
+#[inline]
+fn advise_huge_pages(ptr: *mut u8, bytes: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        if bytes < HUGE_PAGE_BYTES {
+            return;
+        }
+        let start = (ptr as usize).next_multiple_of(HUGE);
+        let end = (ptr as usize + bytes) / HUGE * HUGE;
+        if end > start {
+            // SAFETY: `[start, end)` lies inside the allocation just made (rounded inwards
+            // to whole huge pages); MADV_HUGEPAGE only changes how the kernel backs those
+            // pages, never their contents, and its result is advice we may ignore.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (ptr, bytes);
 }
 
 /// `MemoryError` naming `what` when `len` floats (`None`: the size overflowed) are more
@@ -84,6 +123,19 @@ pub fn reserve(len: Option<usize>, what: &str) -> PyResult<Vec<f64>> {
 /// Rows per rayon task at least: one row costs ~0.1–2 µs, so smaller tasks would cost
 /// more in scheduling than they compute.
 const MIN_ROWS_PER_TASK: usize = 32;
+
+/// Rows per rayon task for a batch of `n_rows`: at least [`MIN_ROWS_PER_TASK`], and at
+/// most [`TASKS_PER_THREAD`] tasks per pool thread. Each task builds its own scratch
+/// (`map_init`: a [`Workspace`] is some 25 allocations), and rayon's adaptive splitting
+/// splits again each time a thread steals, down to the minimum size; eight tasks a thread
+/// still let a thread that the system slows leave work to the other.
+fn min_rows_per_task(n_rows: usize) -> usize {
+    let tasks = TASKS_PER_THREAD * rayon::current_num_threads().max(1);
+    n_rows.div_ceil(tasks).max(MIN_ROWS_PER_TASK)
+}
+
+/// See [`min_rows_per_task`].
+const TASKS_PER_THREAD: usize = 8;
 
 /// Runs `f(robot, ws, inputs_of_row_i, output_of_row_i)` for every row `i < n_rows`,
 /// with one [`Workspace`] per rayon task.
@@ -133,7 +185,7 @@ where
     let mut compute = |stop: &AtomicBool| {
         out.par_chunks_mut(out_width)
             .enumerate()
-            .with_min_len(MIN_ROWS_PER_TASK)
+            .with_min_len(min_rows_per_task(n_rows))
             .map_init(&init, |ws, (i, o)| {
                 // Interrupted (Ctrl-C): the remaining rows are skipped, the result dropped.
                 if stop.load(Ordering::Relaxed) {
