@@ -103,6 +103,54 @@
 //! (+330), the row pass storing contiguously and mirroring (+190). (The count before this
 //! change is not available: valgrind 3.19 stops at an AVX move LLVM emitted in the old
 //! `crba_avx`.)
+//!
+//! Issue 15, fourth round (2026-12-25): CRBA's passes without their dead stores and
+//! per-entry index checks. `crba()` no longer stores `ws.inertia`/`ws.composite` (nothing in
+//! the workspace read them; `lwa4_kin::composite_inertias_from_state` fills them on request,
+//! bitwise the values the pass forms), the `I^c_k S_k` scratch is written through six
+//! component slices of length n, and on AVX the row pass (`crba::mass_rows_avx`,
+//! intrinsics, the same products and sums in the same order) stores each vector of `M`'s
+//! column down the column in one store and lane by lane across the row, with no bounds
+//! check per entry (the portable pass is unchanged; both stay bitwise the matrix form,
+//! `crba::tests::passes_equal_the_matrix_form_bit_for_bit`). Instructions per crba call
+//! (callgrind; `crates/lwa4-kin/examples/call_counts.rs`, the count at K = 2000 less that
+//! at K = 1000, over 1000; load-independent), before → after: LWA4 4 355 → 3 939 (−9.6 %),
+//! Panda 4 354 → 3 937; forward_kinematics (1 446), rnea (5 540) and forward_dynamics
+//! (7 320) unchanged. Where they go (a build with line tables, 3 911 in all): forward
+//! kinematics 1 320; the passes 2 260, of which `I^c_k S_k` (`Body::apply`, scalar) about
+//! 420 and the rest the seven world inertias `R I_c Rᵀ + m(…)` with their unpacking into
+//! the scalar composite (the larger part) and the row pass; the checks of `q` and `M` with
+//! the call about 300. Tried and not kept, by the same
+//! count: the lower triangle stored contiguously and mirrored afterwards (4 491), and the
+//! composite held in AVX registers with `I^c_k S_k` formed three lanes at a time (3 975:
+//! the lane shuffles and the permuted loads of `S_k` for the cross products cost more than
+//! the scalar form saves). Pinocchio's binary cannot be counted the same way: valgrind 3.19
+//! stops at the AVX-512 instructions `-march=native` emits on this EPYC.
+//!
+//! Side by side (the loop of `benches/side_by_side.rs` built against `lwa4-kin` alone with
+//! the bench profile's settings, before and after this change, and Pinocchio 4.1 built by
+//! the issue's timing script, `-O3 -march=native`, its clock switched to the thread's CPU
+//! time), interleaved Pinocchio, before, after, LWA4 then Panda, three rounds, 13:30–13:35
+//! UTC, load average 11.1–12.3 (four other sessions building; a clippy run of ours on
+//! the other core), thread CPU time, medians of the three rounds, ns (measured by h15):
+//!
+//! | call | LWA4 before | LWA4 now | Pinocchio | ratio | Panda before | Panda now | Pinocchio | ratio |
+//! |---|---|---|---|---|---|---|---|---|
+//! | forward_kinematics | 121 | 119 | 276 | **0.43** | 122 | 132 | 249 | **0.53** |
+//! | tool_jacobian | 143 | 147 | 470 | **0.31** | 147 | 142 | 420 | **0.34** |
+//! | rnea | 384 | 403 | 1006 | **0.40** | 605 | 438 | 944 | **0.46** |
+//! | bias (`nonLinearEffects`) | 362 | 364 | 1067 | **0.34** | 449 | 379 | 1004 | **0.38** |
+//! | gravity | 170 | 171 | 599 | **0.28** | 186 | 170 | 548 | **0.31** |
+//! | crba | 303 | 271 | 528 | **0.51** | 309 | 275 | 473 | **0.58** |
+//! | forward_dynamics (ABA) | 573 | 590 | 2281 | **0.26** | 640 | 581 | 2021 | **0.29** |
+//!
+//! Only crba changed (its three rounds: LWA4 303/308/287 → 281/271/271 ns, Panda
+//! 297/464/309 → 291/273/275 ns); the other columns are the same code, so their before/after
+//! spread (up to 30 % for the Panda's rnea at this load) is the noise. Pinocchio's crba ran
+//! 527–547 ns (LWA4) and 470–761 ns (Panda) here, against 379–424 ns in the issue and in the
+//! 2026-12-15 round above: crba's ratio against the quietest Pinocchio figure seen (424 ns)
+//! would be 0.64, so the 0.6 holds side by side in the same minutes but not against every
+//! day's figures.
 
 mod common;
 

@@ -87,6 +87,14 @@
 //! header): forward_kinematics 148 ns against Pinocchio's 395 (**0.38**) on the LWA4, 145
 //! against 313 (**0.46**) on the Panda; tool_jacobian 188 / 568 (**0.33**), 177 / 472
 //! (**0.38**).
+//!
+//! Fourth round (2026-12-25, 13:30–13:35 UTC, load 11.1–12.3, interleaved with Pinocchio
+//! three times, thread CPU time, medians; the kinematics code unchanged, every call side by
+//! side in `benches/dynamics.rs`'s header; measured by h15): forward_kinematics 119 ns
+//! against Pinocchio's 276 (**0.43**) on the LWA4, 132 against 249 (**0.53**) on the Panda;
+//! tool_jacobian 147 / 470 (**0.31**), 142 / 420 (**0.34**). The timing script as
+//! it stands (wall clock), 12:53 UTC, load about 5, LWA4: forwardKinematics 342 ns, frame
+//! Jacobian 688, crba 529, aba 2 411.
 
 mod common;
 

@@ -6,7 +6,8 @@
 //!
 //! `M_ij = S_iᵀ I^c_{max(i,j)} S_j`.
 //!
-//! The composites are also what [`crate::gravity`] needs.
+//! [`composite_inertias_from_state`] stores the world and composite inertias of the pass
+//! for a caller who wants them ([`crba()`] keeps them in registers).
 
 use nalgebra::DMatrix;
 
@@ -170,10 +171,10 @@ fn col_vec(v: &crate::math::Vec3) -> std::arch::x86_64::__m256d {
     std::arch::x86_64::_mm256_set_pd(0.0, v.z, v.y, v.x)
 }
 
-/// Fills `ws.inertia` (every body's spatial inertia about the world origin), `ws.composite`
-/// (subtree inertias `I^c_k = I_k + I^c_{k+1}`) and the scratch `ws.crba_f` with
-/// `F_k = I^c_k S_k`, in one pass from the tip to the base; `world` is [`Body::world`] or
-/// its AVX form.
+/// Fills the scratch `ws.crba_f` with `F_k = I^c_k S_k`, the composite (subtree) inertias
+/// `I^c_k = I_k + I^c_{k+1}` formed in one pass from the tip to the base and held in
+/// registers (not stored: [`composite_inertias_from_state`] does that for a caller who
+/// wants them); `world` is [`Body::world`] or its AVX form.
 #[inline(always)]
 fn composite_pass(
     robot: &Robot,
@@ -184,21 +185,40 @@ fn composite_pass(
     let w = lanes_len(n) + LANES;
     let links = &robot.links[..n];
     let (rot, pos, motion) = (&ws.rot[..=n], &ws.pos[..=n], &ws.motion[..n]);
-    let (inertia, composite) = (&mut ws.inertia[..=n], &mut ws.composite[..=n]);
-    let f = &mut ws.crba_f[..6 * w];
+    // The six components, the first n entries of each (so no index below is checked twice).
+    let mut f = ws.crba_f[..6 * w].chunks_exact_mut(w).map(|c| &mut c[..n]);
+    let mut next = || f.next().expect("six components");
+    let fc: [&mut [f64]; 6] = [next(), next(), next(), next(), next(), next()];
     let mut comp = Body { m: 0.0, h: [0.0; 3], i: [0.0; 6] };
     for b in (1..=n).rev() {
         let body = world(&links[b - 1].inertia_body, &rot[b], &pos[b]);
-        inertia[b] = body.spatial();
         // I^c_n = I_n; I^c_k = I_k + I^c_{k+1}.
         comp = if b == n { body } else { body.add(&comp) };
-        composite[b] = comp.spatial();
         let fb = comp.apply(&motion[b - 1]);
         for k in 0..6 {
-            f[k * w + b - 1] = fb[k];
+            fc[k][b - 1] = fb[k];
         }
     }
-    composite[0] = SpatialInertia::default();
+}
+
+/// Every body's spatial inertia about the world origin into `ws.inertia` (entry 0 left as
+/// it is) and the composite (subtree) inertias `I^c_k = I_k + I^c_{k+1}` into
+/// `ws.composite` (entry 0 zero), from the position stage in `ws` (Featherstone 2008,
+/// §6.2): the values [`crba_from_state`] forms on its way to `M`, bit for bit.
+///
+/// [`crba()`] no longer stores them itself (no call of the library reads them, and the
+/// two 13-number stores per body were a twentieth of its instructions); a caller who wants
+/// them calls this after [`crate::forward_kinematics`] or [`crba()`].
+pub fn composite_inertias_from_state(robot: &Robot, ws: &mut Workspace) {
+    let n = robot.dof();
+    let mut comp = Body { m: 0.0, h: [0.0; 3], i: [0.0; 6] };
+    for b in (1..=n).rev() {
+        let body = Body::world(&robot.links[b - 1].inertia_body, &ws.rot[b], &ws.pos[b]);
+        ws.inertia[b] = body.spatial();
+        comp = if b == n { body } else { body.add(&comp) };
+        ws.composite[b] = comp.spatial();
+    }
+    ws.composite[0] = SpatialInertia::default();
 }
 
 /// `M_rc = S_rᵀ F_c` for `c ≥ r` (Featherstone 2008, §6.2, for a chain; thesis eq. 4.21), row by row, a
@@ -237,6 +257,70 @@ fn mass_rows(robot: &Robot, ws: &mut Workspace) {
     }
 }
 
+/// [`mass_rows`] in AVX intrinsics: the same products and sums in the same order (so the
+/// same bits), the scratch read by unaligned vector loads and each vector of `M`'s column
+/// stored both down the column (lower triangle) and, lane by lane, across the row (upper)
+/// without a bounds check per entry.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+fn mass_rows_avx(robot: &Robot, ws: &mut Workspace) {
+    use std::arch::x86_64::*;
+    let n = robot.dof();
+    let w = lanes_len(n) + LANES;
+    let motion = &ws.motion[..n];
+    let f = &ws.crba_f[..6 * w];
+    let mass = &mut ws.mass.as_mut_slice()[..n * n];
+    let (fp, mp) = (f.as_ptr(), mass.as_mut_ptr());
+    for (r, s) in motion.iter().enumerate() {
+        let [wx, wy, wz, vx, vy, vz] = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z].map(|x| _mm256_set1_pd(x));
+        let mut c0 = r;
+        while c0 < n {
+            // SAFETY: c0 < n ≤ lanes_len(n), so c0 + LANES ≤ w and each load stays inside
+            // its component's w entries of the 6 w.
+            let ld = |k: usize| unsafe { _mm256_loadu_pd(fp.add(k * w + c0)) };
+            let a = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(wx, ld(0)), _mm256_mul_pd(wy, ld(1))),
+                _mm256_mul_pd(wz, ld(2)),
+            );
+            let b = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(vx, ld(3)), _mm256_mul_pd(vy, ld(4))),
+                _mm256_mul_pd(vz, ld(5)),
+            );
+            let out = _mm256_add_pd(a, b);
+            let (lo, hi) = (_mm256_castpd256_pd128(out), _mm256_extractf128_pd::<1>(out));
+            let len = n - c0;
+            // SAFETY: entries (c0 + l, r) at r n + c0 + l and (r, c0 + l) at (c0 + l) n + r
+            // for l < len = n − c0: both below n n, as c0 + l < n and r < n.
+            unsafe {
+                let (low, up) = (mp.add(r * n + c0), mp.add(c0 * n + r));
+                if len >= LANES {
+                    _mm256_storeu_pd(low, out);
+                } else {
+                    _mm_storel_pd(low, lo);
+                    if len > 1 {
+                        _mm_storeh_pd(low.add(1), lo);
+                    }
+                    if len > 2 {
+                        _mm_storel_pd(low.add(2), hi);
+                    }
+                }
+                _mm_storel_pd(up, lo);
+                if len > 1 {
+                    _mm_storeh_pd(up.add(n), lo);
+                }
+                if len > 2 {
+                    _mm_storel_pd(up.add(2 * n), hi);
+                }
+                if len > 3 {
+                    _mm_storeh_pd(up.add(3 * n), hi);
+                }
+            }
+            c0 += LANES;
+        }
+    }
+}
+
 /// Mass matrix from the position stage in `ws`, into `ws.mass` (symmetric, n×n).
 ///
 /// Composite inertias `I^c_k` from the tip to the base, `F_k = I^c_k S_k`, then
@@ -266,7 +350,7 @@ pub fn crba_from_state<'w>(robot: &Robot, ws: &'w mut Workspace) -> &'w DMatrix<
 unsafe fn crba_avx(robot: &Robot, ws: &mut Workspace) {
     // (The closure inherits this function's AVX, so calls `world_avx` safely.)
     composite_pass(robot, ws, |l, r, o| world_avx(l, r, o));
-    mass_rows(robot, ws);
+    mass_rows_avx(robot, ws);
 }
 
 /// Joint-space mass (inertia) matrix `M(q)` (thesis eq. 4.21), symmetric positive
@@ -318,6 +402,7 @@ mod tests {
                 mass[(c, r)] = m;
             }
         }
+        composite_inertias_from_state(robot, ws);
         assert_eq!(inertia[1..], ws.inertia[1..]);
         assert_eq!(composite, ws.composite);
         mass

@@ -62,7 +62,7 @@ pub mod workspace;
 pub mod xml_guard;
 
 pub use aba::{aba_from_state, forward_dynamics, forward_dynamics_from_state};
-pub use crba::{crba, crba_from_state};
+pub use crba::{composite_inertias_from_state, crba, crba_from_state};
 pub use dh::DhRow;
 pub use dynamics::{
     forward_dynamics_crba, forward_dynamics_crba_from_state, gravity, gravity_dot, gravity_dot_from_state,

@@ -39,9 +39,12 @@ pub struct Workspace {
     pub acc: Vec<Motion>,
     /// Spatial body forces, then subtree forces, `n + 1` (RNEA).
     pub force: Vec<Force>,
-    /// World spatial inertia of each body, `n + 1`, entry 0 unused (CRBA, [`crate::forward_dynamics_crba`]).
+    /// World spatial inertia of each body, `n + 1`, entry 0 unused
+    /// ([`crate::composite_inertias_from_state`] only: [`crate::crba()`] forms them in registers
+    /// and does not store them).
     pub inertia: Vec<SpatialInertia>,
-    /// Composite (subtree) inertias, `n + 1` (CRBA, gravity).
+    /// Composite (subtree) inertias, `n + 1`, entry 0 zero
+    /// ([`crate::composite_inertias_from_state`] only, as `inertia`).
     pub composite: Vec<SpatialInertia>,
     /// 6×n tool Jacobian, world-aligned, rows vx vy vz wx wy wz ([`crate::tool_jacobian`]).
     pub jacobian: Jacobian,
