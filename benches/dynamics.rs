@@ -150,7 +150,11 @@
 //! 527–547 ns (LWA4) and 470–761 ns (Panda) here, against 379–424 ns in the issue and in the
 //! 2026-12-15 round above: crba's ratio against the quietest Pinocchio figure seen (424 ns)
 //! would be 0.64, so the 0.6 holds side by side in the same minutes but not against every
-//! day's figures.
+//! day's figures. The issue's timing script as it stands (wall clock) with our loop on the
+//! wall clock, interleaved twice, 13:47–13:52 UTC, load 12.6–14.4: every figure 2–4×
+//! inflated (Pinocchio's crba 1 731–2 357 ns on the LWA4, 1 538–1 596 on the Panda; ours
+//! 851–982 and 808–854 after, 872–906 and 865–905 before), so at this load only the
+//! thread-CPU columns above mean anything.
 
 mod common;
 
