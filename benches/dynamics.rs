@@ -154,7 +154,10 @@
 //! wall clock, interleaved twice, 13:47–13:52 UTC, load 12.6–14.4: every figure 2–4×
 //! inflated (Pinocchio's crba 1 731–2 357 ns on the LWA4, 1 538–1 596 on the Panda; ours
 //! 851–982 and 808–854 after, 872–906 and 865–905 before), so at this load only the
-//! thread-CPU columns above mean anything.
+//! thread-CPU columns above mean anything. This bench itself after the change
+//! (`--warm-up-time 1 --measurement-time 3`, thread CPU, 14:07 UTC, load 12.6–13.1, two
+//! runs; no before build of the whole bench in time for an A/B): crba 317 / 320 ns,
+//! forward_dynamics_crba 769 / 762 ns, panda/crba 352 / 321 ns.
 
 mod common;
 
