@@ -21,9 +21,26 @@
 //! | stack_thesis_3d_singularity | 2.09–2.18 | — |
 //! | stack_pose6_elbow_singularity | 5.08–5.09 | ≤ 3: **not met** |
 //!
-//! The stack pays for an eigen-decomposition (cyclic Jacobi) of each level's Gram matrix
-//! `J̃ J̃ᵀ` (6×6 for the pose), which gives the rank, σ_min and damping of every level, and
-//! for the per-level `n×n` projector updates.
+//! Measured again (h11s, 2026-12-25 13:46 UTC, criterion median, `LWA4_BENCH_CLOCK=thread`,
+//! main 4ccb1d6 and this change alternately in the same minutes, base/new/base/new, the
+//! 2-core machine heavily loaded: load average 12.4–12.7):
+//!
+//! | case | main 4ccb1d6, µs | this change, µs | target |
+//! |---|---|---|---|
+//! | today_thesis_3d_singularity | 1.46, 1.39 | 1.24, 1.73 | no slower (code unchanged) |
+//! | stack_thesis_3d_singularity | 2.50, 3.19 | 2.27, 2.17 | — |
+//! | stack_pose6_elbow_singularity | 6.07, 7.76 | 5.24, 5.48 | ≤ 3: **not met** |
+//!
+//! Instruction counts (callgrind, robust to the load), pose6 + elbow + singularity: 66.4 k
+//! per step on main, 61.0 k with this change. Of these, the level eigenvalues
+//! (`sym_eigenvalues`, 6×6) take 14.2 k (the Jacobi eigen-decompositions 23.9 k before), the
+//! QR path 8.9 k, the Gram matrices 4.1 k, the subtask's Cholesky 2.5 k, the objective
+//! 11.8 k, CRBA 8.8 k, FK 7.2 k, gravity 2.4 k, the step's own code (task rows, the `n×n`
+//! projector updates, the subtask products) 14.7 k.
+//!
+//! Full-rank levels now take the Householder QR of `J̃ᵀ` and their singular values come from
+//! the eigenvalues of `J̃ J̃ᵀ` alone (symmetric QR algorithm); only rank-deficient, damped or
+//! truncated levels still pay for the eigen-decomposition with vectors (stack.rs, *Numerics*).
 
 mod common;
 

@@ -27,8 +27,22 @@
 //! rank, [`RANK_RCOND`]), `damped` is `J̃ᵀ(J̃J̃ᵀ + λ²I)⁻¹` with the C¹ schedule of [`crate::pinv`] on the level's
 //! smallest singular value (against algorithmic singularities: a lower level whose projected
 //! Jacobian loses rank as it conflicts with the higher ones keeps a bounded `J̃^#`, bound
-//! [`PinvPolicy::pinv_norm_bound`]), `svd` truncates at its threshold. `J̃^#` is formed from
-//! the eigen-decomposition `J̃J̃ᵀ = V Λ Vᵀ` ([`crate::linalg`]): `J̃^# = J̃ᵀ V diag(w_i) Vᵀ`.
+//! [`PinvPolicy::pinv_norm_bound`]), `svd` truncates at its threshold.
+//!
+//! **Numerics.** Every level's rank, σ_min and damping come from the eigenvalues
+//! `λ_i = σ_i²` of `G = J̃J̃ᵀ` ([`crate::linalg::sym_eigenvalues`]: closed forms up to 3×3,
+//! else Householder tridiagonalisation and the symmetric QR algorithm, Golub & Van Loan,
+//! *Matrix Computations*, 4th ed., §8.3; backward stable, `O(ε‖G‖)` like the Jacobi method
+//! used before). When every weight is `1/σ_i²` — full row rank, no damping, nothing
+//! truncated: the exact policy away from singularities, the damped one with `σ_min` at or
+//! above its threshold — `J̃^#` is the pseudo-inverse `J̃ᵀ(J̃J̃ᵀ)⁻¹` and is applied through the
+//! Householder QR `J̃ᵀ = Q R` (G&VL §5.2.2; `Q` n×m with orthonormal columns, `R` m×m upper
+//! triangular): `J̃^# = Q R⁻ᵀ` and `J̃^# J̃ = Q Qᵀ` (G&VL §5.6.2, the minimum-norm solution of
+//! an underdetermined system from the QR of its transpose), so (S2) is a triangular solve
+//! and (S3) `P −= Q Qᵀ`. Otherwise (a rank drop, damping on, a truncated singular value)
+//! `J̃^#` is formed, as before, from the eigen-decomposition `J̃J̃ᵀ = V Λ Vᵀ` (cyclic Jacobi,
+//! [`crate::linalg::sym_eigen`]):
+//! `J̃^# = J̃ᵀ V diag(w_i) Vᵀ`, so damped levels are damped exactly as before.
 //!
 //! # Weighted mode (for comparison)
 //!
@@ -60,7 +74,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::controller::{BiasModel, check_gain};
 use crate::error::{CtrlError, Result, check_finite, check_result, check_vec};
-use crate::linalg::sym_eigen;
+use crate::linalg::{householder_q, householder_qr, sym_eigen, sym_eigenvalues};
 use crate::objective::{Objective, ObjectiveState};
 use crate::pinv::PinvPolicy;
 use crate::task::{Task, TaskRows};
@@ -174,6 +188,11 @@ struct Scratch {
     d: DVector<f64>,
     qdd: DVector<f64>,
     tmp: DVector<f64>,
+    /// `J̃ᵀ` (n×m, column-major) and then its Householder QR.
+    qr: DMatrix<f64>,
+    /// `Q` of that QR (n×m).
+    q: DMatrix<f64>,
+    beta: DVector<f64>,
 }
 
 /// Controller configuration besides the levels.
@@ -309,6 +328,9 @@ impl TaskController {
                 d: DVector::zeros(cap),
                 qdd: z(),
                 tmp: DVector::zeros(cap),
+                qr: DMatrix::zeros(n, cap),
+                q: DMatrix::zeros(n, cap),
+                beta: DVector::zeros(cap),
             },
             out,
         })
@@ -640,7 +662,8 @@ fn weighted_inverse(s: &mut Scratch, m: usize) {
     }
 }
 
-/// One strict level, (S1)–(S3).
+/// One strict level, (S1)–(S3): the QR path when every weight is `1/σ_i²`, else
+/// [`strict_level_eigen`] (see the module docs, *Numerics*).
 fn strict_level(b: &mut LevelBuf, pinv: &PinvPolicy, first: bool, s: &mut Scratch, lo: &mut LevelOutput) {
     let (m, n) = (b.m, b.j.ncols());
     // (S1) J̃ = J P_{k−1}
@@ -657,6 +680,73 @@ fn strict_level(b: &mut LevelBuf, pinv: &PinvPolicy, first: bool, s: &mut Scratc
             }
         }
     }
+    if m > n {
+        // More rows than joints: never full row rank.
+        strict_level_eigen(b, pinv, s, lo);
+        return;
+    }
+    // The eigenvalues of J̃ J̃ᵀ decide: every weight 1/σ_i² (full rank, no damping, nothing
+    // truncated), or the eigen path.
+    let scale = b.j.norm();
+    gram(&b.jt, m, n, &mut s.g);
+    sym_eigenvalues(&mut s.g, &mut s.lam, &mut s.d, m);
+    let (rank, sigma_min, damping) = policy_weights(pinv, &mut s.lam, m, scale);
+    let truncated = matches!(*pinv, PinvPolicy::Svd { threshold } if sigma_min <= threshold);
+    if rank < m || damping != 0.0 || truncated {
+        strict_level_eigen(b, pinv, s, lo);
+        return;
+    }
+    // J̃ᵀ = Q R
+    {
+        let a = s.qr.as_mut_slice();
+        for i in 0..m {
+            for c in 0..n {
+                a[i * n + c] = b.jt[(i, c)];
+            }
+        }
+    }
+    householder_qr(s.qr.as_mut_slice(), n, m, s.beta.as_mut_slice());
+    lo.rank = m;
+    lo.sigma_min = sigma_min;
+    lo.damping = 0.0;
+    householder_q(s.qr.as_slice(), n, m, s.beta.as_slice(), s.q.as_mut_slice());
+    let (r, q) = (s.qr.as_slice(), s.q.as_slice());
+    // (S2) δ = a − J q̈_{k−1}; Rᵀ z = δ; q̈ += Q z = J̃^# δ
+    for i in 0..m {
+        let mut v = b.a[i];
+        for c in 0..n {
+            v -= b.j[(i, c)] * s.qdd[c];
+        }
+        for k in 0..i {
+            v -= r[i * n + k] * s.y[k];
+        }
+        s.y[i] = v / r[i * n + i];
+    }
+    for i in 0..m {
+        let zi = s.y[i];
+        for c in 0..n {
+            s.qdd[c] += q[i * n + c] * zi;
+        }
+    }
+    // (S3) P −= J̃^# J̃ = Q Qᵀ
+    for c in 0..n {
+        for r in 0..=c {
+            let mut v = 0.0;
+            for i in 0..m {
+                v += q[i * n + r] * q[i * n + c];
+            }
+            s.p[(r, c)] -= v;
+            if r != c {
+                s.p[(c, r)] -= v;
+            }
+        }
+    }
+}
+
+/// One strict level, (S1)–(S3), through the eigen-decomposition `J̃ J̃ᵀ = V Λ Vᵀ`: any policy,
+/// any rank (`J̃` already in `b.jt`).
+fn strict_level_eigen(b: &mut LevelBuf, pinv: &PinvPolicy, s: &mut Scratch, lo: &mut LevelOutput) {
+    let (m, n) = (b.m, b.j.ncols());
     gram(&b.jt, m, n, &mut s.g);
     sym_eigen(&mut s.g, &mut s.v, &mut s.lam, m);
     let scale = b.j.norm();
