@@ -537,18 +537,13 @@ impl ControllerSpec {
         if self.trajectory != thesis.trajectory {
             return Err(unused("controller.trajectory", "trajectory"));
         }
-        if self.limits.as_ref().is_some_and(|l| l.mode == crate::limits::LimitsMode::Enforce) {
-            return Err(CtrlError::InvalidParameter {
-                what: "controller.limits",
-                reason: "limits are not enforced under a task stack yet (only the thesis's one-task controller has saturation in the null space): use \"mode\": \"measure\" or drop controller.tasks".into(),
-            });
-        }
         Ok(Some(StackSpec {
             mode: self.mode,
             levels: levels.clone(),
             objective: self.objective.clone(),
             model: self.model,
             kn: self.gains.kn.clone(),
+            limits: self.limits.clone(),
         }))
     }
 

@@ -60,6 +60,10 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::controller::{BiasModel, check_gain};
 use crate::error::{CtrlError, Result, check_finite, check_result, check_vec};
+use crate::limits::{
+    AccelerationBounds, EnforcedLimits, SnsLevel, SnsReport, StackSns, TorqueBounds, acceleration_bounds,
+    has_torque_limits, torque_bounds,
+};
 use crate::linalg::sym_eigen;
 use crate::objective::{Objective, ObjectiveState};
 use crate::pinv::PinvPolicy;
@@ -120,6 +124,13 @@ pub struct LevelOutput {
     pub sigma_min: f64,
     /// Damping `λ²` used.
     pub damping: f64,
+    /// Scale `s_k ∈ [0, 1]` of the level's commanded acceleration under enforced limits
+    /// ([`crate::limits::stack_sns`]; 1 when limits are not enforced or the command was
+    /// inside them, 0 for a level dropped).
+    pub scale: f64,
+    /// `J_k q̈ = s_k a_k` holds by construction: the level is kept and its projected
+    /// Jacobian has full row rank, undamped and untruncated (strict mode; false in weighted).
+    pub exact: bool,
 }
 
 /// Torque and diagnostics of one step of a [`TaskController`].
@@ -147,6 +158,16 @@ pub struct StackOutput {
     pub objective: f64,
     /// Dimension of the null space left by the whole stack (numerical).
     pub null_dim: usize,
+    /// The box on `q̈` of the enforced limits at this step ([`crate::limits::bounds`];
+    /// `±∞` when limits are not enforced).
+    pub qdd_bounds: AccelerationBounds,
+    /// The bounds the enforced effort limits put on `M q̈_ref` (B4; `±∞` when limits, or
+    /// effort limits, are not enforced).
+    pub torque_bounds: TorqueBounds,
+    /// What saturation in the null space did ([`crate::limits::stack_sns`]): `task_scale`
+    /// is level 1's `s_1`, `subtask_scale` the gradient subtask's; every level's `s_k` is
+    /// [`LevelOutput::scale`].
+    pub limits: SnsReport,
 }
 
 #[derive(Debug, Clone)]
@@ -222,7 +243,17 @@ pub struct TaskController {
     objective: Option<Box<dyn Objective>>,
     config: StackConfig,
     s: Scratch,
+    limits: Option<StackLimitState>,
     out: StackOutput,
+}
+
+/// Enforced limits and the stack-SNS buffers.
+#[derive(Debug, Clone)]
+struct StackLimitState {
+    limits: EnforcedLimits,
+    /// Some effort limit is finite: SNS includes the torque rows (B4).
+    torque: bool,
+    sns: StackSns,
 }
 
 impl TaskController {
@@ -278,6 +309,8 @@ impl TaskController {
                     rank: 0,
                     sigma_min: 0.0,
                     damping: 0.0,
+                    scale: 1.0,
+                    exact: false,
                 })
                 .collect(),
             g: z(),
@@ -287,6 +320,9 @@ impl TaskController {
             theta_n_ddot: z(),
             objective: f64::NAN,
             null_dim: n,
+            qdd_bounds: AccelerationBounds::new(n),
+            torque_bounds: TorqueBounds::new(n),
+            limits: SnsReport::UNCONSTRAINED,
         };
         let sq = || DMatrix::zeros(cap, cap);
         Ok(TaskController {
@@ -310,8 +346,45 @@ impl TaskController {
                 qdd: z(),
                 tmp: DVector::zeros(cap),
             },
+            limits: None,
             out,
         })
+    }
+
+    /// Enforces `limits` from the next step on (None: ignore limits, the default): the
+    /// command `q̈_ref` is kept inside the box of [`crate::limits::bounds`] and the torque
+    /// rows by saturation in the null space for the stack ([`crate::limits::stack_sns`]),
+    /// levels giving way from the bottom. Fails when `limits` is not one per joint, its
+    /// horizon or margin is out of range, or the stack is weighted (no priorities to keep).
+    pub fn set_limits(&mut self, limits: Option<EnforcedLimits>) -> Result<()> {
+        let n = self.robot.dof();
+        if let Some(l) = &limits {
+            l.check(&self.robot)?;
+            if self.config.mode == PriorityMode::Weighted {
+                return Err(CtrlError::InvalidParameter {
+                    what: "controller.limits",
+                    reason: "limits are enforced under a strict stack only (saturation in the null space keeps priorities; a weighted stack has none): use \"mode\": \"strict\" or \"limits\": {\"mode\": \"measure\"}".into(),
+                });
+            }
+        }
+        let dims: Vec<usize> = self.bufs.iter().map(|b| b.m).collect();
+        self.limits = limits.map(|limits| StackLimitState {
+            torque: has_torque_limits(&limits.limits),
+            limits,
+            sns: StackSns::new(n, &dims),
+        });
+        self.out.qdd_bounds = AccelerationBounds::new(n);
+        self.out.torque_bounds = TorqueBounds::new(n);
+        self.out.limits = SnsReport::UNCONSTRAINED;
+        for l in &mut self.out.levels {
+            l.scale = 1.0;
+        }
+        Ok(())
+    }
+
+    /// The enforced limits (None: not enforced).
+    pub fn limits(&self) -> Option<&EnforcedLimits> {
+        self.limits.as_ref().map(|l| &l.limits)
     }
 
     /// The robot model.
@@ -461,6 +534,42 @@ impl TaskController {
         out.qdd_ref.copy_from(&s.qdd);
         out.qdd_ref += &out.theta_n_ddot;
 
+        // Dynamics: M and N_c (τ = M q̈_ref + N_c, eq. 5.9, once q̈_ref is final below).
+        lwa4_kin::crba_from_state(robot, ws);
+        match self.config.model {
+            BiasModel::Gravity => {
+                lwa4_kin::gravity_from_state(robot, ws);
+                out.tau.copy_from(&ws.gravity);
+            }
+            BiasModel::Full => {
+                lwa4_kin::bias_from_state(robot, ws, qd);
+                out.tau.copy_from(&ws.tau);
+            }
+        }
+
+        // Limits (docs/design.md §13): the box (B1–B3) and torque rows (B4), then SNS for
+        // the stack (M0–M2) keeps q̈_ref inside them; untouched when it already is.
+        if let Some(ls) = self.limits.as_mut() {
+            let l = &ls.limits;
+            acceleration_bounds(&l.limits, l.horizon, l.margin, q, qd, &mut out.qdd_bounds);
+            let torque = if ls.torque {
+                torque_bounds(&l.limits, l.margin, out.tau.as_slice(), &mut out.torque_bounds);
+                Some((&ws.mass, &out.torque_bounds))
+            } else {
+                None
+            };
+            let (bufs, levels, outs) = (&self.bufs, &self.levels, &out.levels);
+            let level =
+                |k: usize| SnsLevel { j: &bufs[k].j, a: &bufs[k].a, pinv: &levels[k].pinv, exact: outs[k].exact };
+            out.limits = ls.sns.solve(bufs.len(), level, &out.theta_n_ddot, &out.qdd_bounds, torque, &mut out.qdd_ref);
+            for (lo, s) in out.levels.iter_mut().zip(ls.sns.scales()) {
+                lo.scale = *s;
+            }
+            for (lo, m) in out.levels.iter_mut().zip(ls.sns.met()) {
+                lo.exact = *m;
+            }
+        }
+
         // Per-level achieved J_k q̈.
         for (b, lo) in self.bufs.iter().zip(out.levels.iter_mut()) {
             for i in 0..b.m {
@@ -476,17 +585,6 @@ impl TaskController {
         }
 
         // τ = M q̈_ref + N_c (eq. 5.9).
-        lwa4_kin::crba_from_state(robot, ws);
-        match self.config.model {
-            BiasModel::Gravity => {
-                lwa4_kin::gravity_from_state(robot, ws);
-                out.tau.copy_from(&ws.gravity);
-            }
-            BiasModel::Full => {
-                lwa4_kin::bias_from_state(robot, ws, qd);
-                out.tau.copy_from(&ws.tau);
-            }
-        }
         out.tau.gemv(1.0, &ws.mass, &out.qdd_ref, 1.0);
         // One pass over the result (the API boundary), as Controller::step: inputs so large
         // that a product overflowed give NonFiniteResult, not an inf torque.
@@ -571,7 +669,7 @@ fn p_mul_slice(p: &DMatrix<f64>, x: &[f64], out: &mut DVector<f64>) {
 }
 
 /// `g[..m, ..m] = J Jᵀ` of the first `m` rows of `j`.
-fn gram(j: &DMatrix<f64>, m: usize, n: usize, g: &mut DMatrix<f64>) {
+pub(crate) fn gram(j: &DMatrix<f64>, m: usize, n: usize, g: &mut DMatrix<f64>) {
     for r in 0..m {
         for s in 0..=r {
             let mut v = 0.0;
@@ -589,7 +687,7 @@ fn gram(j: &DMatrix<f64>, m: usize, n: usize, g: &mut DMatrix<f64>) {
 /// is zero when `σ_i ≤ max(RANK_RCOND · scale, RANK_ATOL)`, `scale` the Frobenius norm of
 /// the level's *unprojected* `J_k`: the round-off left in `P_{k−1}` by the levels above is
 /// relative to `‖J_k‖`, not to the (possibly vanishing) `σ_max(J̃_k)`.
-fn policy_weights(pinv: &PinvPolicy, lam: &mut DVector<f64>, m: usize, scale: f64) -> (usize, f64, f64) {
+pub(crate) fn policy_weights(pinv: &PinvPolicy, lam: &mut DVector<f64>, m: usize, scale: f64) -> (usize, f64, f64) {
     let lmin = (0..m).map(|i| lam[i]).fold(f64::INFINITY, f64::min).max(0.0);
     let sigma_min = lmin.sqrt();
     let floor = (RANK_RCOND * scale).max(RANK_ATOL);
@@ -667,6 +765,7 @@ fn strict_level(b: &mut LevelBuf, pinv: &PinvPolicy, first: bool, s: &mut Scratc
     lo.rank = rank;
     lo.sigma_min = sigma_min;
     lo.damping = damping;
+    lo.exact = rank == m && damping == 0.0 && (0..m).all(|i| s.lam[i] > 0.0);
     // u_i = J̃ᵀ v_i / σ_i (orthonormal: J̃ = Σ σ_i v_i u_iᵀ), rows of s.bj; c_i = w_i λ_i.
     for i in 0..m {
         let l = s.raw[i];
@@ -749,6 +848,7 @@ fn weighted(levels: &[Level], bufs: &[LevelBuf], s: &mut Scratch, outs: &mut [Le
         outs[k].rank = rank;
         outs[k].sigma_min = sigma_min;
         outs[k].damping = 0.0;
+        outs[k].exact = false;
         s.b = gk;
         s.v = vk;
     }

@@ -92,9 +92,10 @@ fn a_stack_is_strictly_checked() {
     assert!(e.contains("axes"), "{e}");
     let e = bad(r#"{ "tasks": [] }"#);
     assert!(e.contains("at least one level"), "{e}");
-    // Enforced limits under a stack are refused, never silently ignored.
-    let e = bad(r#"{ "tasks": [ { "type": "pose" } ], "limits": { "mode": "enforce" } }"#);
-    assert!(e.contains("controller.limits") && e.contains("not enforced under a task stack"), "{e}");
+    // Enforced limits under a weighted stack are refused (no priorities to keep), never
+    // silently ignored; a strict stack enforces them (lwa4_ctrl::limits::stack_sns).
+    let e = bad(r#"{ "tasks": [ { "type": "pose" } ], "mode": "weighted", "limits": { "mode": "enforce" } }"#);
+    assert!(e.contains("controller.limits") && e.contains("strict stack only"), "{e}");
     // Bad stacks are typed errors of the run, never a panic.
     let s =
         Scenario::from_json(r#"{ "name": "x", "controller": { "tasks": [ { "type": "posture", "kp": [1, 2] } ] } }"#)

@@ -32,6 +32,7 @@
 
 pub mod bounds;
 pub mod sns;
+pub mod stack_sns;
 
 use lwa4_kin::{JointLimits, Robot};
 use serde::{Deserialize, Serialize};
@@ -44,6 +45,7 @@ pub use bounds::{
     has_torque_limits, torque_bounds,
 };
 pub use sns::{Sns, SnsReport};
+pub use stack_sns::{SnsLevel, StackSns};
 
 /// What the limits do. Its names (`"measure"`, `"enforce"`) are its serde names, read and
 /// written by [`crate::names`] in files, on the command line (`--limits`) and in Python

@@ -83,7 +83,7 @@ const RANK_RCOND: f64 = 1e-8;
 /// A row whose length left after projection on the saturated rows' null space is below
 /// this fraction of its own depends on them (its value is already fixed, and the new basis
 /// vector's rounding would grow like the inverse of that fraction): SNS stops there.
-const ROW_RCOND: f64 = 1e-3;
+pub(super) const ROW_RCOND: f64 = 1e-3;
 
 /// What the last [`Sns::solve`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -531,7 +531,7 @@ impl Sns {
 /// Solves `A x = b` in place for a symmetric positive-definite `A` (its lower triangle
 /// becomes the Cholesky factor `L`, `b` becomes `x`); false (nothing usable) when `A` is
 /// not positive definite. Allocation-free.
-fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+pub(super) fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
     let n = b.len();
     for j in 0..n {
         let mut d = a[(j, j)];
@@ -569,7 +569,7 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
 }
 
 /// Clamps `x` into the box.
-fn clip(bounds: &AccelerationBounds, x: &mut DVector<f64>) {
+pub(super) fn clip(bounds: &AccelerationBounds, x: &mut DVector<f64>) {
     for ((x, l), u) in x.iter_mut().zip(bounds.lower.iter()).zip(bounds.upper.iter()) {
         *x = x.clamp(*l, *u);
     }
@@ -578,7 +578,7 @@ fn clip(bounds: &AccelerationBounds, x: &mut DVector<f64>) {
 /// The paper's task scaling factor (T-RO 2015, §V): the largest `s ∈ [0, 1]` with
 /// `lower ≤ fixed + s·dir ≤ upper` over every row scanned, and the row that limits it (the
 /// first to reach a bound as `s` grows, when `s < 1`).
-struct ScaleScan {
+pub(super) struct ScaleScan {
     smin: f64,
     smax: f64,
     critical: Option<usize>,
@@ -586,12 +586,12 @@ struct ScaleScan {
 }
 
 impl ScaleScan {
-    fn new() -> ScaleScan {
+    pub(super) fn new() -> ScaleScan {
         ScaleScan { smin: f64::NEG_INFINITY, smax: f64::INFINITY, critical: None, empty: false }
     }
 
     /// Scans the rows not `skip`ped (row `c` is reported as `offset + c`).
-    fn rows(
+    pub(super) fn rows(
         &mut self,
         fixed: &DVector<f64>,
         dir: &DVector<f64>,
@@ -627,7 +627,7 @@ impl ScaleScan {
 
     /// `(s, critical)`: None for `s` when no `s ∈ [0, 1]` is feasible; `critical` only when
     /// the bound is below 1 (and none when a row is infeasible at every `s`).
-    fn result(&self) -> (Option<f64>, Option<usize>) {
+    pub(super) fn result(&self) -> (Option<f64>, Option<usize>) {
         if self.empty {
             return (None, None);
         }

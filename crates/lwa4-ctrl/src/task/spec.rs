@@ -63,6 +63,10 @@ pub struct StackSpec {
     /// `K_N` (a number or n values).
     #[serde(default = "hundred")]
     pub kn: GainValue,
+    /// Joint limits: measured only (None or `measure`) or enforced under the stack
+    /// ([`crate::limits::stack_sns`]; strict mode only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<crate::limits::LimitsSpec>,
 }
 
 /// One level: `{"tasks": [...], "pinv": {...}, "weight": 1}`, or — a level of one task
@@ -520,6 +524,10 @@ impl StackSpec {
             model: self.model,
             kn: nalgebra::DVector::from_vec(self.kn.expand("kn", n)?),
         };
-        TaskController::new(robot, levels, objective, config)
+        let mut c = TaskController::new(robot, levels, objective, config)?;
+        if let Some(limits) = &self.limits {
+            c.set_limits(limits.build(robot)?)?;
+        }
+        Ok(c)
     }
 }
