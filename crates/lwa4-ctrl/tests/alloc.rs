@@ -248,3 +248,77 @@ fn limited_step_allocates_nothing() {
     // both stages.
     assert!(saturated > 0 && scaled_task > 0 && scaled_task < 4000, "{saturated} {scaled_task} {scaled_subtask}");
 }
+
+/// A strict stack with limits enforced (multi-task SNS over the box and the torque rows,
+/// saturations of joints and torques, level and subtask scaling) allocates nothing; derated
+/// limits make every branch run.
+#[test]
+fn limited_stack_step_allocates_nothing() {
+    use lwa4_ctrl::{
+        FrameTarget, Level, OrientationReference, OrientationTask, PositionTask, StackConfig, Task, TaskController,
+        Trajectory,
+    };
+    use lwa4_kin::math::Iso3;
+    let robot = Robot::lwa4();
+    let traj: Arc<dyn Trajectory> = Arc::new(ReferenceTrajectory::from_robot(&robot, &LWA4_Q0).unwrap());
+    let g = Vec3::repeat(100.0);
+    let keys = OrientationReference::keyframes(
+        &[0.0, 5.0],
+        &[nalgebra::UnitQuaternion::identity(), nalgebra::UnitQuaternion::from_scaled_axis(Vec3::new(0.0, 0.6, 0.0))],
+    )
+    .unwrap();
+    let mut limits = lwa4_ctrl::EnforcedLimits::of(&robot);
+    for (l, e) in limits.limits.iter_mut().zip([20.0, 15.0, 6.0, 8.0, 2.0, 1.0, 0.5]) {
+        l.velocity = 0.5;
+        l.acceleration = 5.0;
+        l.effort = e;
+    }
+    let (mut saturated, mut scaled, mut torques, mut scaled_subtask, mut infeasible) = (0, 0, 0, 0, 0);
+    for with_obj in [false, true] {
+        let levels = vec![
+            Level::new(vec![Task::Position(PositionTask::new(FrameTarget::Tool, [true; 3], traj.clone(), g, g))]),
+            Level::new(vec![Task::Position(PositionTask::new(
+                FrameTarget::Link { link: 4, offset: Iso3::identity() },
+                [false, false, true],
+                traj.clone(),
+                g,
+                g,
+            ))]),
+            Level::new(vec![Task::Orientation(OrientationTask::new(FrameTarget::Tool, keys.clone(), 100.0, g))]),
+        ];
+        let obj: Option<Box<dyn Objective>> =
+            if with_obj { Some(Box::new(Singularity::new(50.0).unwrap())) } else { None };
+        let cfg = StackConfig { model: BiasModel::Full, ..StackConfig::thesis(7) };
+        let mut c = TaskController::new(&robot, levels, obj, cfg).unwrap();
+        c.set_limits(Some(limits.clone())).unwrap();
+        let mut q = LWA4_Q0;
+        let mut qd = [0.0; 7];
+        let mut reports = Vec::with_capacity(200);
+        let mut level_scales = Vec::with_capacity(600);
+        c.step(0.0, &q, &qd).unwrap();
+        let n = allocations(|| {
+            for k in 0..200 {
+                let t = k as f64 * 0.1;
+                let out = c.step(t, &q, &qd).unwrap();
+                reports.push(out.limits);
+                level_scales.push(out.levels[0].scale);
+                level_scales.push(out.levels[1].scale);
+                level_scales.push(out.levels[2].scale);
+                for i in 0..7 {
+                    qd[i] = 0.35 * ((k + i) as f64 * 0.37).sin();
+                    q[i] += 0.01 * qd[i];
+                }
+            }
+        });
+        assert_eq!(n, 0, "objective {with_obj}: {n} allocations in 200 limited stack steps");
+        saturated += reports.iter().filter(|r| r.saturated > 0).count();
+        torques += reports.iter().filter(|r| r.saturated_torques > 0).count();
+        scaled_subtask += reports.iter().filter(|r| r.subtask_scale < 1.0).count();
+        scaled += level_scales.iter().filter(|s| **s < 1.0).count();
+        infeasible += reports.iter().filter(|r| !r.feasible).count();
+    }
+    assert!(
+        saturated > 0 && torques > 0 && scaled > 0 && scaled_subtask > 0 && infeasible < 400,
+        "{saturated} {torques} {scaled} {scaled_subtask} {infeasible}"
+    );
+}
