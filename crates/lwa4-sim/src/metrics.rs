@@ -318,6 +318,23 @@ pub struct LevelMetrics {
     pub residual_max: f64,
     /// Time-averaged `‖J_k q̈ − a_k‖`.
     pub residual_mean: f64,
+    /// How far saturation in the null space scaled the level's commanded acceleration
+    /// (`J_k q̈ = s_k a_k`, `lwa4_ctrl::limits::stack_sns`); absent unless the stack
+    /// enforces limits. Level 1's is `EnforcedLimitsMetrics`' task scale.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<ScaleMetrics>,
+}
+
+/// A scale `s ∈ [0, 1]` over a run (every step): its minimum, time average and the
+/// simulated time it was below 1.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ScaleMetrics {
+    /// Smallest `s`.
+    pub min: f64,
+    /// Time-averaged `s`.
+    pub mean: f64,
+    /// Simulated time with `s < 1`, s.
+    pub scaled_time_s: f64,
 }
 
 /// Running statistics of a stack's levels (allocation-free per sample).
@@ -343,6 +360,8 @@ struct LevelAcc {
     res_max: f64,
     res_sum: f64,
     res_last: f64,
+    /// The level's scale `s_k` (None: limits not enforced): min, `∫ s dt`, last, time < 1.
+    scale: Option<[f64; 4]>,
 }
 
 impl LevelAccumulator {
@@ -367,10 +386,28 @@ impl LevelAccumulator {
                         res_max: 0.0,
                         res_sum: 0.0,
                         res_last: 0.0,
+                        scale: None,
                     }
                 })
                 .collect(),
             total_weight: 0.0,
+        }
+    }
+
+    /// Tracks every level's scale `s_k` from now on ([`LevelAccumulator::sample_scale`],
+    /// [`LevelMetrics::scale`]): a stack that enforces limits.
+    pub fn track_scales(&mut self) {
+        for l in &mut self.levels {
+            l.scale = Some([1.0, 0.0, 1.0, 0.0]);
+        }
+    }
+
+    /// Adds level `k`'s scale `s_k` at this sample (ignored unless
+    /// [`LevelAccumulator::track_scales`] was called).
+    pub fn sample_scale(&mut self, k: usize, s: f64) {
+        if let Some(sc) = self.levels[k].scale.as_mut() {
+            sc[0] = sc[0].min(s);
+            sc[2] = s;
         }
     }
 
@@ -400,6 +437,12 @@ impl LevelAccumulator {
                 *s += h * x * x;
             }
             l.res_sum += h * l.res_last;
+            if let Some(sc) = l.scale.as_mut() {
+                sc[1] += h * sc[2];
+                if sc[2] < 1.0 {
+                    sc[3] += h;
+                }
+            }
         }
         self.total_weight += h;
     }
@@ -430,6 +473,7 @@ impl LevelAccumulator {
                 sigma_min_min_time_s: l.sigma_t,
                 residual_max: l.res_max,
                 residual_mean: l.res_sum / w,
+                scale: l.scale.map(|[min, sum, _, time]| ScaleMetrics { min, mean: sum / w, scaled_time_s: time }),
             })
             .collect()
     }
@@ -812,6 +856,13 @@ impl Metrics {
                 "      rank {}..{}  min σ_min {:.3e} (t = {:.2} s)  ‖J q̈ − a‖ max {:.3e}  mean {:.3e}",
                 l.rank_min, l.rank_max, l.sigma_min_min, l.sigma_min_min_time_s, l.residual_max, l.residual_mean
             );
+            if let Some(sc) = &l.scale {
+                let _ = writeln!(
+                    s,
+                    "      scale s_k min {:.3} mean {:.4} (< 1 for {:.2} s)",
+                    sc.min, sc.mean, sc.scaled_time_s
+                );
+            }
         }
         let _ = writeln!(
             s,

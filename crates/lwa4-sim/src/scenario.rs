@@ -50,7 +50,8 @@ pub const BUILTIN: [&str; 8] = [
 ];
 
 /// The suffix of a built-in scenario with the limits enforced ([`Scenario::limited`]):
-/// `impact_max_limited` is `impact_max` on the real arm's limits.
+/// `impact_max_limited` is `impact_max` on the real arm's limits, `pose_limited` the `pose`
+/// stack (every built-in but a weighted stack: [`Scenario::limited_variants`]).
 pub const LIMITED_SUFFIX: &str = "_limited";
 /// Names of the task-stack experiments (docs/design.md §12, docs/reproduction.md): built in
 /// like [`BUILTIN`], but not the thesis's (`lwa4 reproduce` runs the thesis's eight).
@@ -479,7 +480,11 @@ impl Scenario {
     /// The built-in scenario `name` (one of [`BUILTIN`] or [`STACK_SCENARIOS`]).
     pub fn builtin(name: &str) -> Result<Scenario> {
         if let Some(base) = name.strip_suffix(LIMITED_SUFFIX) {
-            return Scenario::builtin(base).map(|s| s.limited());
+            let s = Scenario::builtin(base)?;
+            if !s.can_enforce_limits() {
+                return Err(SimError::UnknownScenario { name: name.into(), known: known_names() });
+            }
+            return Ok(s.limited());
         }
         let mut s = Scenario::new(name);
         let obstacles = |spheres: Vec<SphereSpec>, vm: f64| ObjectiveSpec::Obstacles {
@@ -536,6 +541,27 @@ impl Scenario {
         s.controller.model = lwa4_ctrl::BiasModel::Full;
         s.controller.limits = Some(lwa4_ctrl::LimitsSpec::enforce());
         s
+    }
+
+    /// True when [`Scenario::limited`] of this scenario runs: every scenario but a weighted
+    /// task stack (saturation in the null space keeps priorities, and a weighted stack has
+    /// none: `lwa4_ctrl::TaskController::set_limits` refuses it). The built-in `NAME_limited`
+    /// exist exactly for the built-ins where this holds ([`Scenario::limited_variants`]).
+    pub fn can_enforce_limits(&self) -> bool {
+        self.controller.tasks.is_none() || self.controller.mode == lwa4_ctrl::PriorityMode::Strict
+    }
+
+    /// The names `NAME_limited` of the built-ins in `names` (e.g. [`BUILTIN`],
+    /// [`STACK_SCENARIOS`]) that have a limited variant ([`Scenario::can_enforce_limits`]),
+    /// in their order: the one rule, `NAME` + [`LIMITED_SUFFIX`], for every list.
+    pub fn limited_variants(names: &[&str]) -> Result<Vec<String>> {
+        let mut out = Vec::with_capacity(names.len());
+        for name in names {
+            if Scenario::builtin(name)?.can_enforce_limits() {
+                out.push(format!("{name}{LIMITED_SUFFIX}"));
+            }
+        }
+        Ok(out)
     }
 
     /// The same scenario with the subtask switched off (free self-motion, θ̈_N = 0), still
@@ -777,7 +803,7 @@ impl Scenario {
     /// A built-in name, or else a scenario file.
     pub fn resolve(name_or_path: &str) -> Result<Scenario> {
         let base = name_or_path.strip_suffix(LIMITED_SUFFIX).unwrap_or(name_or_path);
-        if BUILTIN.contains(&base) || STACK_SCENARIOS.contains(&name_or_path) {
+        if BUILTIN.contains(&base) || STACK_SCENARIOS.contains(&base) {
             return Scenario::builtin(name_or_path);
         }
         let p = Path::new(name_or_path);

@@ -75,3 +75,33 @@ fn where_the_limits_bind_the_task_is_slowed_and_the_thesis_run_breaks_them() {
     let (a, b) = (limited.metrics.max_abs_error_m.norm, free.metrics.max_abs_error_m.norm);
     assert!(a > 10.0 * b, "limited {a} m, thesis {b} m");
 }
+
+/// A strict stack on a derated arm, by the scenario's override of the limits
+/// (`controller.limits.velocity`): `linear_axis_limited` with the carriage allowed 1 cm/s
+/// where its level 2 asks 2 cm/s (0.2 m in 10 s). The priorities hold under the limits:
+/// level 2 (the carriage) gives way — scaled (measured: s_2 down to 0, < 1 for 0.24 s of
+/// the 3, the carriage 12.3 mm behind its reference) and never faster than 1 cm/s — while
+/// level 1 (the tool point, on the arm's joints) is kept at full scale, and no step
+/// exceeds any limit (tolerance 0).
+#[test]
+fn a_limited_stack_on_a_derated_arm_lets_the_lower_level_give_way() {
+    let mut s = Scenario::builtin("linear_axis_limited").unwrap();
+    s.sim.duration = 3.0;
+    let mut v: Vec<f64> = s.robot.build().unwrap().limits().iter().map(|l| l.velocity).collect();
+    v[0] = 0.01;
+    s.controller.limits.as_mut().unwrap().velocity = Some(lwa4_ctrl::spec::GainValue::Vector(v));
+    let r = lwa4_sim::run(&s).unwrap();
+    let m = &r.metrics;
+    eprintln!("{}", m.table());
+    let lv = &m.limit_violations;
+    assert_eq!((lv.position.steps, lv.velocity.steps, lv.effort.steps), (0, 0, 0), "{lv:?}");
+    let (s1, s2) = (m.levels[0].scale.as_ref().unwrap(), m.levels[1].scale.as_ref().unwrap());
+    assert_eq!(s1.min, 1.0, "level 1 kept: {s1:?}");
+    assert!(s2.min < 0.9 && s2.scaled_time_s > 0.1, "level 2 gives way: {s2:?}");
+    assert!(m.levels[1].parts[0].max_error > 5e-3, "the carriage falls behind: {}", m.levels[1].parts[0].max_error);
+    assert!(m.levels[0].residual_max < 1e-9, "level 1 met: {}", m.levels[0].residual_max);
+    assert!(m.max_joint_speed.per_joint[0] <= 0.01, "carriage {} m/s", m.max_joint_speed.per_joint[0]);
+    let e = m.enforced_limits.as_ref().unwrap();
+    assert_eq!(e.task_scale_min, 1.0);
+    assert!(e.at_bound_time_s[0] > 0.0, "the carriage's q̈ sat at its bound: {:?}", e.at_bound_time_s);
+}

@@ -76,6 +76,29 @@ impl LoopController {
         }
     }
 
+    /// True when the controller enforces joint limits (either kind).
+    pub(crate) fn enforces_limits(&self) -> bool {
+        match self {
+            LoopController::Thesis(c) => c.limits().is_some(),
+            LoopController::Stack(c) => c.limits().is_some(),
+        }
+    }
+
+    /// The last step's enforcement of the limits: what SNS did, the command `q̈_ref` and
+    /// the box on it (either kind; the stack's `task_scale` is level 1's).
+    pub(crate) fn limits_output(&self) -> (lwa4_ctrl::SnsReport, &[f64], &lwa4_ctrl::limits::AccelerationBounds) {
+        match self {
+            LoopController::Thesis(c) => {
+                let o = c.output();
+                (o.limits, o.qdd_ref.as_slice(), &o.qdd_bounds)
+            }
+            LoopController::Stack(c) => {
+                let o = c.output();
+                (o.limits, o.qdd_ref.as_slice(), &o.qdd_bounds)
+            }
+        }
+    }
+
     /// The task stack, if this is one.
     pub(crate) fn stack(&self) -> Option<&TaskController> {
         match self {

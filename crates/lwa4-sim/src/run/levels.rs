@@ -6,7 +6,8 @@
 //! pose's two halves), the numerical rank and smallest singular value of the projected
 //! Jacobian `J̃_k`, and the residual `‖J_k q̈ − a_k‖` of the achieved against the
 //! commanded task acceleration (0 while the level is met; it grows where the level
-//! conflicts with the levels above it). They are the stack's output of its last
+//! conflicts with the levels above it), and under enforced limits the level's scale `s_k`
+//! (`J_k q̈ = s_k a_k`, metrics only). They are the stack's output of its last
 //! evaluation: at the recorded instant in continuous mode, at the last update under a hold.
 //!
 //! For every orientation and pose task it records the task frame's reference pose
@@ -125,13 +126,18 @@ impl StackRecorder {
             levels.push((format!("{}: {}", k + 1, names.join(" + ")), parts, row));
         }
         series.try_add_levels(levels, frame_labels, capacity)?;
-        Ok(StackRecorder { acc: LevelAccumulator::new(&series.levels), frames })
+        let mut acc = LevelAccumulator::new(&series.levels);
+        if stack.limits().is_some() {
+            acc.track_scales();
+        }
+        Ok(StackRecorder { acc, frames })
     }
 
     /// The full-rate sample at `t` (metrics) from the stack's last output.
     pub(super) fn sample(&mut self, t: f64, out: &StackOutput) {
         for (k, l) in out.levels.iter().enumerate() {
             self.acc.sample(k, t, l.e.as_slice(), l.rank, l.sigma_min, residual(l));
+            self.acc.sample_scale(k, l.scale);
         }
     }
 

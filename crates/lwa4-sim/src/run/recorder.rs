@@ -192,7 +192,7 @@ impl Recorder {
             Some(c) => Some(StackRecorder::new(robot, c, &mut series, capacity)?),
             None => None,
         };
-        let enforced = thesis.and_then(|c| c.limits()).map(|_| EnforcedLimitsAccumulator::new(n));
+        let enforced = loop_controller.enforces_limits().then(|| EnforcedLimitsAccumulator::new(n));
         if enforced.is_some() {
             for v in [&mut series.task_scale, &mut series.subtask_scale] {
                 v.try_reserve_exact(capacity).map_err(|_| crate::error::SimError::OutOfMemory {
@@ -330,15 +330,15 @@ impl Recorder {
             rec.sample(t, c.output());
         }
         // The limits' enforcement at the controller's last evaluation.
-        let limits = ctrl.thesis().map(|c| c.output()).filter(|_| self.enforced.is_some());
-        if let (Some(acc), Some(o)) = (self.enforced.as_mut(), limits) {
+        let limits = self.enforced.is_some().then(|| ctrl.limits_output());
+        if let (Some(acc), Some((report, qdd, bounds))) = (self.enforced.as_mut(), limits) {
             acc.sample(&EnforcedSample {
-                task_scale: o.limits.task_scale,
-                subtask_scale: o.limits.subtask_scale,
-                feasible: o.limits.feasible,
-                qdd: o.qdd_ref.as_slice(),
-                lower: o.qdd_bounds.lower.as_slice(),
-                upper: o.qdd_bounds.upper.as_slice(),
+                task_scale: report.task_scale,
+                subtask_scale: report.subtask_scale,
+                feasible: report.feasible,
+                qdd,
+                lower: bounds.lower.as_slice(),
+                upper: bounds.upper.as_slice(),
             });
         }
         let due = t >= self.records as f64 * self.record_interval - self.eps;
@@ -356,9 +356,9 @@ impl Recorder {
             s.manipulability.push(manipulability);
             s.impact_index.push(impact_index);
             s.objective.push(objective);
-            if let Some(o) = limits {
-                s.task_scale.push(o.limits.task_scale);
-                s.subtask_scale.push(o.limits.subtask_scale);
+            if let Some((report, ..)) = limits {
+                s.task_scale.push(report.task_scale);
+                s.subtask_scale.push(report.subtask_scale);
             }
             if let (Some(rec), Some(c)) = (&self.stack, stack) {
                 rec.push(t, c, ws, s);
