@@ -6,7 +6,8 @@
 //! - `pose` and `pose_free` (the same stack, free self-motion underneath);
 //! - `priorities` and `priorities_level1` (its level 1 alone, the same objective);
 //! - `panda_pose` and `panda_pose_free`;
-//! - `linear_axis`.
+//! - `linear_axis`;
+//! - `NAME_limited` of each, on the arm's real limits (docs/design.md §13).
 //!
 //! The bounds are the measured figures (2026-12-21, `print_the_figures` with
 //! `--nocapture`) with a margin, not the thesis's: a change that makes an experiment
@@ -185,6 +186,46 @@ fn the_linear_axis_meets_both_levels() {
     assert!((max(&rail) - 0.2).abs() < 1e-3, "rail travel {}", max(&rail));
 }
 
+/// The strict stacks on their arm's real limits (`NAME_limited`, docs/design.md §13: the
+/// thesis's `_limited` rule, the full model `N_c = C q̇ + G`, position, velocity,
+/// acceleration and effort limits enforced by saturation in the null space for the stack):
+/// no step of the plant exceeds any position, velocity or effort limit (tolerance 0: any
+/// excess counts, as for the thesis's limited runs), every level reports its scale `s_k`,
+/// and where level 1 is never scaled its error is at most the unlimited run's (the full
+/// model tracks it exactly) and its residual zero. Measured: `priorities_limited` and
+/// `panda_pose_limited` never scale; `linear_axis_limited` keeps level 1 (s_1 = 1) while
+/// level 2 gives way (s_2 down to 0, < 1 for 0.80 s) and the subtask (0.56 s);
+/// `pose_limited` (6-D on 7 joints, one degree of self-motion) must slow level 1 itself:
+/// s_1 down to 0, mean 0.712, < 1 for 5.93 s of the 20 (s_N < 1 for 2.89 s), 40 steps
+/// with no feasible command — still no limit exceeded.
+#[test]
+fn every_limited_stack_run_keeps_the_limits_and_level_1_where_it_can() {
+    let names = Scenario::limited_variants(&lwa4::sim::STACK_SCENARIOS).unwrap();
+    assert_eq!(names, ["pose_limited", "priorities_limited", "panda_pose_limited", "linear_axis_limited"]);
+    for name in &names {
+        let (lim, free) = (m(name), m(name.strip_suffix(lwa4::sim::LIMITED_SUFFIX).unwrap()));
+        let lv = &lim.limit_violations;
+        assert_eq!((lv.position.steps, lv.velocity.steps, lv.effort.steps), (0, 0, 0), "{name}: {lv:?}");
+        let e = lim.enforced_limits.as_ref().unwrap_or_else(|| panic!("{name}: no enforced_limits"));
+        assert_eq!(lim.levels.len(), free.levels.len(), "{name}");
+        for l in &lim.levels {
+            let s = l.scale.as_ref().unwrap_or_else(|| panic!("{name} {}: no scale", l.label));
+            assert!((0.0..=1.0).contains(&s.min) && s.min <= s.mean && s.mean <= 1.0, "{name} {}: {s:?}", l.label);
+            assert!((0.0..=lim.sim_time_s + 1e-9).contains(&s.scaled_time_s), "{name} {}: {s:?}", l.label);
+        }
+        assert!(free.levels.iter().all(|l| l.scale.is_none()), "{name}: the unlimited run has no scales");
+        let s1 = lim.levels[0].scale.as_ref().unwrap();
+        assert_eq!((s1.min, s1.scaled_time_s), (e.task_scale_min, e.task_scaled_time_s), "{name}: s_1 is s");
+        if s1.min == 1.0 {
+            let l1 = &lim.levels[0];
+            assert!(l1.residual_max < 1e-9, "{name}: level 1 residual {}", l1.residual_max);
+            for (p, q) in l1.parts.iter().zip(&free.levels[0].parts) {
+                assert!(p.max_error <= q.max_error + 1e-6, "{name} {}: {} vs {}", p.label, p.max_error, q.max_error);
+            }
+        }
+    }
+}
+
 /// Prints the figures the claims read (with `--nocapture`), for the report.
 #[test]
 fn print_the_figures() {
@@ -194,6 +235,22 @@ fn print_the_figures() {
             "{name}: manipulability min {:.5} mean {:.5}, objective_mean {:?}, position violations {}",
             mm.manipulability_min, mm.manipulability_mean, mm.objective_mean, mm.limit_violations.position.steps
         );
+        if let Some(e) = &mm.enforced_limits {
+            let lv = &mm.limit_violations;
+            eprintln!(
+                "  limits: violations {} / {} / {}, s min {:.4} mean {:.4} < 1 for {:.3} s, s_N min {:.4} mean {:.4} < 1 for {:.3} s, infeasible {}",
+                lv.position.steps,
+                lv.velocity.steps,
+                lv.effort.steps,
+                e.task_scale_min,
+                e.task_scale_mean,
+                e.task_scaled_time_s,
+                e.subtask_scale_min,
+                e.subtask_scale_mean,
+                e.subtask_scaled_time_s,
+                e.infeasible_steps
+            );
+        }
         for l in &mm.levels {
             let parts: Vec<String> = l
                 .parts
@@ -216,6 +273,9 @@ fn print_the_figures() {
                 l.residual_max,
                 l.residual_mean
             );
+            if let Some(s) = &l.scale {
+                eprintln!("     s_k min {:.4} mean {:.4} < 1 for {:.3} s", s.min, s.mean, s.scaled_time_s);
+            }
         }
     }
 }

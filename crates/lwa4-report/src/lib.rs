@@ -18,7 +18,8 @@
 //! - `obstacle_moving_calm` — joint-motion minimisation (a calm arm that does not avoid)
 //!   against the moving sphere;
 //! - `NAME_limited` — each of the eight with the LWA4D's limits enforced;
-//! - the task-stack experiments and their baselines ([`stacks::stack_scenarios`]);
+//! - the task-stack experiments, their baselines and their `NAME_limited` runs
+//!   ([`stacks::stack_scenarios`]);
 //!
 //! and the [`free_motion_study`]: free motion with every mass of controller and plant
 //! scaled together, and along the reference slowed down ([`slowed_reference`]), which the
@@ -1010,9 +1011,14 @@ mod tests {
         assert!(list.iter().all(|s| s.validate().is_ok()));
         let stacks = stack_scenarios(&Overrides::default()).unwrap();
         let names: Vec<_> = stacks.iter().map(|s| s.name.as_str()).collect();
+        let (runs, limited) = names.split_at(names.len() - 4);
         assert_eq!(
-            names,
+            runs,
             ["pose", "priorities", "panda_pose", "linear_axis", "pose_free", "panda_pose_free", "priorities_level1"]
         );
+        // Every strict stack again on the arm's limits, by the rule of the thesis's runs.
+        assert_eq!(limited, ["pose_limited", "priorities_limited", "panda_pose_limited", "linear_axis_limited"]);
+        assert!(stacks.iter().all(|s| s.validate().is_ok()));
+        assert!(stacks.iter().filter(|s| limited.contains(&s.name.as_str())).all(|s| s.controller.limits.is_some()));
     }
 }

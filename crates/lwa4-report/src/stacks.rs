@@ -1,5 +1,6 @@
 //! The task-stack experiments of the report (docs/design.md §12): `pose`, `priorities`,
-//! `panda_pose`, `linear_axis` and the baselines their claims compare with, and the
+//! `panda_pose`, `linear_axis`, the baselines their claims compare with and their runs on
+//! the real arm's limits (`NAME_limited`, docs/design.md §13), and the
 //! report's section on them — every level's error per part, the rank and smallest singular
 //! value of its projected Jacobian, and how far the achieved `J_k q̈` was from the
 //! commanded `a_k`. The claims themselves are asserted in `tests/stack_experiments.rs`,
@@ -13,9 +14,11 @@ use crate::{Reproduction, Result};
 
 /// The four stack experiments, then their baselines: `pose_free` and `panda_pose_free`
 /// (the same stack, free self-motion underneath) and `priorities_level1` (its level 1
-/// alone, the same objective).
+/// alone, the same objective), then every strict stack on the real arm's limits,
+/// `NAME_limited` ([`Scenario::limited_variants`]: the rule of the thesis's `_limited` runs).
 pub fn stack_scenarios() -> Result<Vec<Scenario>> {
     let mut list = STACK_SCENARIOS.iter().map(|n| Scenario::builtin(n)).collect::<Result<Vec<_>, _>>()?;
+    let limited = Scenario::limited_variants(&STACK_SCENARIOS)?;
     for name in ["pose", "panda_pose"] {
         list.push(Scenario::builtin(name)?.free_motion_baseline());
     }
@@ -26,6 +29,9 @@ pub fn stack_scenarios() -> Result<Vec<Scenario>> {
         levels.truncate(1);
     }
     list.push(one);
+    for name in limited {
+        list.push(Scenario::builtin(&name)?);
+    }
     Ok(list)
 }
 
@@ -63,7 +69,14 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
          thesis's gradient subtask (eqs. 5.13–5.14) in the null space of the whole stack; RK3 at 1 ms, 20 s, \
          N_c = G(q). Per level and part: the error norm's maximum, RMS and final value (orientation as \
          2 sin(θ/2), mrad), the rank range and smallest σ_min of the level's projected Jacobian, and the largest \
-         ‖J_k q̈ − a_k‖ (zero: the level was met). `tests/stack_experiments.rs` asserts the claims.\n"
+         ‖J_k q̈ − a_k‖ (zero: the level was met). `NAME_limited` is the same stack on the real arm's \
+         position, velocity, acceleration and effort limits, enforced by saturation in the null space for the \
+         stack (docs/design.md §13, Flacco et al. 2015 §VI) with the full model N_c = C q̇ + G, as the thesis's \
+         `_limited` runs: lower levels and the subtask give way first, level 1 is scaled (J_1 q̈ = s_1 a_1, \
+         the tool slowed along its path) only when nothing else is left; its *s_k* column is the level's scale \
+         (minimum / time average / time below 1), and a level met exactly has the residual `(1 − s_k) ‖a_k‖`. Limit steps \
+         are counted against the same limits at every integration step, with no tolerance. \
+         `tests/stack_experiments.rs` asserts the claims.\n"
     );
     let scenarios = stack_scenarios()?;
     for (name, read) in READ {
@@ -72,13 +85,18 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
         let _ = writeln!(md, "{description}. {read}.\n");
         let _ = writeln!(
             md,
-            "| run | level | part | max | RMS | final | rank | min σ_min | max ‖J q̈ − a‖ | limit steps (pos / vel) |"
+            "| run | level | part | max | RMS | final | rank | min σ_min | max ‖J q̈ − a‖ | s_k min / mean / < 1 (s) | limit steps (pos / vel / effort) |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-        let names = [name.to_string(), format!("{name}_free"), format!("{name}_level1")];
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+        let names = [
+            name.to_string(),
+            format!("{name}_free"),
+            format!("{name}_level1"),
+            format!("{name}{}", lwa4_sim::LIMITED_SUFFIX),
+        ];
         for run in names {
             if let Some((_, e)) = r.failed.iter().find(|(n, _)| *n == run) {
-                let _ = writeln!(md, "| `{run}` | failed: {} | | | | | | | | |", e.replace('|', "\\|"));
+                let _ = writeln!(md, "| `{run}` | failed: {} | | | | | | | | | |", e.replace('|', "\\|"));
                 continue;
             }
             let Some(x) = r.get(&run) else { continue };
@@ -87,9 +105,13 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
             for l in &m.levels {
                 for p in &l.parts {
                     let (f, u) = if p.unit == "m" { (1e3, "mm") } else { (1e3, "mrad") };
+                    let scale = l.scale.as_ref().map_or_else(
+                        || "—".to_string(),
+                        |s| format!("{:.3} / {:.4} / {:.2}", s.min, s.mean, s.scaled_time_s),
+                    );
                     let _ = writeln!(
                         md,
-                        "| `{run}` | {} | {} | {:.3} {u} | {:.3} {u} | {:.3} {u} | {}–{} | {:.2e} | {:.1e} | {} / {} |",
+                        "| `{run}` | {} | {} | {:.3} {u} | {:.3} {u} | {:.3} {u} | {}–{} | {:.2e} | {:.1e} | {scale} | {} / {} / {} |",
                         l.label,
                         p.label,
                         f * p.max_error,
@@ -100,7 +122,8 @@ pub(crate) fn section(r: &Reproduction) -> Result<String> {
                         l.sigma_min_min,
                         l.residual_max,
                         lv.position.steps,
-                        lv.velocity.steps
+                        lv.velocity.steps,
+                        lv.effort.steps
                     );
                 }
             }
