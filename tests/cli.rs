@@ -186,6 +186,69 @@ fn run_json_with_overrides_and_a_scenario_file() {
     assert_eq!(ran.sim.integrator, lwa4::sim::IntegratorKind::Rk4);
 }
 
+/// Enforced limits under a task stack (docs/design.md §13): `--limits enforce` on a stack
+/// scenario runs it on the arm's limits (per-level scales in the metrics, no violation),
+/// `show` prints the limits of a stack, the `_limited` name is the same scenario, and a
+/// weighted stack refuses them with one line.
+#[test]
+fn a_stack_runs_and_shows_with_its_limits_enforced() {
+    let dir = tmp("stack_limits");
+    let out = dir.join("pose");
+    let o = lwa4(&[
+        "run",
+        "pose",
+        "--limits",
+        "enforce",
+        "--duration",
+        "0.3",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-mcap",
+        "--no-plots",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: Metrics = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(m.enforced_limits.is_some(), "no enforced_limits");
+    let scale = m.levels[0].scale.as_ref().expect("level 1's scale");
+    assert!((0.0..=1.0).contains(&scale.min) && scale.min <= scale.mean, "{scale:?}");
+    let lv = &m.limit_violations;
+    assert_eq!((lv.position.steps, lv.velocity.steps, lv.effort.steps), (0, 0, 0), "{lv:?}");
+    let ran = Scenario::load(out.join("scenario.json")).unwrap();
+    assert_eq!(ran.controller.limits.as_ref().map(|l| l.mode), Some(lwa4::ctrl::LimitsMode::Enforce));
+    // The table names the levels' scales.
+    let o = lwa4(&[
+        "run",
+        "pose_limited",
+        "--duration",
+        "0.1",
+        "--out",
+        dir.join("t").to_str().unwrap(),
+        "--no-mcap",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("scale s_k min"), "{}", stdout(&o));
+    // `show`: the stack with its limits; the `_limited` name adds the full model too.
+    for args in [&["show", "priorities", "--limits", "enforce"][..], &["show", "priorities_limited"][..]] {
+        let o = lwa4(args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["controller"]["limits"]["mode"], "enforce", "{args:?}");
+        assert!(v["controller"]["tasks"].as_array().is_some_and(|t| t.len() == 2), "{args:?}");
+    }
+    let limited = Scenario::from_json(&stdout(&lwa4(&["show", "priorities_limited"]))).unwrap();
+    assert_eq!(limited, Scenario::builtin("priorities").unwrap().limited());
+    // A weighted stack has no priorities for saturation in the null space to keep.
+    let mut w = Scenario::builtin("priorities").unwrap();
+    w.controller.mode = lwa4::ctrl::PriorityMode::Weighted;
+    w.sim.duration = 0.1;
+    let file = dir.join("weighted.json");
+    std::fs::write(&file, w.to_json().unwrap()).unwrap();
+    let o = lwa4(&["run", file.to_str().unwrap(), "--limits", "enforce", "--no-mcap", "--no-plots"]);
+    assert_one_line_error(&o, "strict stack only");
+}
+
 /// An impact experiment (docs/reproduction.md): `run` writes its metrics, plots and an MCAP
 /// per posture (the overrides go to the postures' scenarios), `show` prints it as a file.
 #[test]
