@@ -376,7 +376,9 @@ impl PySampledTrajectory {
 /// ``limits=``: ``None`` or ``"measure"`` (the thesis's controller) or ``"enforce"``: the
 /// robot's joint limits (position, velocity, acceleration, effort; derate them with
 /// ``Robot.set_limits``) are enforced by saturation in the null space (docs/design.md §13);
-/// not with ``tasks=`` (enforced limits under a stack are refused: ``lwa4.ParameterError``).
+/// with ``tasks=`` by its multi-task form (``lwa4_ctrl::limits::stack_sns``: lower levels
+/// and the subtask give way first, level 1 is scaled last), for a strict stack only (a
+/// ``mode="weighted"`` stack with ``limits="enforce"`` raises ``lwa4.ParameterError``).
 ///
 /// **A task stack** (docs/design.md §12; ``lwa4_ctrl::TaskController``): ``Controller(robot,
 /// tasks=[...], objective=None, kn=None, model=None, mode=None, q0=None)`` in place of the
@@ -546,6 +548,15 @@ fn stack_diagnostics<'py>(py: Python<'py>, o: &StackOutput) -> PyResult<Bound<'p
     d.set_item(intern!(py, "theta_n_ddot"), v(o.theta_n_ddot.as_slice()))?;
     d.set_item(intern!(py, "objective"), o.objective)?;
     d.set_item(intern!(py, "null_dim"), o.null_dim)?;
+    d.set_item(intern!(py, "qdd_lower"), v(o.qdd_bounds.lower.as_slice()))?;
+    d.set_item(intern!(py, "qdd_upper"), v(o.qdd_bounds.upper.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_lower"), v(o.torque_bounds.lower.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_upper"), v(o.torque_bounds.upper.as_slice()))?;
+    d.set_item(intern!(py, "task_scale"), o.limits.task_scale)?;
+    d.set_item(intern!(py, "subtask_scale"), o.limits.subtask_scale)?;
+    d.set_item(intern!(py, "saturated"), o.limits.saturated)?;
+    d.set_item(intern!(py, "saturated_torques"), o.limits.saturated_torques)?;
+    d.set_item(intern!(py, "limits_feasible"), o.limits.feasible)?;
     let levels = pyo3::types::PyList::empty(py);
     for l in &o.levels {
         let ld = PyDict::new(py);
@@ -557,6 +568,8 @@ fn stack_diagnostics<'py>(py: Python<'py>, o: &StackOutput) -> PyResult<Bound<'p
         ld.set_item(intern!(py, "rank"), l.rank)?;
         ld.set_item(intern!(py, "sigma_min"), l.sigma_min)?;
         ld.set_item(intern!(py, "damping"), l.damping)?;
+        ld.set_item(intern!(py, "scale"), l.scale)?;
+        ld.set_item(intern!(py, "exact"), l.exact)?;
         levels.append(ld)?;
     }
     d.set_item(intern!(py, "levels"), levels)?;
@@ -706,8 +719,12 @@ impl PyController {
     /// ``t``, ``tau``, ``qdd_ref``, ``g``, ``g_dot``, ``e_n_dot``, ``theta_n_dot``,
     /// ``theta_n_ddot``, ``objective``, ``null_dim`` (the dimension left to the subtask) and
     /// ``levels``, one dict per level: ``dim``, ``e``, ``e_dot``, ``commanded`` (``a_k``),
-    /// ``achieved`` (``J_k q̈``) (dim,), ``rank``, ``sigma_min`` of its projected Jacobian
-    /// and ``damping`` (λ² of its policy).
+    /// ``achieved`` (``J_k q̈``) (dim,), ``rank``, ``sigma_min`` of its projected Jacobian,
+    /// ``damping`` (λ² of its policy), ``scale`` (``s_k`` in [0, 1]: ``J_k q̈ = s_k a_k``
+    /// under enforced limits; 1 otherwise) and ``exact`` (bool: that equation holds by
+    /// construction); and the limits' fields of the one-task controller (``qdd_lower``,
+    /// ``qdd_upper``, ``mqdd_lower``, ``mqdd_upper``, ``task_scale`` — level 1's ``s_1`` —,
+    /// ``subtask_scale``, ``saturated``, ``saturated_torques``, ``limits_feasible``).
     // Deliberate repetition (`step`, `torque`): pyo3 needs one method per Python name with
     // its own signature and docstring; their body is `step_then`.
     fn step<'py>(

@@ -133,3 +133,69 @@ def test_stack_scenarios_run_from_python():
     assert len(run.levels) == 2 and run.metrics["levels"][1]["dim"] == 7
     sc = lwa4.Scenario.from_dict(d)
     assert pickle.loads(pickle.dumps(sc)).to_dict() == sc.to_dict()
+
+
+def test_a_strict_stack_enforces_the_limits():
+    """``limits="enforce"`` with ``tasks=`` (the multi-task SNS, docs/design.md §13): at random
+    states every command is inside its box and every torque within its effort (RNEA), a
+    command already inside is returned bitwise, each level reports its scale ``s_k`` and a
+    kept, exact level meets ``J_k q̈ = s_k a_k``; a weighted stack refuses the limits."""
+    r = lwa4.Robot.lwa4()
+    stack = [tasks.Position(), tasks.Level([tasks.Position("link_4", axes="z")], pinv="damped")]
+    kw = dict(tasks=stack, objective=lwa4.objectives.JointMotion(k=50), model="full")
+    free, lim = lwa4.Controller(r, **kw), lwa4.Controller(r, limits="enforce", **kw)
+    assert free.limits == "measure" and lim.limits == "enforce"
+    _, d = free.step(0.0, Q0, Z)
+    assert np.isinf(d["qdd_upper"]).all() and d["task_scale"] == 1.0 and d["limits_feasible"]
+    assert [lv["scale"] for lv in d["levels"]] == [1.0, 1.0]
+    lower, upper, vmax, effort = r.lower_limits, r.upper_limits, r.velocity_limits, r.effort_limits
+    rng = np.random.default_rng(1212)
+    counts = dict(inside=0, scaled=0, infeasible=0)
+    for k in range(60):
+        if k % 4 == 0:  # at the start, near the references, slow: inside every bound
+            q, qd, t = Q0 + 0.002 * rng.standard_normal(7), 0.001 * rng.uniform(-vmax, vmax), 0.0
+        else:
+            q = 0.95 * rng.uniform(lower, upper)
+            qd = rng.uniform(-vmax, vmax) * rng.choice([0.05, 0.3, 0.9])
+            t = float(rng.uniform(0.0, 20.0))
+        tau0, d0 = free.step(t, q, qd)
+        tau, d = lim.step(t, q, qd)
+        lo, hi, qdd = d["qdd_lower"], d["qdd_upper"], d["qdd_ref"]
+        assert np.allclose(r.rnea(q, qd, qdd), tau, rtol=1e-9, atol=1e-9), k
+        assert (np.abs(tau) <= effort * (1 + 1e-9)).all(), k
+        if np.all((lo <= d0["qdd_ref"]) & (d0["qdd_ref"] <= hi)):
+            assert tau.tobytes() == tau0.tobytes(), k
+            counts["inside"] += 1
+            continue
+        if not d["limits_feasible"]:
+            counts["infeasible"] += 1
+            continue
+        assert np.all((lo <= qdd) & (qdd <= hi)), k
+        levels = d["levels"]
+        assert levels[0]["scale"] == d["task_scale"], k
+        for lv in levels:
+            assert 0.0 <= lv["scale"] <= 1.0
+            if lv["exact"]:
+                a = lv["commanded"]
+                err = np.linalg.norm(lv["achieved"] - lv["scale"] * a)
+                assert err <= 1e-8 * (1 + np.linalg.norm(a)), (k, err)
+        counts["scaled"] += any(lv["scale"] < 1.0 for lv in levels) or d["subtask_scale"] < 1.0
+    assert counts["inside"] >= 3 and counts["scaled"] >= 10, counts
+    with pytest.raises(lwa4.ParameterError, match="strict stack only"):
+        lwa4.Controller(r, tasks=stack, mode="weighted", limits="enforce")
+
+
+def test_limited_stack_scenarios_run_from_python():
+    """``NAME_limited`` of a stack experiment, or ``Scenario.limits = "enforce"`` (the
+    override): no violation, every level's scale in the metrics."""
+    for sc in (lwa4.scenario("priorities_limited"), lwa4.scenario("priorities")):
+        sc.limits = "enforce"
+        run = lwa4.run(sc, duration=0.3)
+        m = run.metrics
+        lv = m["limit_violations"]
+        assert (lv["position"]["steps"], lv["velocity"]["steps"], lv["effort"]["steps"]) == (0, 0, 0)
+        assert m["enforced_limits"]["task_scale_min"] == m["levels"][0]["scale"]["min"]
+        for level in m["levels"]:
+            s = level["scale"]
+            assert 0.0 <= s["min"] <= s["mean"] <= 1.0 and s["scaled_time_s"] >= 0.0
+    assert "scale" not in lwa4.run("priorities", duration=0.05).metrics["levels"][0]
