@@ -494,17 +494,7 @@ impl Controller {
         }
 
         // Dynamics: M and N_c (τ = M q̈_ref + N_c, eq. 5.9, once q̈_ref is final below).
-        lwa4_kin::crba_from_state(robot, ws);
-        match cfg.model {
-            BiasModel::Gravity => {
-                lwa4_kin::gravity_from_state(robot, ws);
-                out.tau.copy_from(&ws.gravity);
-            }
-            BiasModel::Full => {
-                lwa4_kin::bias_from_state(robot, ws, qd);
-                out.tau.copy_from(&ws.tau);
-            }
-        }
+        mass_and_bias(robot, ws, cfg.model, qd, &mut out.tau);
 
         // Limits (docs/design.md §13): the box on q̈ (B1–B3) and the torque rows (B4), then
         // SNS (S0–S2) keeps q̈_ref inside them; q̈_ref is untouched when it already is.
@@ -533,5 +523,22 @@ impl Controller {
         // overflowed give NonFiniteResult, not an inf torque.
         check_result("controller torque", out.tau.as_slice())?;
         Ok(&self.out)
+    }
+}
+
+/// `M` into `ws.mass` (CRBA) and `N_c` of `model` into `tau` (eq. 5.9's `τ = M q̈_ref + N_c`
+/// before the `M q̈_ref` term): `G(q)` or the full `C(q, q̇) q̇ + G(q)`. From the kinematics
+/// already in `ws`; the thesis's controller and the task stack share it.
+pub(crate) fn mass_and_bias(robot: &Robot, ws: &mut Workspace, model: BiasModel, qd: &[f64], tau: &mut DVector<f64>) {
+    lwa4_kin::crba_from_state(robot, ws);
+    match model {
+        BiasModel::Gravity => {
+            lwa4_kin::gravity_from_state(robot, ws);
+            tau.copy_from(&ws.gravity);
+        }
+        BiasModel::Full => {
+            lwa4_kin::bias_from_state(robot, ws, qd);
+            tau.copy_from(&ws.tau);
+        }
     }
 }

@@ -565,17 +565,7 @@ impl TaskController {
         out.qdd_ref += &out.theta_n_ddot;
 
         // Dynamics: M and N_c (τ = M q̈_ref + N_c, eq. 5.9, once q̈_ref is final below).
-        lwa4_kin::crba_from_state(robot, ws);
-        match self.config.model {
-            BiasModel::Gravity => {
-                lwa4_kin::gravity_from_state(robot, ws);
-                out.tau.copy_from(&ws.gravity);
-            }
-            BiasModel::Full => {
-                lwa4_kin::bias_from_state(robot, ws, qd);
-                out.tau.copy_from(&ws.tau);
-            }
-        }
+        crate::controller::mass_and_bias(robot, ws, self.config.model, qd, &mut out.tau);
 
         // Limits (docs/design.md §13): the box (B1–B3) and torque rows (B4), then SNS for
         // the stack (M0–M2) keeps q̈_ref inside them; untouched when it already is.

@@ -522,16 +522,30 @@ fn diagnostics<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDi
     d.set_item(intern!(py, "damping"), o.damping)?;
     d.set_item(intern!(py, "clearance"), v(&o.clearance))?;
     d.set_item(intern!(py, "min_clearance"), o.min_clearance)?;
-    d.set_item(intern!(py, "qdd_lower"), v(o.qdd_bounds.lower.as_slice()))?;
-    d.set_item(intern!(py, "qdd_upper"), v(o.qdd_bounds.upper.as_slice()))?;
-    d.set_item(intern!(py, "mqdd_lower"), v(o.torque_bounds.lower.as_slice()))?;
-    d.set_item(intern!(py, "mqdd_upper"), v(o.torque_bounds.upper.as_slice()))?;
-    d.set_item(intern!(py, "task_scale"), o.limits.task_scale)?;
-    d.set_item(intern!(py, "subtask_scale"), o.limits.subtask_scale)?;
-    d.set_item(intern!(py, "saturated"), o.limits.saturated)?;
-    d.set_item(intern!(py, "saturated_torques"), o.limits.saturated_torques)?;
-    d.set_item(intern!(py, "limits_feasible"), o.limits.feasible)?;
+    limits_items(py, &d, &o.qdd_bounds, &o.torque_bounds, &o.limits)?;
     Ok(d)
+}
+
+/// The limits' fields of a step (both controllers): the box on `q̈`, the torque rows'
+/// bounds on `M q̈`, and the SNS report.
+fn limits_items(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    qdd: &lwa4_ctrl::limits::AccelerationBounds,
+    torque: &lwa4_ctrl::limits::TorqueBounds,
+    report: &lwa4_ctrl::SnsReport,
+) -> PyResult<()> {
+    let v = |s: &[f64]| vec_out(py, s);
+    d.set_item(intern!(py, "qdd_lower"), v(qdd.lower.as_slice()))?;
+    d.set_item(intern!(py, "qdd_upper"), v(qdd.upper.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_lower"), v(torque.lower.as_slice()))?;
+    d.set_item(intern!(py, "mqdd_upper"), v(torque.upper.as_slice()))?;
+    d.set_item(intern!(py, "task_scale"), report.task_scale)?;
+    d.set_item(intern!(py, "subtask_scale"), report.subtask_scale)?;
+    d.set_item(intern!(py, "saturated"), report.saturated)?;
+    d.set_item(intern!(py, "saturated_torques"), report.saturated_torques)?;
+    d.set_item(intern!(py, "limits_feasible"), report.feasible)?;
+    Ok(())
 }
 
 /// Every field of a task stack's step as a dict; ``levels`` a list of one dict per level.
@@ -548,15 +562,7 @@ fn stack_diagnostics<'py>(py: Python<'py>, o: &StackOutput) -> PyResult<Bound<'p
     d.set_item(intern!(py, "theta_n_ddot"), v(o.theta_n_ddot.as_slice()))?;
     d.set_item(intern!(py, "objective"), o.objective)?;
     d.set_item(intern!(py, "null_dim"), o.null_dim)?;
-    d.set_item(intern!(py, "qdd_lower"), v(o.qdd_bounds.lower.as_slice()))?;
-    d.set_item(intern!(py, "qdd_upper"), v(o.qdd_bounds.upper.as_slice()))?;
-    d.set_item(intern!(py, "mqdd_lower"), v(o.torque_bounds.lower.as_slice()))?;
-    d.set_item(intern!(py, "mqdd_upper"), v(o.torque_bounds.upper.as_slice()))?;
-    d.set_item(intern!(py, "task_scale"), o.limits.task_scale)?;
-    d.set_item(intern!(py, "subtask_scale"), o.limits.subtask_scale)?;
-    d.set_item(intern!(py, "saturated"), o.limits.saturated)?;
-    d.set_item(intern!(py, "saturated_torques"), o.limits.saturated_torques)?;
-    d.set_item(intern!(py, "limits_feasible"), o.limits.feasible)?;
+    limits_items(py, &d, &o.qdd_bounds, &o.torque_bounds, &o.limits)?;
     let levels = pyo3::types::PyList::empty(py);
     for l in &o.levels {
         let ld = PyDict::new(py);

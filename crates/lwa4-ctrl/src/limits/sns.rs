@@ -135,20 +135,22 @@ enum Scaled {
     Task,
 }
 
-/// The rows (S0) of one solve: the box, and the mass matrix with the torque bounds.
+/// The rows (S0) of one solve: the box, and the mass matrix with the torque bounds (also
+/// the rows (M0) of the multi-task form, `stack_sns.rs`).
 #[derive(Clone, Copy)]
-struct Rows<'a> {
-    bounds: &'a AccelerationBounds,
-    torque: Option<(&'a DMatrix<f64>, &'a TorqueBounds)>,
+pub(super) struct Rows<'a> {
+    pub(super) bounds: &'a AccelerationBounds,
+    pub(super) torque: Option<(&'a DMatrix<f64>, &'a TorqueBounds)>,
 }
 
 impl Rows<'_> {
-    fn count(&self, n: usize) -> usize {
+    /// `n` box rows, and `n` torque rows if there are torque bounds.
+    pub(super) fn count(&self, n: usize) -> usize {
         if self.torque.is_some() { 2 * n } else { n }
     }
 
     /// `(l_r, u_r)` of row `r`.
-    fn limits(&self, r: usize, n: usize) -> (f64, f64) {
+    pub(super) fn limits(&self, r: usize, n: usize) -> (f64, f64) {
         match self.torque {
             Some((_, t)) if r >= n => (t.lower[r - n], t.upper[r - n]),
             _ => (self.bounds.lower[r], self.bounds.upper[r]),

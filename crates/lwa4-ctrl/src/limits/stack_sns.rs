@@ -87,7 +87,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::bounds::{AccelerationBounds, TorqueBounds};
-use super::sns::{ROW_RCOND, ScaleScan, SnsReport, cholesky_solve, clip};
+use super::sns::{ROW_RCOND, Rows, ScaleScan, SnsReport, cholesky_solve, clip};
 use crate::linalg::sym_eigen;
 use crate::pinv::PinvPolicy;
 use crate::stack::{gram, policy_weights};
@@ -223,26 +223,6 @@ pub struct StackSns {
     scales: Vec<f64>,
     met: Vec<bool>,
     report: SnsReport,
-}
-
-/// The rows (M0) of one solve.
-#[derive(Clone, Copy)]
-struct Rows<'a> {
-    bounds: &'a AccelerationBounds,
-    torque: Option<(&'a DMatrix<f64>, &'a TorqueBounds)>,
-}
-
-impl Rows<'_> {
-    fn count(&self, n: usize) -> usize {
-        if self.torque.is_some() { 2 * n } else { n }
-    }
-
-    fn limits(&self, r: usize, n: usize) -> (f64, f64) {
-        match self.torque {
-            Some((_, t)) if r >= n => (t.lower[r - n], t.upper[r - n]),
-            _ => (self.bounds.lower[r], self.bounds.upper[r]),
-        }
-    }
 }
 
 impl StackSns {
